@@ -1,0 +1,523 @@
+"""Typed configuration: dataclass defaults, TOML task files on top, ``key=value`` overrides last.
+
+A task file (``configs/<task>.toml``) may name a parent with ``extends = "<task>"``; a table (such as
+``env.rewards.weights``) extends the default table key by key. Every key is
+checked against the dataclasses below, so a typo fails with the key's full name and the keys that
+would have been valid. The resolved configuration is saved with each run (``config.json``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import os
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
+
+__all__ = [
+    "ActuatorCfg",
+    "CommandCfg",
+    "ConfigError",
+    "DisturbanceCfg",
+    "DomainRandCfg",
+    "EnvCfg",
+    "ObsCfg",
+    "RewardCfg",
+    "RobotCfg",
+    "SimCfg",
+    "TaskCfg",
+    "TerminationCfg",
+    "TerrainCfg",
+    "TrainCfg",
+    "available_tasks",
+    "config_from_dict",
+    "config_to_dict",
+    "deep_update",
+    "load_task",
+    "parse_override",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value or key is invalid; the message names it."""
+
+
+@dataclass
+class SimCfg:
+    """Physics: Newton's MuJoCo-Warp solver stepped ``decimation`` times per policy step."""
+
+    dt: float = 0.005
+    """Physics timestep [s]."""
+    decimation: int = 4
+    """Physics substeps per policy step (50 Hz policy at dt = 5 ms)."""
+    use_mujoco_contacts: bool = True
+    """MuJoCo's collision detection; False uses Newton's collision pipeline."""
+    nconmax: int = 48
+    """Contact capacity per world; overflow raises an error naming this key."""
+    njmax: int = 192
+    """Constraint-row capacity per world."""
+    iterations: int = 10
+    ls_iterations: int = 10
+    cone: str = "pyramidal"
+    capture_graph: bool = True
+    """Record the substeps once as a Warp graph and replay it (GPU and CPU)."""
+    overflow_check_interval: int = 100
+    """Policy steps between contact-capacity checks (each check synchronizes the device)."""
+
+
+@dataclass
+class RobotCfg:
+    """The robot asset and the joint and contact bookkeeping the task needs."""
+
+    scene: str = "go2.usda"
+    """USD scene of the robot: a path, or a file name in the package's scenes/."""
+    base_body: str = "base"
+    foot_shapes: list[str] = field(default_factory=lambda: ["FL", "FR", "RL", "RR"])
+    """Shape names of the feet, in observation order."""
+    penalized_contact_shapes: list[str] = field(default_factory=lambda: ["*_thigh/*", "*_calf/*_geom_*"])
+    """Shapes whose contacts the collision reward counts (``body/shape`` or ``shape`` globs)."""
+    termination_contact_shapes: list[str] = field(default_factory=lambda: ["base/*"])
+    """Shapes whose contact ends the episode."""
+    terrain_collision_shapes: list[str] = field(
+        default_factory=lambda: ["base/base_geom_0", "*_thigh/*", "FL", "FR", "RL", "RR"]
+    )
+    """Shapes that collide with terrain (``body/shape`` or ``shape`` globs); the rest collide with nothing."""
+    default_joint_pos: dict[str, float] = field(
+        default_factory=lambda: {
+            "FL_hip_joint": 0.1,
+            "RL_hip_joint": 0.1,
+            "FR_hip_joint": -0.1,
+            "RR_hip_joint": -0.1,
+            "F?_thigh_joint": 0.8,
+            "R?_thigh_joint": 1.0,
+            "*_calf_joint": -1.5,
+        }
+    )
+    """Default pose [rad] by joint-name glob; the first matching glob wins."""
+    torque_limits: dict[str, float] = field(
+        default_factory=lambda: {"*_hip_joint": 23.7, "*_thigh_joint": 23.7, "*_calf_joint": 45.43}
+    )
+    """Motor torque limits [N·m] by joint-name glob (Menagerie Go2)."""
+    init_height: float = 0.42
+    """Base height above the terrain at reset [m]."""
+    joint_damping: float | None = 0.0
+    """Passive joint damping [N·m·s/rad]; None keeps the scene's value (the actuator's Kd is separate)."""
+    joint_friction: float | None = 0.0
+    """Joint friction loss [N·m]; None keeps the scene's value."""
+
+
+@dataclass
+class ActuatorCfg:
+    """Hybrid actuator (paper Eq. 6): tau = m (tau_ff + Kp (q_ref - q) - Kd qd) + delta_tau."""
+
+    mode: str = "hybrid"
+    """"hybrid": 24 actions (q_ref, tau_ff), HFPLP; "position": 12 actions (q_ref), DreamWaQ."""
+    kp: float = 20.0
+    kd: float = 0.5
+    position_scale: float = 0.25
+    """q_ref = default pose + position_scale * a [rad]."""
+    torque_scale: float = 5.0
+    """tau_ff = torque_scale * a [N·m]."""
+    clip_actions: float = 100.0
+
+
+@dataclass
+class DisturbanceCfg:
+    """Body forces on the base COM, world frame (paper Sec. IV-C)."""
+
+    enabled: bool = False
+    disturbed_fraction: float = 0.6
+    force_min: list[float] = field(default_factory=lambda: [-100.0, -100.0, -200.0])
+    force_max: list[float] = field(default_factory=lambda: [100.0, 100.0, 0.0])
+    duration_s: list[float] = field(default_factory=lambda: [1.0, 4.0])
+    impulse_interval_s: float = 0.0
+    """Seconds between impulse pushes; 0 disables them."""
+    impulse_max: list[float] = field(default_factory=lambda: [5.0, 5.0, 0.0])
+    """Largest impulse per axis [N·s]."""
+    pull: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Constant force on every env [N] (evaluation pulls)."""
+    payload_mass: float = 0.0
+    """Mass added to the base [kg]; its weight is part of F_ext."""
+
+
+@dataclass
+class TerrainCfg:
+    """A curriculum grid of heightfield sub-terrains, or a plane."""
+
+    kind: str = "plane"
+    """"plane" or "heightfield"."""
+    num_rows: int = 10
+    """Difficulty levels."""
+    num_cols: int = 7
+    """Columns, assigned to types by ``proportions``."""
+    size: float = 8.0
+    """Sub-terrain edge length [m]."""
+    cell_size: float = 0.1
+    """Heightfield spacing [m]."""
+    border: float = 4.0
+    """Flat border around the grid [m]."""
+    proportions: dict[str, float] = field(
+        default_factory=lambda: {
+            "flat": 0.1,
+            "rough": 0.15,
+            "slope_up": 0.15,
+            "slope_down": 0.15,
+            "stairs_up": 0.15,
+            "stairs_down": 0.15,
+            "obstacles": 0.15,
+        }
+    )
+    rough_amplitude: list[float] = field(default_factory=lambda: [0.02, 0.08])
+    """Random rough height amplitude [m] at the easiest and hardest level."""
+    max_slope: float = 0.4
+    """Slope gradient (rise over run) at the hardest level."""
+    step_height: list[float] = field(default_factory=lambda: [0.05, 0.18])
+    step_width: float = 0.31
+    obstacle_height: list[float] = field(default_factory=lambda: [0.05, 0.2])
+    curriculum: bool = True
+    max_init_level: int = 4
+    friction: float = 1.0
+    scan_x: list[float] = field(default_factory=lambda: [-0.8, 0.8])
+    scan_y: list[float] = field(default_factory=lambda: [-0.5, 0.5])
+    scan_spacing: float = 0.1
+    seed: int = 1
+
+
+@dataclass
+class CommandCfg:
+    resampling_time_s: float = 10.0
+    lin_vel_x: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+    lin_vel_y: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+    ang_vel_yaw: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+    standing_fraction: float = 0.05
+    """Share of envs commanded to stand still."""
+
+
+@dataclass
+class ObsCfg:
+    """Observation terms by name (see ``hfplp_newton.mdp.observations``); scales and noise per term."""
+
+    policy: list[str] = field(
+        default_factory=lambda: [
+            "base_ang_vel",
+            "projected_gravity",
+            "velocity_command",
+            "joint_pos",
+            "joint_vel",
+            "joint_torque",
+            "last_action",
+        ]
+    )
+    history_length: int = 5
+    privileged: list[str] = field(
+        default_factory=lambda: ["base_lin_vel", "height_scan", "foot_contact", "foot_clearance", "external_force"]
+    )
+    """Appended to the noise-free current observation to form the critic's input."""
+    labels: list[str] = field(
+        default_factory=lambda: ["base_lin_acc", "base_ang_acc", "foot_contact_forces", "external_force"]
+    )
+    scales: dict[str, float] = field(
+        default_factory=lambda: {
+            "base_lin_vel": 2.0,
+            "base_ang_vel": 0.25,
+            "velocity_command": 1.0,
+            "joint_pos": 1.0,
+            "joint_vel": 0.05,
+            "joint_torque": 0.05,
+            "height_scan": 5.0,
+            "external_force": 0.01,
+            "foot_contact_forces": 0.01,
+        }
+    )
+    noise: dict[str, float] = field(
+        default_factory=lambda: {
+            "base_ang_vel": 0.2,
+            "projected_gravity": 0.05,
+            "joint_pos": 0.01,
+            "joint_vel": 1.5,
+            "joint_torque": 0.5,
+        }
+    )
+    """Uniform noise half-width per term, before scaling."""
+    clip: float = 100.0
+
+
+@dataclass
+class RewardCfg:
+    """Reward weights by term (``hfplp_newton.mdp.rewards``); terms are scaled by the policy dt."""
+
+    weights: dict[str, float] = field(
+        default_factory=lambda: {
+            "tracking_lin_vel": 1.0,
+            "tracking_ang_vel": 0.5,
+            "lin_vel_z": -2.0,
+            "ang_vel_xy": -0.05,
+            "orientation": -0.2,
+            "dof_acc": -2.5e-7,
+            "base_height": -1.0,
+            "collision": -1.0,
+            "action_rate": -0.01,
+            "joint_power": -2e-5,
+            "smoothness": -0.01,
+            "power_distribution": -1e-5,
+            "foot_clearance": -0.01,
+            "dof_pos_limits": -10.0,
+            "joint_tracking": -0.2,
+        }
+    )
+    tracking_sigma: float = 0.25
+    base_height_target: float = 0.30
+    foot_clearance_target: float = 0.08
+    soft_dof_pos_limit: float = 0.9
+    only_positive: bool = True
+    """Clip the summed reward at zero (legged_gym)."""
+
+
+@dataclass
+class TerminationCfg:
+    episode_length_s: float = 20.0
+    base_contact: bool = True
+    max_tilt: float = 0.8
+    """Terminate when |projected gravity_xy| exceeds this (about 53 degrees)."""
+
+
+@dataclass
+class DomainRandCfg:
+    friction: list[float] = field(default_factory=lambda: [0.2, 1.25])
+    added_mass: list[float] = field(default_factory=lambda: [-1.0, 2.0])
+    """Base mass change [kg], sampled once per env at creation."""
+    com_shift: list[float] = field(default_factory=lambda: [-0.03, 0.03])
+    """Base COM shift per axis [m], sampled once per env at creation."""
+    motor_strength: list[float] = field(default_factory=lambda: [0.9, 1.1])
+    kp_factor: list[float] = field(default_factory=lambda: [0.9, 1.1])
+    kd_factor: list[float] = field(default_factory=lambda: [0.9, 1.1])
+    """Motor strength and gain factors are resampled at every reset."""
+
+
+@dataclass
+class EnvCfg:
+    num_envs: int = 4096
+    seed: int = 1
+    sim: SimCfg = field(default_factory=SimCfg)
+    robot: RobotCfg = field(default_factory=RobotCfg)
+    actuator: ActuatorCfg = field(default_factory=ActuatorCfg)
+    disturbance: DisturbanceCfg = field(default_factory=DisturbanceCfg)
+    terrain: TerrainCfg = field(default_factory=TerrainCfg)
+    commands: CommandCfg = field(default_factory=CommandCfg)
+    observations: ObsCfg = field(default_factory=ObsCfg)
+    rewards: RewardCfg = field(default_factory=RewardCfg)
+    terminations: TerminationCfg = field(default_factory=TerminationCfg)
+    domain_rand: DomainRandCfg = field(default_factory=DomainRandCfg)
+
+
+@dataclass
+class TrainCfg:
+    """rsl-rl runner configuration; the dicts are passed to rsl-rl as they are."""
+
+    max_iterations: int = 1500
+    num_steps_per_env: int = 24
+    save_interval: int = 50
+    experiment_name: str = "hfplp"
+    run_name: str = ""
+    logdir: str = "logs"
+    algorithm: dict[str, Any] = field(
+        default_factory=lambda: {
+            "class_name": "PPO",
+            "num_learning_epochs": 5,
+            "num_mini_batches": 4,
+            "clip_param": 0.2,
+            "gamma": 0.99,
+            "lam": 0.95,
+            "value_loss_coef": 1.0,
+            "entropy_coef": 0.01,
+            "learning_rate": 1e-3,
+            "max_grad_norm": 1.0,
+            "schedule": "adaptive",
+            "desired_kl": 0.01,
+        }
+    )
+    actor: dict[str, Any] = field(
+        default_factory=lambda: {
+            "class_name": "MLPModel",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            "obs_normalization": False,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+        }
+    )
+    critic: dict[str, Any] = field(
+        default_factory=lambda: {
+            "class_name": "MLPModel",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            "obs_normalization": False,
+        }
+    )
+    obs_groups: dict[str, list[str]] = field(
+        default_factory=lambda: {"actor": ["policy"], "critic": ["critic"]}
+    )
+
+
+@dataclass
+class TaskCfg:
+    """A whole task: environment plus training."""
+
+    name: str = "hfplp"
+    description: str = ""
+    env: EnvCfg = field(default_factory=EnvCfg)
+    train: TrainCfg = field(default_factory=TrainCfg)
+
+
+# ----------------------------------------------------------------------------------------------
+# dict <-> dataclass
+
+
+def _type_ok(value: Any, tp: Any) -> bool:
+    origin = typing.get_origin(tp)
+    if tp is Any:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return any(_type_ok(value, arg) for arg in typing.get_args(tp))
+    if tp is type(None):
+        return value is None
+    if tp is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if tp is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if origin is list:
+        (arg,) = typing.get_args(tp)
+        return isinstance(value, list) and all(_type_ok(v, arg) for v in value)
+    if origin is dict:
+        key_tp, val_tp = typing.get_args(tp)
+        return isinstance(value, dict) and all(_type_ok(v, val_tp) for v in value.values())
+    return isinstance(value, tp)
+
+
+def _coerce(value: Any, tp: Any) -> Any:
+    if tp is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if typing.get_origin(tp) is list and isinstance(value, list):
+        (arg,) = typing.get_args(tp)
+        return [_coerce(v, arg) for v in value]
+    if typing.get_origin(tp) is dict and isinstance(value, dict):
+        _, val_tp = typing.get_args(tp)
+        return {k: _coerce(v, val_tp) for k, v in value.items()}
+    return value
+
+
+def _unknown_key(prefix: str, key: str, valid: list[str]) -> ConfigError:
+    name = f"{prefix}{key}"
+    close = difflib.get_close_matches(key, valid, n=1)
+    hint = f" Did you mean '{prefix}{close[0]}'?" if close else ""
+    return ConfigError(f"unknown config key '{name}'.{hint} Valid keys here: {', '.join(sorted(valid))}")
+
+
+def _merge(obj: Any, data: dict[str, Any], prefix: str) -> None:
+    hints = typing.get_type_hints(type(obj))
+    names = [f.name for f in dataclasses.fields(obj)]
+    for key, value in data.items():
+        if key not in names:
+            raise _unknown_key(prefix, key, names)
+        current = getattr(obj, key)
+        if dataclasses.is_dataclass(current):
+            if not isinstance(value, dict):
+                raise ConfigError(f"config key '{prefix}{key}' is a section; got the value {value!r}")
+            _merge(current, value, f"{prefix}{key}.")
+            continue
+        tp = hints[key]
+        if isinstance(current, dict) and isinstance(value, dict):
+            value = {**current, **value}  # a table extends the default table key by key
+        if not _type_ok(value, tp):
+            raise ConfigError(f"config key '{prefix}{key}' expects {_type_name(tp)}, got {value!r}")
+        setattr(obj, key, _coerce(value, tp))
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def config_from_dict(data: dict[str, Any]) -> TaskCfg:
+    """Build a :class:`TaskCfg` from nested dicts, rejecting unknown keys and wrong types."""
+    cfg = TaskCfg()
+    _merge(cfg, data, "")
+    return cfg
+
+
+def config_to_dict(cfg: Any) -> dict[str, Any]:
+    return dataclasses.asdict(cfg)
+
+
+# ----------------------------------------------------------------------------------------------
+# task files and overrides
+
+
+def _configs_dir() -> str:
+    return str(resources.files("hfplp_newton.configs"))
+
+
+def available_tasks() -> list[str]:
+    return sorted(f[:-5] for f in os.listdir(_configs_dir()) if f.endswith(".toml"))
+
+
+def _read_task_file(task: str, seen: tuple[str, ...] = ()) -> dict[str, Any]:
+    if os.path.sep in task or task.endswith(".toml"):
+        path = task
+    else:
+        path = os.path.join(_configs_dir(), f"{task}.toml")
+    if not os.path.isfile(path):
+        raise ConfigError(f"unknown task '{task}'. Available tasks: {', '.join(available_tasks())}")
+    if path in seen:
+        raise ConfigError(f"task '{task}' extends itself through {' -> '.join(seen)}")
+    with open(path, "rb") as f:
+        try:
+            data = tomllib.load(f)
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"cannot parse {path}: {err}") from err
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    return deep_update(_read_task_file(parent, (*seen, path)), data)
+
+
+def deep_update(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_update(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def parse_override(text: str) -> dict[str, Any]:
+    """``"env.sim.dt=0.002"`` -> ``{"env": {"sim": {"dt": 0.002}}}``; the value is read as TOML."""
+    if "=" not in text:
+        raise ConfigError(f"override {text!r} is not of the form key.path=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"override {text!r} has an empty key")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word such as heightfield is a string
+    out: dict[str, Any] = {}
+    node = out
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+    return out
+
+
+def load_task(task: str, overrides: list[str] | None = None) -> TaskCfg:
+    """Resolve a task name (or TOML path) and ``key=value`` overrides into a :class:`TaskCfg`."""
+    data = _read_task_file(task)
+    data.setdefault("name", os.path.splitext(os.path.basename(task))[0])
+    for text in overrides or []:
+        data = deep_update(data, parse_override(text))
+    return config_from_dict(data)
