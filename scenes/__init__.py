@@ -1,0 +1,1 @@
+"""USD scenes and the MJCF they are generated from."""
