@@ -1,0 +1,93 @@
+"""The hybrid actuator's inputs as Warp arrays with zero-copy torch views, and the policy-action map."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+from .config import ActuatorCfg, ConfigError
+from .kernels import compute_hybrid_torque
+from .scene import RobotLayout
+
+__all__ = ["ACTION_MODES", "HybridActuator"]
+
+ACTION_MODES = {"hybrid": 2, "position": 1}
+"""Action mode -> actions per joint: (q_ref, tau_ff) for HFPLP, q_ref alone for DreamWaQ."""
+
+
+class HybridActuator:
+    """Per-env PD gains, motor strength, targets and compensation torque of every actuated joint.
+
+    All arrays have shape (envs, joints). ``q_ref``, ``tau_ff`` and ``delta_tau`` are written by the
+    env once per policy step; the kernel reads them every substep.
+    """
+
+    def __init__(self, cfg: ActuatorCfg, layout: RobotLayout, num_envs: int, device: str):
+        if cfg.mode not in ACTION_MODES:
+            raise ConfigError(f"env.actuator.mode must be one of {sorted(ACTION_MODES)}, got {cfg.mode!r}")
+        for name in ("kp", "kd", "position_scale", "clip_actions"):
+            if getattr(cfg, name) < 0.0:
+                raise ConfigError(f"env.actuator.{name} must be non-negative, got {getattr(cfg, name)}")
+        self.cfg = cfg
+        self.layout = layout
+        self.num_envs = num_envs
+        self.num_joints = len(layout.joint_names)
+        self.num_actions = ACTION_MODES[cfg.mode] * self.num_joints
+        shape = (num_envs, self.num_joints)
+
+        def full(value: float) -> wp.array:
+            return wp.full(shape, value, dtype=wp.float32, device=device)
+
+        default = np.tile(layout.default_joint_pos, (num_envs, 1))
+        self.wp_q_ref = wp.array(default, dtype=wp.float32, device=device)
+        self.wp_tau_ff = full(0.0)
+        self.wp_delta_tau = full(0.0)
+        self.wp_kp = full(cfg.kp)
+        self.wp_kd = full(cfg.kd)
+        self.wp_motor_strength = full(1.0)
+        self.wp_tau_max = wp.array(layout.torque_limits, dtype=wp.float32, device=device)
+        self.wp_tau_applied = full(0.0)
+
+        self.q_ref = wp.to_torch(self.wp_q_ref)
+        self.tau_ff = wp.to_torch(self.wp_tau_ff)
+        self.delta_tau = wp.to_torch(self.wp_delta_tau)
+        self.kp = wp.to_torch(self.wp_kp)
+        self.kd = wp.to_torch(self.wp_kd)
+        self.motor_strength = wp.to_torch(self.wp_motor_strength)
+        self.tau_max = wp.to_torch(self.wp_tau_max)
+        self.tau_applied = wp.to_torch(self.wp_tau_applied)
+        self.default_joint_pos = torch.as_tensor(layout.default_joint_pos, device=self.q_ref.device)
+
+    def apply_actions(self, actions: torch.Tensor) -> None:
+        """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = s_tau a_tau."""
+        a = actions.clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
+        n = self.num_joints
+        self.q_ref.copy_(self.default_joint_pos + self.cfg.position_scale * a[:, :n])
+        if self.cfg.mode == "hybrid":
+            self.tau_ff.copy_(self.cfg.torque_scale * a[:, n : 2 * n])
+
+    def launch(self, joint_q: wp.array, joint_qd: wp.array, joint_f: wp.array) -> None:
+        """Evaluate Eq. 6/9 for every env and joint, writing ``joint_f`` (one substep)."""
+        lay = self.layout
+        wp.launch(
+            compute_hybrid_torque,
+            dim=(self.num_envs, self.num_joints),
+            inputs=[
+                joint_q,
+                joint_qd,
+                self.wp_q_ref,
+                self.wp_tau_ff,
+                self.wp_delta_tau,
+                self.wp_kp,
+                self.wp_kd,
+                self.wp_motor_strength,
+                self.wp_tau_max,
+                lay.coord_stride,
+                lay.coord_offset,
+                lay.dof_stride,
+                lay.dof_offset,
+            ],
+            outputs=[joint_f, self.wp_tau_applied],
+            device=self.wp_q_ref.device,
+        )
