@@ -1,0 +1,353 @@
+"""Go2 velocity tracking on Newton: actions -> hybrid actuator -> physics -> terms -> resets.
+
+The data flow of one :meth:`LocomotionEnv.step`: the actions set the actuator targets, the
+simulation advances one policy step (a Warp graph of actuator, disturbance and solver substeps),
+the env reads the zero-copy state views, computes rewards and terminations, resets finished envs
+and assembles the observation groups.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+
+import numpy as np
+import torch
+import warp as wp
+
+from .config import ConfigError, EnvCfg
+from .math import quat_from_yaw, quat_rotate, quat_rotate_inv
+from .mdp.commands import VelocityCommand
+from .mdp.curriculum import TerrainCurriculum
+from .mdp.observations import OBSERVATION_TERMS
+from .mdp.randomization import randomize_actuator
+from .mdp.rewards import REWARD_TERMS
+from .sim import Simulation
+
+__all__ = ["LocomotionEnv"]
+
+
+def _resolve_terms(names, registry: dict, key: str) -> list:
+    unknown = [n for n in names if n not in registry]
+    if unknown:
+        raise ConfigError(f"{key}: unknown term(s) {unknown}; available: {sorted(registry)}")
+    return [registry[n] for n in names]
+
+
+class LocomotionEnv:
+    """Vectorized Go2 environment; see :mod:`hfplp_newton.env` for the step order.
+
+    Observation groups: ``policy`` (noisy history of o_t, H x 69 = 345 for HFPLP), ``critic``
+    (noise-free o_t plus privileged terms), ``labels`` (disturbance-observer targets, SI units),
+    ``proprio`` (noise-free o_t) and ``estimator`` (base velocity [m/s], DreamWaQ's CENet target).
+    The env never needs gradients: its public methods run under ``torch.inference_mode``.
+    """
+
+    def __init__(self, cfg: EnvCfg, device: str = "cpu"):
+        self.cfg = cfg
+        self.device = torch.device(device)
+        self.sim = Simulation(cfg, device)
+        self.num_envs = n = cfg.num_envs
+        self.dt = self.sim.dt
+        self.max_episode_length = int(math.ceil(cfg.terminations.episode_length_s / self.dt))
+        self.num_actions = self.sim.actuator.num_actions
+        self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed)
+        lay, dev = self.sim.layout, self.device
+
+        self.default_joint_pos = torch.as_tensor(lay.default_joint_pos, device=dev)
+        self.joint_limits = torch.as_tensor(lay.joint_limits, device=dev)
+        self.commands_manager = VelocityCommand(cfg.commands, n, dev, self.generator)
+        self.curriculum = (
+            TerrainCurriculum(
+                self.sim.terrain, cfg.terrain.size, n, cfg.terrain.max_init_level, cfg.terrain.curriculum, dev, self.generator
+            )
+            if self.sim.terrain is not None
+            else None
+        )
+        self.env_origins = torch.zeros(n, 3, device=dev)
+        self.env_origins[:, :2] = torch.as_tensor(self.sim.spawn_origins, dtype=torch.float32, device=dev)
+
+        self._policy_terms = _resolve_terms(cfg.observations.policy, OBSERVATION_TERMS, "env.observations.policy")
+        self._privileged_terms = _resolve_terms(
+            cfg.observations.privileged, OBSERVATION_TERMS, "env.observations.privileged"
+        )
+        self._label_terms = _resolve_terms(cfg.observations.labels, OBSERVATION_TERMS, "env.observations.labels")
+        for key in ("scales", "noise"):
+            unknown = sorted(set(getattr(cfg.observations, key)) - set(OBSERVATION_TERMS))
+            if unknown:
+                raise ConfigError(f"env.observations.{key}: unknown term(s) {unknown}; available: {sorted(OBSERVATION_TERMS)}")
+        if cfg.observations.history_length < 1:
+            raise ConfigError(f"env.observations.history_length must be at least 1, got {cfg.observations.history_length}")
+        self._reward_terms = self._bind_rewards()
+
+        # foot geometry: the feet are spheres on the calf bodies
+        model = self.sim.model
+        shape_xf = model.shape_transform.numpy()[lay.foot_shapes]
+        self._foot_offset = torch.as_tensor(shape_xf[:, :3], dtype=torch.float32, device=dev)
+        self._foot_radius = torch.as_tensor(model.shape_scale.numpy()[lay.foot_shapes, 0], dtype=torch.float32, device=dev)
+        com = model.body_com.numpy()[: lay.body_stride][lay.foot_bodies]
+        self._foot_com = torch.as_tensor(com, dtype=torch.float32, device=dev)
+
+        self._init_height_scan()
+        self._init_buffers()
+        self.reset()
+
+    # ------------------------------------------------------------------------------------------
+    # setup
+
+    def _bind_rewards(self):
+        rcfg = self.cfg.rewards
+        terms = []
+        for name, weight in rcfg.weights.items():
+            if name not in REWARD_TERMS:
+                raise ConfigError(f"env.rewards.weights: unknown term {name!r}; available: {sorted(REWARD_TERMS)}")
+            if weight == 0.0:
+                continue
+            fn = REWARD_TERMS[name]
+            params = {p: getattr(rcfg, p) for p in list(inspect.signature(fn).parameters)[1:]}
+            terms.append((name, fn, float(weight), params))
+        return terms
+
+    def _init_height_scan(self) -> None:
+        t = self.cfg.terrain
+        xs = np.arange(t.scan_x[0], t.scan_x[1] + 1e-6, t.scan_spacing)
+        ys = np.arange(t.scan_y[0], t.scan_y[1] + 1e-6, t.scan_spacing)
+        points = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2).astype(np.float32)
+        self._scan_points = wp.array(points, dtype=wp.vec2, device=self.sim.device)
+        self._wp_scan = wp.zeros((self.num_envs, len(points)), dtype=wp.float32, device=self.sim.device)
+        self.height_scan_values = wp.to_torch(self._wp_scan)
+
+    def _init_buffers(self) -> None:
+        n, dev, j = self.num_envs, self.device, self.sim.num_joints
+        zeros = lambda *shape: torch.zeros(*shape, device=dev)  # noqa: E731
+        self.actions = zeros(n, self.num_actions)
+        self.last_actions = zeros(n, self.num_actions)
+        self.last_last_actions = zeros(n, self.num_actions)
+        self.last_joint_vel = zeros(n, j)
+        self.last_lin_vel_w = zeros(n, 3)
+        self.last_ang_vel_w = zeros(n, 3)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
+        self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.episode_sums = {name: zeros(n) for name, *_ in self._reward_terms}
+        self._episode_vel_error = zeros(n)
+        self.obs_history: torch.Tensor | None = None
+        self._refresh_state()
+
+    # ------------------------------------------------------------------------------------------
+    # state derived from the simulation views
+
+    @property
+    def commands(self) -> torch.Tensor:
+        return self.commands_manager.command
+
+    def _refresh_state(self) -> None:
+        sim, lay = self.sim, self.sim.layout
+        base_q = sim.body_q[:, lay.base_body]
+        base_qd = sim.body_qd[:, lay.base_body]
+        self.base_pos = base_q[:, :3]
+        self.base_quat = base_q[:, 3:7]
+        lin_w, ang_w = base_qd[:, :3], base_qd[:, 3:6]
+        self.base_lin_vel = quat_rotate_inv(self.base_quat, lin_w)
+        self.base_ang_vel = quat_rotate_inv(self.base_quat, ang_w)
+        gravity = torch.tensor([0.0, 0.0, -1.0], device=self.device).expand(self.num_envs, 3)
+        self.projected_gravity = quat_rotate_inv(self.base_quat, gravity)
+        self.base_lin_acc = quat_rotate_inv(self.base_quat, (lin_w - self.last_lin_vel_w) / self.dt)
+        self.base_ang_acc = quat_rotate_inv(self.base_quat, (ang_w - self.last_ang_vel_w) / self.dt)
+        self.joint_pos = sim.joint_q[:, lay.coord_offset : lay.coord_offset + sim.num_joints]
+        self.joint_vel = sim.joint_qd[:, lay.dof_offset : lay.dof_offset + sim.num_joints]
+
+        calf_q = sim.body_q[:, lay.foot_bodies]
+        calf_qd = sim.body_qd[:, lay.foot_bodies]
+        rot = calf_q[..., 3:7]
+        self.foot_pos = calf_q[..., :3] + quat_rotate(rot, self._foot_offset.expand_as(calf_q[..., :3]))
+        lever = self.foot_pos - (calf_q[..., :3] + quat_rotate(rot, self._foot_com.expand_as(calf_q[..., :3])))
+        self.foot_vel = calf_qd[..., :3] + torch.cross(calf_qd[..., 3:6], lever, dim=-1)
+        self.foot_height = self.foot_pos[..., 2] - self.sim.heights_at(self.foot_pos) - self._foot_radius
+        self.foot_contact = sim.foot_contact_force[..., 2] > 1.0
+        sim.height_scan(self._scan_points, self._wp_scan)
+        force_w = sim.disturbance.force_ext + sim.payload_weight()
+        self.external_force_world = force_w
+        self.external_force_base = quat_rotate_inv(self.base_quat, force_w)
+
+    def soft_joint_limits(self, fraction: float) -> tuple[torch.Tensor, torch.Tensor]:
+        mid = self.joint_limits.mean(dim=1)
+        half = 0.5 * (self.joint_limits[:, 1] - self.joint_limits[:, 0]) * fraction
+        return mid - half, mid + half
+
+    # ------------------------------------------------------------------------------------------
+    # observations
+
+    def _term_values(self, terms, names, noisy: bool) -> torch.Tensor:
+        ocfg = self.cfg.observations
+        parts = []
+        for fn, name in zip(terms, names, strict=True):
+            value = fn(self)
+            noise = ocfg.noise.get(name, 0.0) if noisy else 0.0
+            if noise > 0.0:
+                u = torch.rand(value.shape, generator=self.generator, device=self.device)
+                value = value + (2.0 * u - 1.0) * noise
+            parts.append(value * ocfg.scales.get(name, 1.0))
+        return torch.cat(parts, dim=1).clamp(-ocfg.clip, ocfg.clip)
+
+    def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
+        ocfg = self.cfg.observations
+        obs = self._term_values(self._policy_terms, ocfg.policy, noisy=True)
+        if self.obs_history is None:
+            self.obs_history = obs.unsqueeze(1).repeat(1, ocfg.history_length, 1)
+        else:
+            self.obs_history = torch.cat([self.obs_history[:, 1:], obs.unsqueeze(1)], dim=1)
+            # a fresh episode has no past: fill its history with the first observation
+            self.obs_history[reset_mask] = obs[reset_mask].unsqueeze(1)
+        clean = self._term_values(self._policy_terms, ocfg.policy, noisy=False)
+        privileged = self._term_values(self._privileged_terms, ocfg.privileged, noisy=False)
+        labels = torch.cat([fn(self) for fn in self._label_terms], dim=1)
+        return {
+            "policy": self.obs_history.flatten(1),
+            "critic": torch.cat([clean, privileged], dim=1),
+            "labels": labels,
+            "proprio": clean,
+            "estimator": self.base_lin_vel.clone(),
+        }
+
+    def get_observations(self) -> dict[str, torch.Tensor]:
+        return self.obs
+
+    # ------------------------------------------------------------------------------------------
+    # stepping
+
+    @torch.inference_mode()
+    def step(self, actions: torch.Tensor):
+        """Apply ``actions`` (envs, num_actions) for one policy step.
+
+        Returns:
+            ``(obs, rewards, dones, extras)``: observation groups, reward (envs,), done flags (envs,)
+            and extras with ``time_outs`` and episode ``log`` metrics, as rsl-rl expects.
+        """
+        if actions.shape != (self.num_envs, self.num_actions):
+            raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
+        self.last_last_actions.copy_(self.last_actions)
+        self.last_actions.copy_(self.actions)
+        self.actions.copy_(actions.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
+        self.last_joint_vel.copy_(self.joint_vel)
+        lay = self.sim.layout
+        self.last_lin_vel_w.copy_(self.sim.body_qd[:, lay.base_body, :3])
+        self.last_ang_vel_w.copy_(self.sim.body_qd[:, lay.base_body, 3:6])
+        self.sim.actuator.apply_actions(self.actions)
+
+        self.sim.step()
+        self.episode_length_buf += 1
+        self._steps = getattr(self, "_steps", 0) + 1
+        if self._steps % self.cfg.sim.overflow_check_interval == 0:
+            self.sim.check_contact_capacity()
+        self._refresh_state()
+
+        terminated = self._check_terminations()
+        rewards = self._compute_rewards()
+        self.commands_manager.advance(self.dt)
+        self.reset_buf = terminated | self.time_out_buf
+        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, terminated)}
+        self._reset_envs(self.reset_buf)
+        self.obs = self._compute_observations(self.reset_buf)
+        return self.obs, rewards, self.reset_buf.clone(), extras
+
+    def _check_terminations(self) -> torch.Tensor:
+        tcfg = self.cfg.terminations
+        self.time_out_buf = self.episode_length_buf >= self.max_episode_length
+        terminated = self.projected_gravity[:, :2].norm(dim=1) > tcfg.max_tilt
+        if tcfg.base_contact:
+            terminated |= (self.sim.termination_contact_force.norm(dim=-1) > 1.0).any(dim=1)
+        terminated |= ~torch.isfinite(self.base_pos).all(dim=1)
+        return terminated
+
+    def _compute_rewards(self) -> torch.Tensor:
+        total = torch.zeros(self.num_envs, device=self.device)
+        for name, fn, weight, params in self._reward_terms:
+            value = fn(self, **params) * (weight * self.dt)
+            self.episode_sums[name] += value
+            total += value
+        if self.cfg.rewards.only_positive:
+            total = total.clamp(min=0.0)
+        self._episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
+        return total
+
+    def _episode_log(self, done: torch.Tensor, terminated: torch.Tensor) -> dict[str, torch.Tensor | float]:
+        log: dict[str, torch.Tensor | float] = {}
+        if not bool(done.any()):
+            return log
+        duration = self.cfg.terminations.episode_length_s
+        for name, sums in self.episode_sums.items():
+            log[f"Episode_Reward/{name}"] = sums[done].mean() / duration
+        steps = self.episode_length_buf[done].clamp(min=1).float()
+        log["Metrics/vel_tracking_error"] = (self._episode_vel_error[done] / steps).mean()
+        log["Metrics/fall_rate"] = (terminated[done] & ~self.time_out_buf[done]).float().mean()
+        if self.curriculum is not None:
+            log["Curriculum/terrain_level"] = self.curriculum.mean_level()
+        return log
+
+    # ------------------------------------------------------------------------------------------
+    # resets
+
+    @torch.inference_mode()
+    def reset(self) -> dict[str, torch.Tensor]:
+        """Reset every env and return the first observations."""
+        mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        self._reset_envs(mask, first=True)
+        self.obs_history = None
+        self.obs = self._compute_observations(mask)
+        return self.obs
+
+    @torch.inference_mode()
+    def reset_envs(self, env_ids: torch.Tensor) -> None:
+        """Reset the given envs (indices or a boolean mask) and refresh the observations."""
+        mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        mask[torch.as_tensor(env_ids, device=self.device)] = True
+        self._reset_envs(mask)
+        self.obs = self._compute_observations(mask)
+
+    def _reset_envs(self, mask: torch.Tensor, first: bool = False) -> None:
+        if not bool(mask.any()):
+            return
+        if self.curriculum is not None:
+            if not first:
+                distance = (self.base_pos[:, :2] - self.env_origins[:, :2]).norm(dim=1)
+                commanded = self.commands[:, :2].norm(dim=1) * self.cfg.terminations.episode_length_s
+                self.curriculum.update(mask, distance, commanded)
+            self.env_origins[mask] = self.curriculum.origins()[mask]
+        self._reset_robot_state(mask)
+        self.commands_manager.resample(mask)
+        self.sim.disturbance.reset(mask)
+        randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
+        for buf in (self.actions, self.last_actions, self.last_last_actions):
+            buf[mask] = 0.0
+        self.episode_length_buf[mask] = 0
+        for sums in self.episode_sums.values():
+            sums[mask] = 0.0
+        self._episode_vel_error[mask] = 0.0
+        self._refresh_state()
+        self.last_joint_vel[mask] = self.joint_vel[mask]
+        lay = self.sim.layout
+        self.last_lin_vel_w[mask] = self.sim.body_qd[mask, lay.base_body, :3]
+        self.last_ang_vel_w[mask] = self.sim.body_qd[mask, lay.base_body, 3:6]
+        self._refresh_state()
+
+    def _reset_robot_state(self, mask: torch.Tensor) -> None:
+        """Spawn at the env origin (random xy offset and yaw), default pose x U(0.5, 1.5), small twist."""
+        n, dev, g = self.num_envs, self.device, self.generator
+        lay, j = self.sim.layout, self.sim.num_joints
+
+        def uniform(lo: float, hi: float, *shape) -> torch.Tensor:
+            return lo + (hi - lo) * torch.rand(*shape, generator=g, device=dev)
+
+        q = self.sim.joint_q.clone()
+        qd = torch.zeros_like(self.sim.joint_qd)
+        pos = self.env_origins.clone()
+        if self.curriculum is not None:
+            pos[:, :2] += uniform(-1.0, 1.0, n, 2)
+            pos[:, 2] = self.sim.heights_at(pos.unsqueeze(1)).squeeze(1)
+        q[:, 0:3] = pos + torch.tensor([0.0, 0.0, self.cfg.robot.init_height], device=dev)
+        q[:, 3:7] = quat_from_yaw(uniform(-math.pi, math.pi, n))
+        joints = self.default_joint_pos * uniform(0.5, 1.5, n, j)
+        q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(self.joint_limits[:, 0], self.joint_limits[:, 1])
+        qd[:, 0:6] = uniform(-0.5, 0.5, n, 6)
+        self.sim.write_state(mask, q, qd)

@@ -1,0 +1,54 @@
+"""Velocity commands: uniform (v_x, v_y, yaw rate), re-sampled on a timer."""
+
+from __future__ import annotations
+
+import torch
+
+from ..config import CommandCfg, ConfigError
+
+__all__ = ["VelocityCommand"]
+
+
+class VelocityCommand:
+    """Per-env velocity command with its re-sampling timer."""
+
+    def __init__(self, cfg: CommandCfg, num_envs: int, device, generator: torch.Generator):
+        for key in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw"):
+            bounds = getattr(cfg, key)
+            if len(bounds) != 2 or bounds[0] > bounds[1]:
+                raise ConfigError(f"env.commands.{key} must be a [min, max] range, got {bounds}")
+        if cfg.resampling_time_s <= 0.0:
+            raise ConfigError(f"env.commands.resampling_time_s must be positive, got {cfg.resampling_time_s}")
+        self.cfg = cfg
+        self.generator = generator
+        self.command = torch.zeros(num_envs, 3, device=device)
+        self.time_left = torch.zeros(num_envs, device=device)
+        self.fixed: torch.Tensor | None = None
+
+    def set_fixed(self, command: torch.Tensor | None) -> None:
+        """Hold every env at ``command`` (3,) or (envs, 3) until cleared with None (evaluation)."""
+        self.fixed = None if command is None else torch.as_tensor(command, dtype=torch.float32).to(self.command.device)
+        if self.fixed is not None:
+            self.command[:] = self.fixed
+
+    def resample(self, env_mask: torch.Tensor) -> None:
+        if self.fixed is not None:
+            self.command[:] = self.fixed
+            return
+        mask = env_mask.to(torch.bool)
+        k = int(mask.sum())
+        if k == 0:
+            return
+        device = self.command.device
+        u = torch.rand(k, 4, generator=self.generator, device=device)
+        ranges = torch.tensor([self.cfg.lin_vel_x, self.cfg.lin_vel_y, self.cfg.ang_vel_yaw], device=device)
+        cmd = ranges[:, 0] + (ranges[:, 1] - ranges[:, 0]) * u[:, :3]
+        cmd[:, :2] *= (cmd[:, :2].norm(dim=1, keepdim=True) > 0.2).float()  # tiny commands mean stand
+        cmd *= (u[:, 3:] >= self.cfg.standing_fraction).float()
+        self.command[mask] = cmd
+        self.time_left[mask] = self.cfg.resampling_time_s
+
+    def advance(self, dt: float) -> None:
+        """Count down the timers and re-sample the commands that ran out."""
+        self.time_left -= dt
+        self.resample(self.time_left <= 0.0)

@@ -1,0 +1,70 @@
+"""Domain randomization: model properties once per env at creation, actuator factors at each reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..config import ConfigError, DomainRandCfg
+
+__all__ = ["randomize_actuator", "randomize_model"]
+
+
+def _check(bounds: list[float], key: str, positive: bool = False) -> None:
+    if len(bounds) != 2 or bounds[0] > bounds[1] or (positive and bounds[0] < 0.0):
+        kind = "non-negative " if positive else ""
+        raise ConfigError(f"env.domain_rand.{key} must be a {kind}[min, max] range, got {bounds}")
+
+
+def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int) -> np.ndarray:
+    """Sample per-env friction, base mass and base COM into the model, before the solver is built.
+
+    Returns:
+        The added base mass of every env [kg].
+    """
+    for key, positive in (("friction", True), ("added_mass", False), ("com_shift", False)):
+        _check(getattr(cfg, key), key, positive)
+    rng = np.random.default_rng(seed)
+    n, lay = num_envs, layout
+
+    mu = model.shape_material_mu.numpy()
+    friction = rng.uniform(*cfg.friction, size=n).astype(np.float32)
+    robot_shapes = n * lay.shape_stride
+    mu[:robot_shapes] = np.repeat(friction, lay.shape_stride)
+    model.shape_material_mu.assign(mu)
+
+    added = rng.uniform(*cfg.added_mass, size=n).astype(np.float32)
+    mass = model.body_mass.numpy().reshape(n, lay.body_stride)
+    base_mass = mass[:, lay.base_body] + added
+    if (base_mass <= 0.0).any():
+        raise ConfigError(f"env.domain_rand.added_mass {cfg.added_mass} makes a base mass non-positive")
+    mass[:, lay.base_body] = base_mass
+    model.body_mass.assign(mass.reshape(-1))
+    inv = model.body_inv_mass.numpy().reshape(n, lay.body_stride)
+    inv[:, lay.base_body] = 1.0 / base_mass
+    model.body_inv_mass.assign(inv.reshape(-1))
+
+    com = model.body_com.numpy().reshape(n, lay.body_stride, 3)
+    com[:, lay.base_body] += rng.uniform(*cfg.com_shift, size=(n, 3)).astype(np.float32)
+    model.body_com.assign(com.reshape(-1, 3))
+    return added
+
+
+def randomize_actuator(actuator, env_mask: torch.Tensor, cfg: DomainRandCfg, generator: torch.Generator) -> None:
+    """Resample motor strength and Kp/Kd factors of the masked envs around the nominal gains."""
+    for key in ("motor_strength", "kp_factor", "kd_factor"):
+        _check(getattr(cfg, key), key, positive=True)
+    mask = env_mask.to(torch.bool)
+    k = int(mask.sum())
+    if k == 0:
+        return
+    shape = (k, actuator.num_joints)
+    device = actuator.kp.device
+
+    def sample(bounds: list[float]) -> torch.Tensor:
+        u = torch.rand(shape, generator=generator, device=device)
+        return bounds[0] + (bounds[1] - bounds[0]) * u
+
+    actuator.motor_strength[mask] = sample(cfg.motor_strength)
+    actuator.kp[mask] = actuator.cfg.kp * sample(cfg.kp_factor)
+    actuator.kd[mask] = actuator.cfg.kd * sample(cfg.kd_factor)

@@ -1,0 +1,110 @@
+"""Reward terms, one function each: ``(env, **params) -> Tensor (envs,)``.
+
+DreamWaQ's set (Nahrendra et al. 2023) plus HFPLP's joint tracking term (paper Sec. IV-C-1).
+Weights live in ``RewardCfg.weights``; keyword parameters are filled from ``RewardCfg`` fields of the
+same name. The env multiplies every term by its weight and the policy dt.
+"""
+
+from __future__ import annotations
+
+import torch
+
+__all__ = ["REWARD_TERMS"]
+
+
+def tracking_lin_vel(env, tracking_sigma: float) -> torch.Tensor:
+    """exp(-|v*_xy - v_xy|^2 / sigma), base frame."""
+    err = (env.commands[:, :2] - env.base_lin_vel[:, :2]).square().sum(dim=1)
+    return torch.exp(-err / tracking_sigma)
+
+
+def tracking_ang_vel(env, tracking_sigma: float) -> torch.Tensor:
+    """exp(-(w*_yaw - w_yaw)^2 / sigma)."""
+    err = (env.commands[:, 2] - env.base_ang_vel[:, 2]).square()
+    return torch.exp(-err / tracking_sigma)
+
+
+def lin_vel_z(env) -> torch.Tensor:
+    return env.base_lin_vel[:, 2].square()
+
+
+def ang_vel_xy(env) -> torch.Tensor:
+    return env.base_ang_vel[:, :2].square().sum(dim=1)
+
+
+def orientation(env) -> torch.Tensor:
+    """|g_xy|^2: zero when the base is level."""
+    return env.projected_gravity[:, :2].square().sum(dim=1)
+
+
+def dof_acc(env) -> torch.Tensor:
+    return ((env.joint_vel - env.last_joint_vel) / env.dt).square().sum(dim=1)
+
+
+def base_height(env, base_height_target: float) -> torch.Tensor:
+    """(h* - h)^2 with h the base height above the mean terrain height under the scan."""
+    height = env.base_pos[:, 2] - env.height_scan_values.mean(dim=1)
+    return (base_height_target - height).square()
+
+
+def collision(env) -> torch.Tensor:
+    """Number of thigh and calf shapes in contact (force above 0.1 N)."""
+    return (env.sim.penalized_contact_force.norm(dim=-1) > 0.1).float().sum(dim=1)
+
+
+def action_rate(env) -> torch.Tensor:
+    return (env.actions - env.last_actions).square().sum(dim=1)
+
+
+def joint_power(env) -> torch.Tensor:
+    """sum |tau| |qd| [W]."""
+    return (env.sim.actuator.tau_applied.abs() * env.joint_vel.abs()).sum(dim=1)
+
+
+def smoothness(env) -> torch.Tensor:
+    """Second difference of actions: |a_t - 2 a_{t-1} + a_{t-2}|^2."""
+    return (env.actions - 2.0 * env.last_actions + env.last_last_actions).square().sum(dim=1)
+
+
+def power_distribution(env) -> torch.Tensor:
+    """Variance of the joint powers tau * qd across joints."""
+    return (env.sim.actuator.tau_applied * env.joint_vel).var(dim=1)
+
+
+def foot_clearance(env, foot_clearance_target: float) -> torch.Tensor:
+    """sum_feet (p*_z - p_z)^2 |v_xy|: moving feet should swing at the target height."""
+    speed = env.foot_vel[..., :2].norm(dim=-1)
+    return ((foot_clearance_target - env.foot_height).square() * speed).sum(dim=1)
+
+
+def dof_pos_limits(env, soft_dof_pos_limit: float) -> torch.Tensor:
+    """Distance [rad] beyond the soft joint limits (a fraction of the model's range about its middle)."""
+    lo, hi = env.soft_joint_limits(soft_dof_pos_limit)
+    return ((lo - env.joint_pos).clamp(min=0.0) + (env.joint_pos - hi).clamp(min=0.0)).sum(dim=1)
+
+
+def joint_tracking(env) -> torch.Tensor:
+    """HFPLP's (q_ref - q)^2: feed-forward torque, not a position error, should carry the load."""
+    return (env.sim.actuator.q_ref - env.joint_pos).square().sum(dim=1)
+
+
+REWARD_TERMS = {
+    f.__name__: f
+    for f in (
+        tracking_lin_vel,
+        tracking_ang_vel,
+        lin_vel_z,
+        ang_vel_xy,
+        orientation,
+        dof_acc,
+        base_height,
+        collision,
+        action_rate,
+        joint_power,
+        smoothness,
+        power_distribution,
+        foot_clearance,
+        dof_pos_limits,
+        joint_tracking,
+    )
+}
