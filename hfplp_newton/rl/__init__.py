@@ -1,0 +1,1 @@
+"""rsl-rl integration: VecEnv adapter, models, PPO extensions and logging."""

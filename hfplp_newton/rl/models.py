@@ -1,0 +1,152 @@
+"""Actor models plugged into rsl-rl through ``class_name``.
+
+:class:`DreamWaQActor` is DreamWaQ's policy (Nahrendra et al. 2023): a context-aided estimator
+network (CENet, a beta-VAE over the observation history) estimates the base velocity and a latent
+context; the policy acts on the current observation, the estimated velocity and the latent.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+from rsl_rl.models import MLPModel
+from rsl_rl.modules import MLP
+from tensordict import TensorDict
+
+__all__ = ["CENet", "DreamWaQActor"]
+
+
+class CENet(nn.Module):
+    """beta-VAE over the observation history: encoder -> (mu, logvar) of [v (3), z (latent)]; decoder -> o_{t+1}.
+
+    Args:
+        history_dim: Flattened history size (H x obs).
+        obs_dim: Size of one observation (the decoder's output).
+        latent_dim: Size of the context latent z.
+        encoder_dims: Hidden sizes of the encoder.
+        decoder_dims: Hidden sizes of the decoder.
+        beta: Weight of the KL term.
+    """
+
+    def __init__(
+        self,
+        history_dim: int,
+        obs_dim: int,
+        latent_dim: int = 16,
+        encoder_dims: tuple[int, ...] = (128, 64),
+        decoder_dims: tuple[int, ...] = (64, 128),
+        beta: float = 1.0,
+        activation: str = "elu",
+    ):
+        super().__init__()
+        self.latent_dim = latent_dim
+        self.beta = beta
+        code = 3 + latent_dim
+        self.encoder = MLP(history_dim, 2 * code, list(encoder_dims), activation)
+        self.decoder = MLP(code, obs_dim, list(decoder_dims), activation)
+
+    def encode(self, history: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mu, logvar = self.encoder(history).chunk(2, dim=-1)
+        return mu, logvar.clamp(-10.0, 10.0)
+
+    def forward(self, history: torch.Tensor) -> torch.Tensor:
+        """Deterministic code [v_hat, z] = mu, what the policy sees."""
+        return self.encode(history)[0]
+
+    def loss(self, history: torch.Tensor, velocity: torch.Tensor, next_obs: torch.Tensor) -> dict[str, torch.Tensor]:
+        """MSE(v_hat, v) + MSE(decoder(code), o_{t+1}) + beta KL(q(z | history) || N(0, I))."""
+        mu, logvar = self.encode(history)
+        code = mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
+        vel_loss = F.mse_loss(code[:, :3], velocity)
+        recon_loss = F.mse_loss(self.decoder(code), next_obs)
+        mu_z, logvar_z = mu[:, 3:], logvar[:, 3:]
+        kl = -0.5 * torch.mean(torch.sum(1.0 + logvar_z - mu_z.square() - logvar_z.exp(), dim=-1))
+        total = vel_loss + recon_loss + self.beta * kl
+        return {"total": total, "velocity": vel_loss, "reconstruction": recon_loss, "kl": kl}
+
+
+class DreamWaQActor(MLPModel):
+    """rsl-rl MLP policy whose input is [o_t, CENet(history)] instead of the raw history.
+
+    The observation set must hold one group: the flattened history, newest observation last.
+    The estimate is detached: CENet learns from its own loss (see ``EstimatorPPO``), not from PPO.
+    """
+
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        history_length: int = 5,
+        latent_dim: int = 16,
+        encoder_dims: tuple[int, ...] | list[int] = (128, 64),
+        decoder_dims: tuple[int, ...] | list[int] = (64, 128),
+        beta: float = 1.0,
+        **kwargs,
+    ):
+        history_dim = sum(obs[g].shape[-1] for g in obs_groups[obs_set])
+        if history_dim % history_length != 0:
+            raise ValueError(f"history size {history_dim} is not a multiple of history_length {history_length}")
+        self.history_length = history_length
+        self.frame_dim = history_dim // history_length
+        self.code_dim = 3 + latent_dim
+        super().__init__(obs, obs_groups, obs_set, output_dim, **kwargs)
+        self.estimator = CENet(history_dim, self.frame_dim, latent_dim, tuple(encoder_dims), tuple(decoder_dims), beta)
+
+    def _get_latent_dim(self) -> int:
+        return self.frame_dim + self.code_dim
+
+    def history(self, obs: TensorDict) -> torch.Tensor:
+        return torch.cat([obs[g] for g in self.obs_groups], dim=-1)
+
+    def get_latent(self, obs: TensorDict, masks=None, hidden_state=None) -> torch.Tensor:
+        history = self.obs_normalizer(self.history(obs))
+        with torch.no_grad():
+            code = self.estimator(history)
+        return torch.cat([history[:, -self.frame_dim :], code], dim=-1)
+
+    def as_jit(self) -> nn.Module:
+        return _DreamWaQExport(self)
+
+    def as_onnx(self, verbose: bool) -> nn.Module:
+        return _DreamWaQExport(self, onnx=True)
+
+
+class _DreamWaQExport(nn.Module):
+    """History -> deterministic action, for TorchScript and ONNX export."""
+
+    def __init__(self, model: DreamWaQActor, onnx: bool = False):
+        super().__init__()
+        import copy
+
+        self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
+        self.encoder = copy.deepcopy(model.estimator.encoder)
+        self.mlp = copy.deepcopy(model.mlp)
+        self.deterministic_output = model.distribution.as_deterministic_output_module()
+        self.frame_dim = model.frame_dim
+        self.code_dim = model.code_dim
+        self.input_size = model.obs_dim
+        self.is_recurrent = False
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.obs_normalizer(x)
+        code = self.encoder(x)[:, : self.code_dim]
+        out = self.mlp(torch.cat([x[:, -self.frame_dim :], code], dim=-1))
+        return self.deterministic_output(out)
+
+    @torch.jit.export
+    def reset(self) -> None:
+        pass
+
+    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
+        return (torch.zeros(1, self.input_size),)
+
+    @property
+    def input_names(self) -> list[str]:
+        return ["obs"]
+
+    @property
+    def output_names(self) -> list[str]:
+        return ["actions"]

@@ -1,0 +1,137 @@
+"""Build rsl-rl's ``OnPolicyRunner`` from a task config; checkpoints are written atomically."""
+
+from __future__ import annotations
+
+import glob
+import inspect
+import os
+import re
+
+import torch
+from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils import resolve_callable
+
+from ..config import ConfigError, TaskCfg
+from ..io import atomic_torch_save
+
+__all__ = [
+    "AtomicCheckpointRunner",
+    "find_checkpoint",
+    "load_checkpoint",
+    "make_runner",
+    "runner_config",
+    "validate_train_config",
+]
+
+# Arguments rsl-rl passes itself; a config must not set them.
+_RESERVED = {
+    "algorithm": {"actor", "critic", "storage", "device", "multi_gpu_cfg"},
+    "actor": {"obs", "obs_groups", "obs_set", "output_dim"},
+    "critic": {"obs", "obs_groups", "obs_set", "output_dim"},
+}
+
+
+def _accepted_args(cls) -> tuple[set[str], bool]:
+    """Constructor arguments of ``cls`` and of its bases when it forwards ``**kwargs``."""
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(klass.__init__).parameters
+        names |= {p for p, v in params.items() if v.kind not in (v.VAR_POSITIONAL, v.VAR_KEYWORD) and p != "self"}
+        if not any(v.kind == v.VAR_KEYWORD for v in params.values()):
+            return names, False
+    return names, True
+
+
+def validate_train_config(cfg: TaskCfg) -> None:
+    """Check the rsl-rl sections: known classes and only arguments those classes accept."""
+    for section in ("algorithm", "actor", "critic"):
+        data = getattr(cfg.train, section)
+        if "class_name" not in data:
+            raise ConfigError(f"train.{section} needs a class_name")
+        try:
+            cls = resolve_callable(data["class_name"])
+        except (ImportError, AttributeError, ValueError) as err:
+            raise ConfigError(f"train.{section}.class_name: cannot resolve {data['class_name']!r} ({err})") from err
+        accepted, open_ended = _accepted_args(cls)
+        for key in data:
+            if key == "class_name":
+                continue
+            if key in _RESERVED[section]:
+                raise ConfigError(f"config key 'train.{section}.{key}' is set by rsl-rl and cannot be configured")
+            if key not in accepted and not open_ended:
+                valid = ", ".join(sorted(accepted - _RESERVED[section]))
+                raise ConfigError(f"unknown config key 'train.{section}.{key}'; {cls.__name__} accepts: {valid}")
+
+
+def runner_config(cfg: TaskCfg, total_iterations: int, tensorboard: bool = True) -> dict:
+    """The dict rsl-rl's runner reads, with our progress log writer plugged in."""
+    t = cfg.train
+    return {
+        "num_steps_per_env": t.num_steps_per_env,
+        "save_interval": t.save_interval,
+        "obs_groups": {k: list(v) for k, v in t.obs_groups.items()},
+        "algorithm": dict(t.algorithm),
+        "actor": dict(t.actor),
+        "critic": dict(t.critic),
+        "run_name": t.run_name,
+        "check_for_nan": True,
+        "logger": {
+            "class_name": "hfplp_newton.rl.logging:ProgressLogWriter",
+            "total_iterations": total_iterations,
+            "tensorboard": tensorboard,
+        },
+    }
+
+
+class AtomicCheckpointRunner(OnPolicyRunner):
+    """rsl-rl's runner, with checkpoints written through a temporary file and one rename.
+
+    A crash mid-save then leaves the previous checkpoint intact instead of a truncated file.
+    """
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        saved = self.alg.save()
+        saved["iter"] = self.current_learning_iteration
+        saved["infos"] = infos
+        atomic_torch_save(saved, path)
+        self.logger.save_model(path, self.current_learning_iteration)
+
+
+_CKPT = re.compile(r"model_(\d+)\.pt$")
+
+
+def find_checkpoint(path: str) -> str:
+    """``path`` itself if it is a checkpoint file, else the newest ``model_<it>.pt`` in that run directory."""
+    if os.path.isfile(path):
+        return path
+    if os.path.isdir(path):
+        found = [(int(m.group(1)), f) for f in glob.glob(os.path.join(path, "model_*.pt")) if (m := _CKPT.search(f))]
+        if found:
+            return max(found)[1]
+        raise FileNotFoundError(f"no checkpoint (model_<iteration>.pt) in run directory {path!r}")
+    raise FileNotFoundError(f"checkpoint not found: {path!r}")
+
+
+def load_checkpoint(path: str, device) -> dict:
+    """Load a checkpoint, with a clear error for files that are not rsl-rl checkpoints."""
+    try:
+        data = torch.load(path, map_location=device, weights_only=False)
+    except Exception as err:  # noqa: BLE001 - any unpickling failure means "not a checkpoint"
+        raise ValueError(f"cannot read checkpoint {path!r}: {err}") from err
+    if not isinstance(data, dict) or "actor_state_dict" not in data:
+        raise ValueError(f"{path!r} is not an rsl-rl checkpoint (no actor_state_dict)")
+    return data
+
+
+def make_runner(cfg: TaskCfg, env, device: str, log_dir: str | None = None, tensorboard: bool = True):
+    """An :class:`AtomicCheckpointRunner` for ``cfg`` on a built :class:`~hfplp_newton.env.LocomotionEnv`."""
+    from ..config import config_to_dict
+    from .vecenv import RslRlVecEnv
+
+    validate_train_config(cfg)
+    vec_env = RslRlVecEnv(env, cfg=config_to_dict(cfg.env))
+    return AtomicCheckpointRunner(
+        vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
+    )

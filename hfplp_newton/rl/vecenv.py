@@ -1,0 +1,41 @@
+"""rsl-rl ``VecEnv`` adapter: observation groups as a ``TensorDict``."""
+
+from __future__ import annotations
+
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from ..env import LocomotionEnv
+
+__all__ = ["RslRlVecEnv"]
+
+
+class RslRlVecEnv(VecEnv):
+    """Wraps a :class:`LocomotionEnv` (or anything with its step/reset/observation interface)."""
+
+    def __init__(self, env: LocomotionEnv, cfg: dict | None = None):
+        self.env = env
+        self.num_envs = env.num_envs
+        self.num_actions = env.num_actions
+        self.max_episode_length = env.max_episode_length
+        self.device = env.device
+        self.cfg = cfg if cfg is not None else {}
+
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return self.env.episode_length_buf
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        self.env.episode_length_buf = value
+
+    def _wrap(self, obs: dict[str, torch.Tensor]) -> TensorDict:
+        return TensorDict(dict(obs), batch_size=[self.num_envs], device=self.device)
+
+    def get_observations(self) -> TensorDict:
+        return self._wrap(self.env.get_observations())
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        obs, rewards, dones, extras = self.env.step(actions)
+        return self._wrap(obs), rewards, dones.long(), extras

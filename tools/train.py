@@ -1,0 +1,197 @@
+"""Train a policy with rsl-rl PPO: HFPLP (stage 1), DreamWaQ, their fine-tuned (-FT) variants.
+
+Examples:
+    hfplp-train --task hfplp --num-envs 4096 --max-iterations 1500
+    hfplp-train --task hfplp_ft --fine-tune logs/hfplp/<run>/model_1499.pt
+    hfplp-train --resume logs/hfplp/<run> --max-iterations 3000
+    hfplp-train --task hfplp --device cpu --num-envs 8 --max-iterations 2 --set env.terrain.kind=plane
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import datetime
+import io
+import math
+import os
+import sys
+import time
+
+from hfplp_newton.config import (
+    ConfigError,
+    available_tasks,
+    config_from_dict,
+    config_to_dict,
+    deep_update,
+    load_task,
+    parse_override,
+)
+
+__all__ = ["main", "parse_args", "train"]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="hfplp-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--task", default="hfplp", help=f"task name or TOML path (tasks: {', '.join(available_tasks())})")
+    p.add_argument("--num-envs", type=int, default=None, help="parallel envs (default: the task's)")
+    p.add_argument("--device", default="auto", help="auto | cpu | cuda | cuda:N (default: auto)")
+    p.add_argument("--max-iterations", type=int, default=None, help="total PPO iterations of the run")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--run-name", default=None, help="suffix of the run directory")
+    p.add_argument("--logdir", default=None, help="root of run directories (default: the task's, 'logs')")
+    p.add_argument("--resume", metavar="RUN_OR_CKPT", default=None, help="continue a run from its newest checkpoint")
+    p.add_argument("--fine-tune", metavar="CKPT", default=None, help="start from a checkpoint's policy and critic")
+    p.add_argument("--max-minutes", type=float, default=None, help="stop (with a checkpoint) after this wall time")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any config key, e.g. --set env.terrain.kind=heightfield (repeatable)")
+    p.add_argument("--no-tensorboard", action="store_true", help="skip TensorBoard event files")
+    p.add_argument("--verbose", action="store_true", help="also print rsl-rl's per-iteration block")
+    return p.parse_args(argv)
+
+
+def _resolve_config(args: argparse.Namespace):
+    """The task config with CLI values applied; a resumed run reuses its saved config."""
+    import json
+
+    from hfplp_newton.rl.runner import find_checkpoint
+
+    overrides = list(args.overrides)
+    if args.resume:
+        ckpt = find_checkpoint(args.resume)
+        run_dir = os.path.dirname(os.path.abspath(ckpt))
+        path = os.path.join(run_dir, "config.json")
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"cannot resume: {path!r} (the run's resolved config) is missing")
+        with open(path) as f:
+            data = json.load(f)
+        for text in overrides:
+            data = deep_update(data, parse_override(text))
+        cfg = config_from_dict(data)
+    else:
+        ckpt, run_dir = None, None
+        cfg = load_task(args.task, overrides)
+    if args.num_envs is not None:
+        cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        cfg.env.seed = args.seed
+    if args.max_iterations is not None:
+        cfg.train.max_iterations = args.max_iterations
+    if args.run_name is not None:
+        cfg.train.run_name = args.run_name
+    if args.logdir is not None:
+        cfg.train.logdir = args.logdir
+    if cfg.train.max_iterations < 1:
+        raise ConfigError(f"--max-iterations must be at least 1, got {cfg.train.max_iterations}")
+    if cfg.env.num_envs < 1:
+        raise ConfigError(f"--num-envs must be at least 1, got {cfg.env.num_envs}")
+    if args.max_minutes is not None and args.max_minutes <= 0:
+        raise ConfigError(f"--max-minutes must be positive, got {args.max_minutes}")
+    return cfg, ckpt, run_dir
+
+
+def _new_run_dir(cfg) -> str:
+    stamp = datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    name = f"{stamp}_{cfg.train.run_name}" if cfg.train.run_name else stamp
+    return os.path.join(cfg.train.logdir, cfg.train.experiment_name, name)
+
+
+def train(args: argparse.Namespace):
+    """Run training as the CLI does; returns the summary and the runner."""
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint, validate_train_config
+
+    cfg, resume_ckpt, run_dir = _resolve_config(args)
+    validate_train_config(cfg)  # before the slow env build
+    device = resolve_device(args.device)
+    fine_tune = None
+    if args.fine_tune:
+        fine_tune = load_checkpoint(find_checkpoint(args.fine_tune), "cpu")
+    run_dir = run_dir or _new_run_dir(cfg)
+
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.io import atomic_write_json
+    from hfplp_newton.rl.runner import make_runner
+
+    os.makedirs(run_dir, exist_ok=True)
+    atomic_write_json(os.path.join(run_dir, "config.json"), config_to_dict(cfg))
+    print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device} | run {run_dir}", flush=True)
+    t0 = time.monotonic()
+    env = LocomotionEnv(cfg.env, device)
+    total = cfg.train.max_iterations
+    runner = make_runner(cfg, env, device, log_dir=run_dir, tensorboard=not args.no_tensorboard)
+    if resume_ckpt:
+        runner.load(resume_ckpt, map_location=device)
+        runner.current_learning_iteration += 1  # the saved iteration is complete
+        print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
+    if fine_tune is not None:
+        runner.alg.load(fine_tune, {"actor": True, "critic": True}, strict=True)
+        print(f"[hfplp-train] fine-tuning from {args.fine_tune}", flush=True)
+    print(f"[hfplp-train] environment ready in {time.monotonic() - t0:.1f} s", flush=True)
+
+    start = runner.current_learning_iteration
+    deadline = None if args.max_minutes is None else time.monotonic() + 60.0 * args.max_minutes
+    chunk = max(cfg.train.save_interval, 1)
+    t_learn = time.monotonic()
+    first = True
+    while runner.current_learning_iteration < total:
+        todo = min(chunk, total - runner.current_learning_iteration)
+        quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
+        with quiet:
+            runner.learn(todo, init_at_random_ep_len=first and not resume_ckpt)
+        runner.current_learning_iteration += 1
+        first = False
+        if deadline is not None and time.monotonic() > deadline:
+            print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
+            break
+    learn_time = time.monotonic() - t_learn
+    return _summary(runner, run_dir, start, learn_time), runner
+
+
+def _summary(runner, run_dir: str, start: int, learn_time: float) -> dict:
+    from hfplp_newton.rl.logging import read_progress
+    from hfplp_newton.rl.runner import find_checkpoint
+
+    rows = read_progress(os.path.join(run_dir, "progress.csv"))
+    last = rows[-1] if rows else {}
+    done = runner.current_learning_iteration - start
+    steps = done * runner.cfg["num_steps_per_env"] * runner.env.num_envs
+    summary = {
+        "run_dir": run_dir,
+        "checkpoint": find_checkpoint(run_dir),
+        "iterations": runner.current_learning_iteration,
+        "iterations_this_call": done,
+        "env_steps_this_call": steps,
+        "learn_time_s": learn_time,
+        "steps_per_s": steps / learn_time if learn_time > 0 else float("nan"),
+    }
+    for key in ("mean_reward", "mean_episode_length", "vel_tracking_error", "fall_rate", "terrain_level"):
+        value = last.get(key, float("nan"))
+        summary[key] = value
+    return summary
+
+
+def _print_summary(s: dict) -> None:
+    def fmt(v):
+        return "n/a" if isinstance(v, float) and math.isnan(v) else (f"{v:.3f}" if isinstance(v, float) else str(v))
+
+    print("\n[hfplp-train] summary")
+    for key, value in s.items():
+        print(f"  {key:>22}: {fmt(value)}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        summary, _ = train(args)
+    except (ConfigError, FileNotFoundError, ValueError) as err:
+        print(f"hfplp-train: error: {err}", file=sys.stderr)
+        return 2
+    _print_summary(summary)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
