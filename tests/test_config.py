@@ -1,0 +1,41 @@
+"""Configuration loading: task files, inheritance, overrides and clear errors."""
+
+import pytest
+
+from hfplp_newton.config import ConfigError, available_tasks, config_from_dict, load_task, parse_override
+
+
+def test_tasks_and_inheritance():
+    assert {"hfplp", "hfplp_ft", "dreamwaq", "dreamwaq_ft"} <= set(available_tasks())
+    dq = load_task("dreamwaq_ft")
+    assert dq.env.actuator.mode == "position"  # from dreamwaq
+    assert dq.env.disturbance.enabled  # from dreamwaq_ft
+    assert dq.env.terrain.kind == "heightfield"  # from hfplp
+    assert dq.env.rewards.weights["joint_tracking"] == 0.0
+    # a table extends its default: untouched weights survive
+    assert dq.env.rewards.weights["tracking_lin_vel"] == 1.0
+    assert dq.train.algorithm["class_name"].endswith("EstimatorPPO")
+    assert dq.train.algorithm["clip_param"] == 0.2
+
+
+def test_overrides_are_typed():
+    cfg = load_task("hfplp", ["env.sim.dt=0.002", "env.terrain.kind=plane", "env.commands.lin_vel_x=[0, 1]"])
+    assert cfg.env.sim.dt == 0.002 and cfg.env.terrain.kind == "plane"
+    assert cfg.env.commands.lin_vel_x == [0.0, 1.0] and isinstance(cfg.env.commands.lin_vel_x[0], float)
+    assert parse_override("a.b=true") == {"a": {"b": True}}
+
+
+def test_unknown_key_names_the_key_and_suggests():
+    with pytest.raises(ConfigError, match=r"unknown config key 'env\.sim\.dtt'.*Did you mean 'env\.sim\.dt'"):
+        load_task("hfplp", ["env.sim.dtt=0.01"])
+    with pytest.raises(ConfigError, match="unknown config key 'bogus'"):
+        config_from_dict({"bogus": 1})
+
+
+def test_wrong_type_and_task_errors():
+    with pytest.raises(ConfigError, match="env.num_envs' expects int, got 'many'"):
+        load_task("hfplp", ["env.num_envs=many"])
+    with pytest.raises(ConfigError, match="unknown task 'walk'.*hfplp"):
+        load_task("walk")
+    with pytest.raises(ConfigError, match="not of the form"):
+        load_task("hfplp", ["env.sim.dt"])

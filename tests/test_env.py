@@ -1,0 +1,97 @@
+"""Environment semantics: observation layout, zero-copy views, resets, determinism, standing."""
+
+import torch
+import warp as wp
+
+from .conftest import make_env
+
+
+def test_observation_shapes(plane_env):
+    env = plane_env
+    obs = env.get_observations()
+    n = env.num_envs
+    assert obs["proprio"].shape == (n, 69)  # [w 3, g 3, cmd 3, q 12, qd 12, tau 12, a 24]
+    assert obs["policy"].shape == (n, 345)  # H = 5
+    scan = len(env.height_scan_values[0])
+    assert obs["critic"].shape == (n, 69 + 3 + scan + 4 + 4 + 3)
+    assert obs["labels"].shape == (n, 3 + 3 + 12 + 3)  # a_b, w_dot_b, F_c (4 x 3), F_ext
+    assert obs["estimator"].shape == (n, 3)
+
+
+def test_history_is_a_sliding_window(plane_env):
+    env = plane_env
+    env.reset()
+    before = env.obs["policy"].view(env.num_envs, 5, 69).clone()
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    after = env.obs["policy"].view(env.num_envs, 5, 69)
+    live = ~env.reset_buf
+    torch.testing.assert_close(after[live, :-1], before[live, 1:])
+
+
+def test_state_tensors_are_views_of_warp_arrays(plane_env):
+    sim = plane_env.sim
+    pairs = [
+        (sim.joint_q, sim.state.joint_q),
+        (sim.joint_qd, sim.state.joint_qd),
+        (sim.body_q, sim.state.body_q),
+        (sim.body_qd, sim.state.body_qd),
+        (sim.actuator.q_ref, sim.actuator.wp_q_ref),
+        (sim.actuator.tau_applied, sim.actuator.wp_tau_applied),
+        (sim.disturbance.force_ext, sim.disturbance.wp_force_ext),
+        (sim.contact_force, sim.contact_sensor.total_force),
+    ]
+    for tensor, array in pairs:
+        assert tensor.data_ptr() == array.ptr
+    # a write through the tensor is seen by Warp, without a copy
+    old = float(sim.actuator.wp_kp.numpy()[0, 0])
+    sim.actuator.kp[0, 0] = 42.0
+    assert float(sim.actuator.wp_kp.numpy()[0, 0]) == 42.0
+    sim.actuator.kp[0, 0] = old
+
+
+def test_reset_subset_changes_only_those_envs():
+    env = make_env(4)
+    for _ in range(5):
+        env.step(0.3 * torch.ones(env.num_envs, env.num_actions))
+    q_before = env.sim.joint_q.clone()
+    len_before = env.episode_length_buf.clone()
+    env.reset_envs(torch.tensor([1, 3]))
+    q_after = env.sim.joint_q
+    torch.testing.assert_close(q_after[[0, 2]], q_before[[0, 2]], rtol=0, atol=0)
+    assert not torch.allclose(q_after[[1, 3]], q_before[[1, 3]])
+    assert env.episode_length_buf[[1, 3]].eq(0).all()
+    assert env.episode_length_buf[[0, 2]].equal(len_before[[0, 2]])
+    # the reset envs start at their spawn height with a fresh history
+    torch.testing.assert_close(env.base_pos[[1, 3], 2], torch.full((2,), env.cfg.robot.init_height), atol=1e-5, rtol=0)
+    hist = env.obs["policy"].view(4, 5, -1)
+    torch.testing.assert_close(hist[[1, 3], 0], hist[[1, 3], -1])
+
+
+def _rollout(seed: int) -> torch.Tensor:
+    env = make_env(2, overrides=[f"env.seed={seed}", "env.disturbance.enabled=true"])
+    gen = torch.Generator().manual_seed(0)
+    out = []
+    for _ in range(20):
+        obs, _, _, _ = env.step(torch.randn(2, env.num_actions, generator=gen))
+        out.append(obs["critic"].clone())
+    return torch.stack(out)
+
+
+def test_fixed_seed_gives_identical_rollouts():
+    a, b = _rollout(7), _rollout(7)
+    torch.testing.assert_close(a, b, rtol=0, atol=0)
+    assert not torch.equal(a, _rollout(8))
+
+
+def test_default_pose_stands_for_two_seconds():
+    env = make_env(2, overrides=["env.disturbance.enabled=false"])
+    steps = int(2.0 / env.dt)
+    for _ in range(steps):
+        _, _, done, _ = env.step(torch.zeros(env.num_envs, env.num_actions))
+        assert not done.any(), "a robot holding its default pose fell"
+    assert (env.base_pos[:, 2] > 0.2).all()
+    assert (env.projected_gravity[:, 2] < -0.95).all()  # upright
+    assert env.foot_contact.all()
+    # the feet carry the weight
+    weight = env.sim.body_mass.sum(dim=1) * 9.81
+    torch.testing.assert_close(env.sim.foot_contact_force[..., 2].sum(dim=1), weight, rtol=0.05, atol=0.0)

@@ -1,0 +1,87 @@
+"""Stage-1 training through rsl-rl: a few PPO iterations per task, checkpoints, reloading, CLI errors."""
+
+import os
+
+import pytest
+import torch
+
+from hfplp_newton.config import load_task
+from hfplp_newton.tools.train import main as train_main
+from hfplp_newton.tools.train import parse_args, train
+
+TINY = [
+    "--device", "cpu", "--num-envs", "4", "--max-iterations", "2", "--no-tensorboard",
+    "--set", "env.terrain.kind=plane", "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1",
+    "--set", "train.algorithm.num_mini_batches=2",
+]
+
+
+def _policy_actions(runner, obs):
+    policy = runner.get_inference_policy(device="cpu")
+    with torch.no_grad():
+        return policy(obs)
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
+def test_two_iterations_checkpoint_and_reload(task, tmp_path):
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.runner import find_checkpoint, make_runner
+
+    args = parse_args(["--task", task, "--logdir", str(tmp_path), *TINY])
+    summary, runner = train(args)
+    ckpt = find_checkpoint(summary["run_dir"])
+    assert os.path.basename(ckpt) == "model_1.pt" and summary["iterations"] == 2
+    assert os.path.isfile(os.path.join(summary["run_dir"], "config.json"))
+    assert os.path.isfile(os.path.join(summary["run_dir"], "progress.csv"))
+    obs = runner.env.get_observations()
+    expected = _policy_actions(runner, obs)
+    assert expected.shape == (4, 24 if task == "hfplp" else 12)
+
+    cfg = load_task(task, ["env.terrain.kind=plane"])
+    cfg.env.num_envs = 4
+    fresh = make_runner(cfg, LocomotionEnv(cfg.env, "cpu"), "cpu")
+    fresh.load(ckpt, map_location="cpu")
+    torch.testing.assert_close(_policy_actions(fresh, obs), expected, rtol=0, atol=0)
+
+
+def test_resume_continues_the_run(tmp_path):
+    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY]))
+    resumed, _ = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
+    assert resumed["run_dir"] == summary["run_dir"]
+    assert resumed["iterations"] == 3 and resumed["iterations_this_call"] == 1
+    assert os.path.basename(resumed["checkpoint"]) == "model_2.pt"
+
+
+def test_cenet_loss_decreases_on_a_fixed_batch():
+    from hfplp_newton.rl.models import CENet
+
+    torch.manual_seed(0)
+    net = CENet(history_dim=225, obs_dim=45)
+    history = torch.randn(256, 225)
+    velocity = history[:, -45:-42] * 0.5  # a learnable target
+    next_obs = history[:, -45:] * 0.9
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    losses = []
+    for _ in range(200):
+        loss = net.loss(history, velocity, next_obs)["total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.5 * losses[0]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--task", "walk"], "unknown task 'walk'"),
+        (["--set", "env.rewards.weigths={a=1}"], "unknown config key 'env.rewards.weigths'"),
+        (["--set", "train.algorithm.clip=0.1"], "unknown config key 'train.algorithm.clip'"),
+        (["--fine-tune", "no/such/model.pt"], "checkpoint not found: 'no/such/model.pt'"),
+        (["--resume", "no/such/run"], "checkpoint not found: 'no/such/run'"),
+    ],
+)
+def test_cli_errors_are_one_clear_line(argv, message, capsys):
+    assert train_main(["--device", "cpu", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("hfplp-train: error:") and message in err and len(err.splitlines()) == 1
