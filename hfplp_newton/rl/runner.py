@@ -125,13 +125,23 @@ def load_checkpoint(path: str, device) -> dict:
     return data
 
 
-def make_runner(cfg: TaskCfg, env, device: str, log_dir: str | None = None, tensorboard: bool = True):
-    """An :class:`AtomicCheckpointRunner` for ``cfg`` on a built :class:`~hfplp_newton.env.LocomotionEnv`."""
+def make_runner(
+    cfg: TaskCfg, env, device: str, log_dir: str | None = None, tensorboard: bool = True, verbose: bool = True
+):
+    """An :class:`AtomicCheckpointRunner` for ``cfg`` on a built :class:`~hfplp_newton.env.LocomotionEnv`.
+
+    ``verbose=False`` hides rsl-rl's printout of the observation sets and models.
+    """
+    import contextlib
+    import io
+
     from ..config import config_to_dict
     from .vecenv import RslRlVecEnv
 
     validate_train_config(cfg)
     vec_env = RslRlVecEnv(env, cfg=config_to_dict(cfg.env))
-    return AtomicCheckpointRunner(
-        vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
-    )
+    quiet = contextlib.nullcontext() if verbose else contextlib.redirect_stdout(io.StringIO())
+    with quiet:
+        return AtomicCheckpointRunner(
+            vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
+        )

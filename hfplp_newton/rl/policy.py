@@ -1,0 +1,38 @@
+"""Load trained policies back: the run's resolved config, an env for it, and the inference policy."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from ..config import TaskCfg, config_from_dict, deep_update, parse_override
+from .runner import find_checkpoint, make_runner
+
+__all__ = ["load_policy", "load_run_config"]
+
+
+def load_run_config(checkpoint: str, overrides: list[str] | None = None) -> tuple[TaskCfg, str]:
+    """The resolved config saved beside ``checkpoint`` (a file or run directory), with overrides applied.
+
+    Returns:
+        The config and the checkpoint file path.
+
+    Raises:
+        FileNotFoundError: If the checkpoint or the run's ``config.json`` is missing.
+    """
+    ckpt = find_checkpoint(checkpoint)
+    path = os.path.join(os.path.dirname(os.path.abspath(ckpt)), "config.json")
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path!r} (the run's resolved config) is missing beside checkpoint {ckpt!r}")
+    with open(path) as f:
+        data = json.load(f)
+    for text in overrides or []:
+        data = deep_update(data, parse_override(text))
+    return config_from_dict(data), ckpt
+
+
+def load_policy(cfg: TaskCfg, checkpoint: str, env, device: str):
+    """The deterministic policy of ``checkpoint`` for ``env``; returns ``(policy, runner)``."""
+    runner = make_runner(cfg, env, device, verbose=False)
+    runner.load(checkpoint, load_cfg={"actor": True, "critic": True}, map_location=device)
+    return runner.get_inference_policy(device=device), runner

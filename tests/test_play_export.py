@@ -1,0 +1,51 @@
+"""play and export on a freshly trained tiny checkpoint."""
+
+import os
+
+import pytest
+import torch
+
+from hfplp_newton.tools.export import export
+from hfplp_newton.tools.play import main as play_main
+from hfplp_newton.tools.train import parse_args, train
+
+from .test_train import TINY
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path_factory.mktemp("logs")), *TINY]))
+    return summary["run_dir"]
+
+
+def test_play_records_usd(run_dir, tmp_path, capsys):
+    out = tmp_path / "walk.usda"
+    code = play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.5", "--command", "1", "0", "0",
+                      "--usd", str(out), "--fps", "25"])
+    assert code == 0
+    text = out.read_text()
+    assert text.startswith("#usda") and "timeSamples" in text
+    assert "velocity tracking error" in capsys.readouterr().out
+
+
+def test_export_matches_policy(run_dir, tmp_path):
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+
+    paths = export(run_dir, str(tmp_path), ["jit"])
+    jit = torch.jit.load(paths[0])
+    cfg, ckpt = load_run_config(run_dir)
+    cfg.env.num_envs = 2
+    env = LocomotionEnv(cfg.env, "cpu")
+    policy, _ = load_policy(cfg, ckpt, env, "cpu")
+    from tensordict import TensorDict
+
+    obs = env.get_observations()
+    with torch.no_grad():
+        expected = policy(TensorDict(dict(obs), batch_size=[2]))
+        torch.testing.assert_close(jit(obs["policy"]), expected)
+
+
+def test_play_missing_checkpoint(capsys):
+    assert play_main(["does/not/exist", "--device", "cpu"]) == 2
+    assert "checkpoint not found" in capsys.readouterr().err

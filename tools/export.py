@@ -1,0 +1,59 @@
+"""Export a trained policy for deployment: TorchScript and ONNX, through rsl-rl's exporters.
+
+The exported module maps the flattened observation history (``policy`` group) to actions.
+
+Example:
+    hfplp-export logs/hfplp/<run> --out exported/
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+__all__ = ["export", "main"]
+
+
+def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
+    """Write ``policy.pt`` and/or ``policy.onnx`` for ``checkpoint`` into ``out_dir``; returns the paths."""
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+
+    cfg, ckpt = load_run_config(checkpoint, ["env.terrain.kind=plane"])
+    cfg.env.num_envs = 1
+    env = LocomotionEnv(cfg.env, "cpu")
+    _, runner = load_policy(cfg, ckpt, env, "cpu")
+    written = []
+    if "jit" in formats:
+        runner.export_policy_to_jit(out_dir, "policy.pt")
+        written.append(os.path.join(out_dir, "policy.pt"))
+    if "onnx" in formats:
+        runner.export_policy_to_onnx(out_dir, "policy.onnx")
+        written.append(os.path.join(out_dir, "policy.onnx"))
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hfplp_newton.config import ConfigError
+
+    p = argparse.ArgumentParser(prog="hfplp-export", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("checkpoint", help="checkpoint file or run directory")
+    p.add_argument("--out", default=None, help="output folder (default: <run>/exported)")
+    p.add_argument("--format", nargs="+", default=["jit", "onnx"], choices=["jit", "onnx"])
+    args = p.parse_args(argv)
+    try:
+        from hfplp_newton.rl.runner import find_checkpoint
+
+        out = args.out or os.path.join(os.path.dirname(os.path.abspath(find_checkpoint(args.checkpoint))), "exported")
+        paths = export(args.checkpoint, out, args.format)
+    except (ConfigError, FileNotFoundError, ValueError) as err:
+        print(f"hfplp-export: error: {err}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(f"[hfplp-export] wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Roll out a trained policy deterministically; report tracking error and falls; record USD or MP4.
+
+Examples:
+    hfplp-play logs/hfplp/<run> --num-envs 16 --seconds 20
+    hfplp-play logs/hfplp/<run>/model_1499.pt --command 1.0 0.0 0.0 --usd walk.usda
+    hfplp-play logs/hfplp/<run> --set env.terrain.kind=plane --mp4 walk.mp4
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+
+__all__ = ["main", "play"]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="hfplp-play", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("checkpoint", help="checkpoint file or run directory (newest checkpoint)")
+    p.add_argument("--num-envs", type=int, default=16)
+    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--device", default="auto")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "YAW"), default=None,
+                   help="hold this velocity command [m/s, m/s, rad/s] instead of random ones")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--usd", default=None, help="record the rollout as a USD animation (usdview, Omniverse)")
+    p.add_argument("--mp4", default=None, help="record an MP4 (needs an OpenGL context and imageio[ffmpeg])")
+    p.add_argument("--fps", type=int, default=50)
+    return p.parse_args(argv)
+
+
+class _UsdRecorder:
+    """Newton's USD viewer writing to a temporary file that replaces the target on close."""
+
+    def __init__(self, path: str, model, fps: int, frames: int):
+        import newton
+
+        self.path = os.path.abspath(path)
+        fd, self.tmp = tempfile.mkstemp(suffix=".usda", dir=os.path.dirname(self.path) or ".")
+        os.close(fd)
+        os.unlink(self.tmp)
+        self.viewer = newton.viewer.ViewerUSD(self.tmp, fps=fps, up_axis="Z", num_frames=frames)
+        self.viewer.set_model(model)
+
+    def frame(self, t: float, state) -> None:
+        self.viewer.begin_frame(t)
+        self.viewer.log_state(state)
+        self.viewer.end_frame()
+
+    def close(self) -> None:
+        self.viewer.close()
+        os.replace(self.tmp, self.path)
+
+
+class _Mp4Recorder:
+    def __init__(self, path: str, model, fps: int):
+        try:
+            import imageio.v2 as imageio
+            import newton
+
+            self.viewer = newton.viewer.ViewerGL(width=1280, height=720, headless=True)
+        except Exception as err:  # noqa: BLE001 - any GL or codec failure means "cannot record here"
+            raise RuntimeError(f"--mp4 needs an OpenGL context and imageio[ffmpeg]: {err}") from err
+        self.viewer.set_model(model)
+        self.path = os.path.abspath(path)
+        fd, self.tmp = tempfile.mkstemp(suffix=".mp4", dir=os.path.dirname(self.path) or ".")
+        os.close(fd)
+        self.writer = imageio.get_writer(self.tmp, fps=fps)
+
+    def frame(self, t: float, state) -> None:
+        self.viewer.begin_frame(t)
+        self.viewer.log_state(state)
+        self.viewer.end_frame()
+        self.writer.append_data(self.viewer.get_frame().numpy())
+
+    def close(self) -> None:
+        self.writer.close()
+        os.replace(self.tmp, self.path)
+
+
+def play(args: argparse.Namespace) -> dict:
+    import torch
+
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+
+    cfg, ckpt = load_run_config(args.checkpoint, args.overrides)
+    cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        cfg.env.seed = args.seed
+    if args.num_envs < 1 or args.seconds <= 0:
+        raise ValueError(f"--num-envs and --seconds must be positive, got {args.num_envs} and {args.seconds}")
+    device = resolve_device(args.device)
+    env = LocomotionEnv(cfg.env, device)
+    policy, _ = load_policy(cfg, ckpt, env, device)
+    if args.command is not None:
+        env.commands_manager.set_fixed(torch.tensor(args.command))
+    steps = int(round(args.seconds / env.dt))
+    recorders = []
+    if args.usd:
+        recorders.append(_UsdRecorder(args.usd, env.sim.model, args.fps, steps))
+    if args.mp4:
+        recorders.append(_Mp4Recorder(args.mp4, env.sim.model, args.fps))
+
+    from tensordict import TensorDict
+
+    obs = env.get_observations()
+    err_sum = torch.zeros(env.num_envs, device=env.device)
+    falls = torch.zeros(env.num_envs, dtype=torch.long, device=env.device)
+    every = max(int(round(1.0 / (args.fps * env.dt))), 1)
+    with torch.inference_mode():
+        for k in range(steps):
+            actions = policy(TensorDict(dict(obs), batch_size=[env.num_envs]))
+            obs, _, done, extras = env.step(actions)
+            err_sum += (env.commands[:, :2] - env.base_lin_vel[:, :2]).norm(dim=1)
+            falls += (done & ~extras["time_outs"]).long()
+            if k % every == 0:
+                for r in recorders:
+                    r.frame(k * env.dt, env.sim.state)
+    for r in recorders:
+        r.close()
+    ate = (err_sum / steps).cpu()
+    return {
+        "checkpoint": ckpt,
+        "envs": env.num_envs,
+        "seconds": steps * env.dt,
+        "vel_tracking_error_mps": float(ate.mean()),
+        "falls": int(falls.sum()),
+        "fall_rate_per_env": float((falls > 0).float().mean()),
+        "recorded": [p for p in (args.usd, args.mp4) if p],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hfplp_newton.config import ConfigError
+
+    args = parse_args(argv)
+    try:
+        result = play(args)
+    except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"hfplp-play: error: {err}", file=sys.stderr)
+        return 2
+    print(
+        f"[hfplp-play] {result['envs']} envs x {result['seconds']:.1f} s: velocity tracking error "
+        f"{result['vel_tracking_error_mps']:.3f} m/s, {result['falls']} falls "
+        f"({result['fall_rate_per_env']:.0%} of envs fell at least once)"
+    )
+    for path in result["recorded"]:
+        print(f"[hfplp-play] wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
