@@ -22,6 +22,7 @@ __all__ = [
     "ActuatorCfg",
     "CommandCfg",
     "ConfigError",
+    "DAACCfg",
     "DisturbanceCfg",
     "DomainRandCfg",
     "EnvCfg",
@@ -363,6 +364,16 @@ class TrainCfg:
 
 
 @dataclass
+class DAACCfg:
+    """Stage 2: DAAC on a frozen base policy (paper Sec. IV-B); off while ``base_checkpoint`` is empty."""
+
+    base_checkpoint: str = ""
+    """Stage-1 checkpoint (file or run directory) of the frozen HFPLP or DreamWaQ policy."""
+    torque_scale: float = 3.0
+    """delta_tau = torque_scale * action [N·m]."""
+
+
+@dataclass
 class TaskCfg:
     """A whole task: environment plus training."""
 
@@ -370,6 +381,7 @@ class TaskCfg:
     description: str = ""
     env: EnvCfg = field(default_factory=EnvCfg)
     train: TrainCfg = field(default_factory=TrainCfg)
+    daac: DAACCfg = field(default_factory=DAACCfg)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -29,3 +29,20 @@ def make_env(num_envs: int = 2, task: str = "hfplp", overrides: list[str] | None
 def plane_env():
     """A 3-world HFPLP env on a plane; tests must not rely on its state at entry."""
     return make_env(3)
+
+
+TINY_TRAIN = [
+    "--device", "cpu", "--num-envs", "4", "--max-iterations", "2", "--no-tensorboard",
+    "--set", "env.terrain.kind=plane", "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1",
+    "--set", "train.algorithm.num_mini_batches=2",
+]  # fmt: skip
+"""CLI arguments of a two-iteration CPU training run with four envs."""
+
+
+@pytest.fixture(scope="session")
+def tiny_hfplp_run(tmp_path_factory) -> str:
+    """Run directory of a two-iteration HFPLP training run (a stand-in stage-1 checkpoint)."""
+    from hfplp_newton.tools.train import parse_args, train
+
+    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path_factory.mktemp("logs")), *TINY_TRAIN]))
+    return summary["run_dir"]

@@ -14,7 +14,7 @@ def test_tasks_and_inheritance():
     assert dq.env.rewards.weights["joint_tracking"] == 0.0
     # a table extends its default: untouched weights survive
     assert dq.env.rewards.weights["tracking_lin_vel"] == 1.0
-    assert dq.train.algorithm["class_name"].endswith("EstimatorPPO")
+    assert dq.train.algorithm["class_name"].endswith("AuxiliaryPPO")
     assert dq.train.algorithm["clip_param"] == 0.2
 
 

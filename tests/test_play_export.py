@@ -7,15 +7,11 @@ import torch
 
 from hfplp_newton.tools.export import export
 from hfplp_newton.tools.play import main as play_main
-from hfplp_newton.tools.train import parse_args, train
-
-from .test_train import TINY
 
 
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path_factory.mktemp("logs")), *TINY]))
-    return summary["run_dir"]
+@pytest.fixture()
+def run_dir(tiny_hfplp_run):
+    return tiny_hfplp_run
 
 
 def test_play_records_usd(run_dir, tmp_path, capsys):

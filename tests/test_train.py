@@ -9,11 +9,7 @@ from hfplp_newton.config import load_task
 from hfplp_newton.tools.train import main as train_main
 from hfplp_newton.tools.train import parse_args, train
 
-TINY = [
-    "--device", "cpu", "--num-envs", "4", "--max-iterations", "2", "--no-tensorboard",
-    "--set", "env.terrain.kind=plane", "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1",
-    "--set", "train.algorithm.num_mini_batches=2",
-]
+from .conftest import TINY_TRAIN as TINY
 
 
 def _policy_actions(runner, obs):

@@ -1,8 +1,9 @@
-"""Train a policy with rsl-rl PPO: HFPLP (stage 1), DreamWaQ, their fine-tuned (-FT) variants.
+"""Train a policy with rsl-rl PPO: HFPLP and DreamWaQ (stage 1), their -FT and DAAC variants (stage 2).
 
 Examples:
     hfplp-train --task hfplp --num-envs 4096 --max-iterations 1500
     hfplp-train --task hfplp_ft --fine-tune logs/hfplp/<run>/model_1499.pt
+    hfplp-train --task hfplp_daac --base logs/hfplp/<run>
     hfplp-train --resume logs/hfplp/<run> --max-iterations 3000
     hfplp-train --task hfplp --device cpu --num-envs 8 --max-iterations 2 --set env.terrain.kind=plane
 """
@@ -44,6 +45,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--logdir", default=None, help="root of run directories (default: the task's, 'logs')")
     p.add_argument("--resume", metavar="RUN_OR_CKPT", default=None, help="continue a run from its newest checkpoint")
     p.add_argument("--fine-tune", metavar="CKPT", default=None, help="start from a checkpoint's policy and critic")
+    p.add_argument("--base", metavar="CKPT", default=None,
+                   help="stage 2 (DAAC tasks): the frozen stage-1 policy (checkpoint or run directory)")
     p.add_argument("--max-minutes", type=float, default=None, help="stop (with a checkpoint) after this wall time")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config key, e.g. --set env.terrain.kind=heightfield (repeatable)")
@@ -83,6 +86,10 @@ def _resolve_config(args: argparse.Namespace):
         cfg.train.run_name = args.run_name
     if args.logdir is not None:
         cfg.train.logdir = args.logdir
+    if args.base is not None:
+        cfg.daac.base_checkpoint = os.path.abspath(find_checkpoint(args.base))
+    if cfg.train.actor.get("class_name", "").endswith("DAACActor") and not cfg.daac.base_checkpoint:
+        raise ConfigError(f"task '{cfg.name}' trains DAAC on a frozen stage-1 policy: pass --base CHECKPOINT")
     if cfg.train.max_iterations < 1:
         raise ConfigError(f"--max-iterations must be at least 1, got {cfg.train.max_iterations}")
     if cfg.env.num_envs < 1:
@@ -111,15 +118,15 @@ def train(args: argparse.Namespace):
         fine_tune = load_checkpoint(find_checkpoint(args.fine_tune), "cpu")
     run_dir = run_dir or _new_run_dir(cfg)
 
-    from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.io import atomic_write_json
     from hfplp_newton.rl.runner import make_runner
+    from hfplp_newton.tasks import make_env
 
     os.makedirs(run_dir, exist_ok=True)
     atomic_write_json(os.path.join(run_dir, "config.json"), config_to_dict(cfg))
     print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device} | run {run_dir}", flush=True)
     t0 = time.monotonic()
-    env = LocomotionEnv(cfg.env, device)
+    env = make_env(cfg, device)
     total = cfg.train.max_iterations
     runner = make_runner(cfg, env, device, log_dir=run_dir, tensorboard=not args.no_tensorboard)
     if resume_ckpt:

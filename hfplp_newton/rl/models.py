@@ -70,7 +70,8 @@ class DreamWaQActor(MLPModel):
     """rsl-rl MLP policy whose input is [o_t, CENet(history)] instead of the raw history.
 
     The observation set must hold one group: the flattened history, newest observation last.
-    The estimate is detached: CENet learns from its own loss (see ``EstimatorPPO``), not from PPO.
+    The estimate is detached: CENet learns from its own loss (see ``AuxiliaryPPO``), not from PPO;
+    its targets are the ``velocity_group`` observation and the next step's ``next_obs_group``.
     """
 
     def __init__(
@@ -84,6 +85,8 @@ class DreamWaQActor(MLPModel):
         encoder_dims: tuple[int, ...] | list[int] = (128, 64),
         decoder_dims: tuple[int, ...] | list[int] = (64, 128),
         beta: float = 1.0,
+        velocity_group: str = "estimator",
+        next_obs_group: str = "proprio",
         **kwargs,
     ):
         history_dim = sum(obs[g].shape[-1] for g in obs_groups[obs_set])
@@ -92,6 +95,8 @@ class DreamWaQActor(MLPModel):
         self.history_length = history_length
         self.frame_dim = history_dim // history_length
         self.code_dim = 3 + latent_dim
+        self.velocity_group = velocity_group
+        self.next_obs_group = next_obs_group
         super().__init__(obs, obs_groups, obs_set, output_dim, **kwargs)
         self.estimator = CENet(history_dim, self.frame_dim, latent_dim, tuple(encoder_dims), tuple(decoder_dims), beta)
 
@@ -106,6 +111,25 @@ class DreamWaQActor(MLPModel):
         with torch.no_grad():
             code = self.estimator(history)
         return torch.cat([history[:, -self.frame_dim :], code], dim=-1)
+
+    # auxiliary learning (see hfplp_newton.rl.ppo.AuxiliaryPPO)
+    def auxiliary_module(self) -> nn.Module:
+        return self.estimator
+
+    def auxiliary_dataset(self, storage) -> tuple[torch.Tensor, ...]:
+        """(history, velocity, o_{t+1}) of every rollout step whose next step is in the same episode.
+
+        The next observation of step t is the stored observation of step t + 1, so the rollout's
+        last step and steps that ended an episode (the next stored observation is a new episode's)
+        are dropped.
+        """
+        obs = storage.observations
+        valid = ~storage.dones[:-1].bool().reshape(storage.dones.shape[0] - 1, -1)
+        history = self.obs_normalizer(self.history(obs)) if self.obs_normalization else self.history(obs)
+        return history[:-1][valid], obs[self.velocity_group][:-1][valid], obs[self.next_obs_group][1:][valid]
+
+    def auxiliary_loss(self, history, velocity, next_obs) -> dict[str, torch.Tensor]:
+        return self.estimator.loss(history, velocity, next_obs)
 
     def as_jit(self) -> nn.Module:
         return _DreamWaQExport(self)

@@ -1,0 +1,83 @@
+"""Stage-2 environment: a frozen base policy (HFPLP or DreamWaQ) is part of the dynamics.
+
+The learner's action is DAAC's compensation torque delta_tau = torque_scale * a (12), written to the
+actuator's ``delta_tau`` input, so the applied torque is clamp(tau_base + delta_tau) (paper Eq. 9).
+At every step the base policy acts on its own observation; its action joins the observation groups
+as ``base_action`` (a_hfp in o_daac).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from .config import ConfigError
+from .env import LocomotionEnv
+
+__all__ = ["CompensationEnv"]
+
+
+class CompensationEnv:
+    """Wraps a :class:`LocomotionEnv` whose actions come from ``base_policy``.
+
+    Args:
+        env: The locomotion env, configured as the base policy was trained (its obs layout).
+        base_policy: Callable TensorDict -> base actions; frozen (no gradients, eval mode).
+        torque_scale: delta_tau = torque_scale * action [N·m].
+        clip_actions: Bound on the raw DAAC action.
+    """
+
+    def __init__(self, env: LocomotionEnv, base_policy, torque_scale: float, clip_actions: float = 10.0):
+        if torque_scale <= 0.0:
+            raise ConfigError(f"daac.torque_scale must be positive, got {torque_scale}")
+        self.env = env
+        self.base_policy = base_policy
+        for p in getattr(base_policy, "parameters", lambda: [])():
+            p.requires_grad_(False)
+        if hasattr(base_policy, "eval"):
+            base_policy.eval()
+        self.torque_scale = torque_scale
+        self.clip_actions = clip_actions
+        self.num_envs = env.num_envs
+        self.num_actions = env.sim.num_joints
+        self.max_episode_length = env.max_episode_length
+        self.device = env.device
+        self.cfg = env.cfg
+        self.delta_tau = env.sim.actuator.delta_tau
+        self._refresh_base_action()
+
+    def __getattr__(self, name: str):
+        # everything else (commands, state views, sim) is the wrapped env's
+        return getattr(self.env, name)
+
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return self.env.episode_length_buf
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        self.env.episode_length_buf = value
+
+    @torch.inference_mode()
+    def _refresh_base_action(self) -> None:
+        obs = TensorDict(dict(self.env.obs), batch_size=[self.num_envs])
+        self.base_action = self.base_policy(obs).detach().clone()
+
+    def get_observations(self) -> dict[str, torch.Tensor]:
+        return {**self.env.get_observations(), "base_action": self.base_action}
+
+    def reset(self) -> dict[str, torch.Tensor]:
+        self.env.reset()
+        self.delta_tau.zero_()
+        self._refresh_base_action()
+        return self.get_observations()
+
+    @torch.inference_mode()
+    def step(self, actions: torch.Tensor):
+        """Apply DAAC's ``actions`` (envs, 12) on top of the base policy's action for one policy step."""
+        if actions.shape != (self.num_envs, self.num_actions):
+            raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
+        self.delta_tau.copy_(self.torque_scale * actions.clamp(-self.clip_actions, self.clip_actions))
+        _, rewards, dones, extras = self.env.step(self.base_action)
+        self._refresh_base_action()
+        return self.get_observations(), rewards, dones, extras

@@ -1,0 +1,40 @@
+"""Build the environment a task trains in: stage 1 directly, stage 2 around a frozen base policy."""
+
+from __future__ import annotations
+
+from .config import ConfigError, TaskCfg
+from .env import LocomotionEnv
+
+__all__ = ["check_base_compatible", "make_env"]
+
+
+def check_base_compatible(cfg: TaskCfg, base: TaskCfg) -> None:
+    """The DAAC env must present the base policy the observations and actions it was trained on."""
+    pairs = {
+        "env.actuator.mode": (cfg.env.actuator.mode, base.env.actuator.mode),
+        "env.observations.policy": (cfg.env.observations.policy, base.env.observations.policy),
+        "env.observations.history_length": (cfg.env.observations.history_length, base.env.observations.history_length),
+        "env.observations.scales": (cfg.env.observations.scales, base.env.observations.scales),
+        "env.actuator.position_scale": (cfg.env.actuator.position_scale, base.env.actuator.position_scale),
+        "env.actuator.torque_scale": (cfg.env.actuator.torque_scale, base.env.actuator.torque_scale),
+    }
+    for key, (mine, theirs) in pairs.items():
+        if mine != theirs:
+            raise ConfigError(
+                f"daac.base_checkpoint was trained with {key} = {theirs!r} but this task has {mine!r}; "
+                "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
+            )
+
+
+def make_env(cfg: TaskCfg, device: str):
+    """A :class:`LocomotionEnv`, wrapped in a :class:`CompensationEnv` when ``cfg.daac`` names a base."""
+    env = LocomotionEnv(cfg.env, device)
+    if not cfg.daac.base_checkpoint:
+        return env
+    from .compensation import CompensationEnv
+    from .rl.policy import load_policy, load_run_config
+
+    base_cfg, ckpt = load_run_config(cfg.daac.base_checkpoint)
+    check_base_compatible(cfg, base_cfg)
+    policy, _ = load_policy(base_cfg, ckpt, env, device)
+    return CompensationEnv(env, policy, cfg.daac.torque_scale)

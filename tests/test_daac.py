@@ -1,0 +1,88 @@
+"""Stage 2: the frozen base stays frozen, delta_tau enters the actuator sum, the DO learns."""
+
+import torch
+
+from hfplp_newton.config import ConfigError, load_task
+from hfplp_newton.rl.daac import DisturbanceObserver
+from hfplp_newton.tools.train import main as train_main
+from hfplp_newton.tools.train import parse_args, train
+
+from .conftest import TINY_TRAIN, make_env
+
+
+def test_daac_training_leaves_the_base_policy_bit_identical(tiny_hfplp_run, tmp_path):
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
+
+    saved = load_checkpoint(find_checkpoint(tiny_hfplp_run), "cpu")["actor_state_dict"]
+    args = parse_args(["--task", "hfplp_daac", "--base", tiny_hfplp_run, "--logdir", str(tmp_path), *TINY_TRAIN])
+    summary, runner = train(args)
+    env = runner.env.env  # RslRlVecEnv -> CompensationEnv
+    base = env.base_policy
+    for name, tensor in base.state_dict().items():
+        assert torch.equal(tensor, saved[name]), f"base parameter {name} changed"
+    assert all(not p.requires_grad for p in base.parameters())
+    # the DAAC actor: o_daac = [o_t 69, F_ext_hat 3, a_hfp 24] -> delta_tau 12
+    actor = runner.alg.get_policy()
+    assert actor.mlp[0].in_features == 96 and actor.mlp[-1].out_features == 12
+    daac_ckpt = load_checkpoint(summary["checkpoint"], "cpu")
+    assert "auxiliary_optimizer_state_dict" in daac_ckpt
+    assert any(k.startswith("observer.") for k in daac_ckpt["actor_state_dict"])
+
+
+def test_daac_without_observer_sees_93_inputs(tiny_hfplp_run, tmp_path):
+    args = parse_args(["--task", "hfplp_daac_wo_do", "--base", tiny_hfplp_run, "--logdir", str(tmp_path), *TINY_TRAIN,
+                       "--max-iterations", "1"])
+    _, runner = train(args)
+    actor = runner.alg.get_policy()
+    assert actor.observer is None and actor.mlp[0].in_features == 69 + 24
+
+
+def test_delta_tau_enters_the_actuator_sum_exactly():
+    from hfplp_newton.compensation import CompensationEnv
+
+    # a zero base policy with zero gains leaves tau_hfp = 0, so the applied torque is clamp(delta_tau)
+    env = make_env(2, overrides=["env.actuator.kp=0.0", "env.actuator.kd=0.0", "env.domain_rand.kp_factor=[1.0, 1.0]",
+                                 "env.domain_rand.kd_factor=[1.0, 1.0]", "env.domain_rand.motor_strength=[1.0, 1.0]"])
+    zero_base = lambda obs: torch.zeros(2, env.num_actions)  # noqa: E731
+    comp = CompensationEnv(env, zero_base, torque_scale=3.0)
+    action = torch.linspace(-20.0, 20.0, 12).repeat(2, 1)
+    comp.step(action)
+    expected = (3.0 * action.clamp(-10.0, 10.0)).clamp(-env.sim.actuator.tau_max, env.sim.actuator.tau_max)
+    torch.testing.assert_close(env.sim.actuator.tau_applied, expected)
+    assert comp.get_observations()["base_action"].shape == (2, 24)
+
+
+def test_observer_regression_loss_falls_on_a_fixed_batch():
+    torch.manual_seed(0)
+    observer = DisturbanceObserver(history_dim=345, obs_dim=69)
+    history = torch.randn(512, 345)
+    w = torch.randn(345, 21) * 0.1
+    labels = (history @ w) / observer.label_scale  # labels in SI units, learnable from the history
+    opt = torch.optim.Adam(observer.parameters(), lr=1e-3)
+    losses = []
+    for _ in range(150):
+        loss = observer.loss(history, labels)["total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.3 * losses[0]
+    assert observer.external_force(history).shape == (512, 3)
+
+
+def test_daac_task_without_base_fails_clearly(capsys):
+    assert train_main(["--task", "hfplp_daac", "--device", "cpu"]) == 2
+    assert "pass --base CHECKPOINT" in capsys.readouterr().err
+
+
+def test_incompatible_base_is_named(tiny_hfplp_run):
+    from hfplp_newton.rl.policy import load_run_config
+    from hfplp_newton.tasks import check_base_compatible
+
+    base, _ = load_run_config(tiny_hfplp_run)
+    try:
+        check_base_compatible(load_task("dreamwaq_daac"), base)
+    except ConfigError as err:
+        assert "env.actuator.mode" in str(err)
+    else:
+        raise AssertionError("a DreamWaQ DAAC task must reject an HFPLP base")
