@@ -72,6 +72,12 @@ class LocomotionEnv:
             cfg.observations.privileged, OBSERVATION_TERMS, "env.observations.privileged"
         )
         self._label_terms = _resolve_terms(cfg.observations.labels, OBSERVATION_TERMS, "env.observations.labels")
+        self._obs_groups = {
+            "policy": (self._policy_terms, cfg.observations.policy),
+            "privileged": (self._privileged_terms, cfg.observations.privileged),
+        }
+        self._obs_scale: dict[str, torch.Tensor] = {}
+        self._obs_noise: dict[str, torch.Tensor] = {}
         for key in ("scales", "noise"):
             unknown = sorted(set(getattr(cfg.observations, key)) - set(OBSERVATION_TERMS))
             if unknown:
@@ -119,6 +125,7 @@ class LocomotionEnv:
 
     def _init_buffers(self) -> None:
         n, dev, j = self.num_envs, self.device, self.sim.num_joints
+        self._gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=dev).expand(n, 3)
         zeros = lambda *shape: torch.zeros(*shape, device=dev)  # noqa: E731
         self.actions = zeros(n, self.num_actions)
         self.last_actions = zeros(n, self.num_actions)
@@ -150,8 +157,7 @@ class LocomotionEnv:
         lin_w, ang_w = base_qd[:, :3], base_qd[:, 3:6]
         self.base_lin_vel = quat_rotate_inv(self.base_quat, lin_w)
         self.base_ang_vel = quat_rotate_inv(self.base_quat, ang_w)
-        gravity = torch.tensor([0.0, 0.0, -1.0], device=self.device).expand(self.num_envs, 3)
-        self.projected_gravity = quat_rotate_inv(self.base_quat, gravity)
+        self.projected_gravity = quat_rotate_inv(self.base_quat, self._gravity_dir)
         self.base_lin_acc = quat_rotate_inv(self.base_quat, (lin_w - self.last_lin_vel_w) / self.dt)
         self.base_ang_acc = quat_rotate_inv(self.base_quat, (ang_w - self.last_ang_vel_w) / self.dt)
         self.joint_pos = sim.joint_q[:, lay.coord_offset : lay.coord_offset + sim.num_joints]
@@ -178,29 +184,36 @@ class LocomotionEnv:
     # ------------------------------------------------------------------------------------------
     # observations
 
-    def _term_values(self, terms, names, noisy: bool) -> torch.Tensor:
+    def _term_values(self, group: str, noisy: bool) -> torch.Tensor:
+        """The terms of an observation group, concatenated, scaled and (optionally) noisy."""
         ocfg = self.cfg.observations
-        parts = []
-        for fn, name in zip(terms, names, strict=True):
-            value = fn(self)
-            noise = ocfg.noise.get(name, 0.0) if noisy else 0.0
-            if noise > 0.0:
-                u = torch.rand(value.shape, generator=self.generator, device=self.device)
-                value = value + (2.0 * u - 1.0) * noise
-            parts.append(value * ocfg.scales.get(name, 1.0))
-        return torch.cat(parts, dim=1).clamp(-ocfg.clip, ocfg.clip)
+        terms, names = self._obs_groups[group]
+        values = [fn(self) for fn in terms]
+        if group not in self._obs_scale:
+            # per-column scale and noise vectors, built once the term widths are known
+            widths = [v.shape[1] for v in values]
+            rep = lambda table, default: torch.repeat_interleave(  # noqa: E731
+                torch.tensor([table.get(n, default) for n in names], device=self.device), torch.tensor(widths, device=self.device)
+            )
+            self._obs_scale[group] = rep(ocfg.scales, 1.0)
+            self._obs_noise[group] = rep(ocfg.noise, 0.0) * self._obs_scale[group]
+        out = torch.cat(values, dim=1) * self._obs_scale[group]
+        if noisy:
+            u = torch.rand(out.shape, generator=self.generator, device=self.device)
+            out = out + (2.0 * u - 1.0) * self._obs_noise[group]
+        return out.clamp(-ocfg.clip, ocfg.clip)
 
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
         ocfg = self.cfg.observations
-        obs = self._term_values(self._policy_terms, ocfg.policy, noisy=True)
+        obs = self._term_values("policy", noisy=True)
         if self.obs_history is None:
             self.obs_history = obs.unsqueeze(1).repeat(1, ocfg.history_length, 1)
         else:
             self.obs_history = torch.cat([self.obs_history[:, 1:], obs.unsqueeze(1)], dim=1)
             # a fresh episode has no past: fill its history with the first observation
             self.obs_history[reset_mask] = obs[reset_mask].unsqueeze(1)
-        clean = self._term_values(self._policy_terms, ocfg.policy, noisy=False)
-        privileged = self._term_values(self._privileged_terms, ocfg.privileged, noisy=False)
+        clean = self._term_values("policy", noisy=False)
+        privileged = self._term_values("privileged", noisy=False)
         labels = torch.cat([fn(self) for fn in self._label_terms], dim=1)
         return {
             "policy": self.obs_history.flatten(1),
@@ -324,11 +337,11 @@ class LocomotionEnv:
         for sums in self.episode_sums.values():
             sums[mask] = 0.0
         self._episode_vel_error[mask] = 0.0
-        self._refresh_state()
-        self.last_joint_vel[mask] = self.joint_vel[mask]
-        lay = self.sim.layout
-        self.last_lin_vel_w[mask] = self.sim.body_qd[mask, lay.base_body, :3]
-        self.last_ang_vel_w[mask] = self.sim.body_qd[mask, lay.base_body, 3:6]
+        # a fresh episode has no past: zero finite differences
+        lay, sim = self.sim.layout, self.sim
+        self.last_joint_vel[mask] = sim.joint_qd[mask, lay.dof_offset : lay.dof_offset + sim.num_joints]
+        self.last_lin_vel_w[mask] = sim.body_qd[mask, lay.base_body, :3]
+        self.last_ang_vel_w[mask] = sim.body_qd[mask, lay.base_body, 3:6]
         self._refresh_state()
 
     def _reset_robot_state(self, mask: torch.Tensor) -> None:
@@ -345,7 +358,8 @@ class LocomotionEnv:
         if self.curriculum is not None:
             pos[:, :2] += uniform(-1.0, 1.0, n, 2)
             pos[:, 2] = self.sim.heights_at(pos.unsqueeze(1)).squeeze(1)
-        q[:, 0:3] = pos + torch.tensor([0.0, 0.0, self.cfg.robot.init_height], device=dev)
+        pos[:, 2] += self.cfg.robot.init_height
+        q[:, 0:3] = pos
         q[:, 3:7] = quat_from_yaw(uniform(-math.pi, math.pi, n))
         joints = self.default_joint_pos * uniform(0.5, 1.5, n, j)
         q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(self.joint_limits[:, 0], self.joint_limits[:, 1])

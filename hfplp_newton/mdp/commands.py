@@ -22,6 +22,7 @@ class VelocityCommand:
         self.cfg = cfg
         self.generator = generator
         self.command = torch.zeros(num_envs, 3, device=device)
+        self._ranges = torch.tensor([cfg.lin_vel_x, cfg.lin_vel_y, cfg.ang_vel_yaw], device=device)
         self.time_left = torch.zeros(num_envs, device=device)
         self.fixed: torch.Tensor | None = None
 
@@ -39,10 +40,9 @@ class VelocityCommand:
         k = int(mask.sum())
         if k == 0:
             return
-        device = self.command.device
-        u = torch.rand(k, 4, generator=self.generator, device=device)
-        ranges = torch.tensor([self.cfg.lin_vel_x, self.cfg.lin_vel_y, self.cfg.ang_vel_yaw], device=device)
-        cmd = ranges[:, 0] + (ranges[:, 1] - ranges[:, 0]) * u[:, :3]
+        u = torch.rand(k, 4, generator=self.generator, device=self.command.device)
+        lo, hi = self._ranges[:, 0], self._ranges[:, 1]
+        cmd = lo + (hi - lo) * u[:, :3]
         cmd[:, :2] *= (cmd[:, :2].norm(dim=1, keepdim=True) > 0.2).float()  # tiny commands mean stand
         cmd *= (u[:, 3:] >= self.cfg.standing_fraction).float()
         self.command[mask] = cmd
