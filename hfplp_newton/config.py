@@ -27,6 +27,7 @@ __all__ = [
     "DomainRandCfg",
     "EnvCfg",
     "ObsCfg",
+    "PropsCfg",
     "RewardCfg",
     "RobotCfg",
     "SimCfg",
@@ -105,10 +106,28 @@ class RobotCfg:
     """Motor torque limits [N·m] by joint-name glob (Menagerie Go2)."""
     init_height: float = 0.42
     """Base height above the terrain at reset [m]."""
+    init_yaw: list[float] = field(default_factory=lambda: [-3.14159, 3.14159])
+    """Range of the base heading at reset [rad]."""
+    init_joint_pos_scale: list[float] = field(default_factory=lambda: [0.5, 1.5])
+    """Reset joint positions are the default pose times a factor from this range (legged_gym)."""
+    init_base_vel: float = 0.5
+    """Reset base twist components are drawn from [-init_base_vel, init_base_vel] [m/s, rad/s]."""
+    init_xy_offset: float = 1.0
+    """On heightfield terrain, the spawn is this far [m] (per axis, at most) from the sub-terrain centre."""
     joint_damping: float | None = 0.0
     """Passive joint damping [N·m·s/rad]; None keeps the scene's value (the actuator's Kd is separate)."""
     joint_friction: float | None = 0.0
     """Joint friction loss [N·m]; None keeps the scene's value."""
+
+
+@dataclass
+class PropsCfg:
+    """Extra USD scenes (bodies, joints) added to every world beside the robot, e.g. an impact pendulum."""
+
+    scenes: list[str] = field(default_factory=list)
+    """USD files: paths, or file names in the package's scenes/."""
+    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Translation of the props from each env's spawn point [m]."""
 
 
 @dataclass
@@ -305,6 +324,7 @@ class EnvCfg:
     seed: int = 1
     sim: SimCfg = field(default_factory=SimCfg)
     robot: RobotCfg = field(default_factory=RobotCfg)
+    props: PropsCfg = field(default_factory=PropsCfg)
     actuator: ActuatorCfg = field(default_factory=ActuatorCfg)
     disturbance: DisturbanceCfg = field(default_factory=DisturbanceCfg)
     terrain: TerrainCfg = field(default_factory=TerrainCfg)

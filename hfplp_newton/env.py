@@ -96,6 +96,7 @@ class LocomotionEnv:
 
         self._init_height_scan()
         self._init_buffers()
+        self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
         self.reset()
 
     # ------------------------------------------------------------------------------------------
@@ -345,23 +346,24 @@ class LocomotionEnv:
         self._refresh_state()
 
     def _reset_robot_state(self, mask: torch.Tensor) -> None:
-        """Spawn at the env origin (random xy offset and yaw), default pose x U(0.5, 1.5), small twist."""
+        """Spawn at the env origin with a random xy offset and heading, a scaled default pose, a small twist."""
         n, dev, g = self.num_envs, self.device, self.generator
-        lay, j = self.sim.layout, self.sim.num_joints
+        lay, j, rcfg = self.sim.layout, self.sim.num_joints, self.cfg.robot
 
         def uniform(lo: float, hi: float, *shape) -> torch.Tensor:
             return lo + (hi - lo) * torch.rand(*shape, generator=g, device=dev)
 
-        q = self.sim.joint_q.clone()
+        q = self._initial_joint_q.clone()
         qd = torch.zeros_like(self.sim.joint_qd)
         pos = self.env_origins.clone()
         if self.curriculum is not None:
-            pos[:, :2] += uniform(-1.0, 1.0, n, 2)
+            pos[:, :2] += uniform(-rcfg.init_xy_offset, rcfg.init_xy_offset, n, 2)
             pos[:, 2] = self.sim.heights_at(pos.unsqueeze(1)).squeeze(1)
-        pos[:, 2] += self.cfg.robot.init_height
+        pos[:, 2] += rcfg.init_height
         q[:, 0:3] = pos
-        q[:, 3:7] = quat_from_yaw(uniform(-math.pi, math.pi, n))
-        joints = self.default_joint_pos * uniform(0.5, 1.5, n, j)
+        q[:, 3:7] = quat_from_yaw(uniform(*rcfg.init_yaw, n))
+        joints = self.default_joint_pos * uniform(*rcfg.init_joint_pos_scale, n, j)
         q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(self.joint_limits[:, 0], self.joint_limits[:, 1])
-        qd[:, 0:6] = uniform(-0.5, 0.5, n, 6)
+        qd[:, 0:6] = uniform(-rcfg.init_base_vel, rcfg.init_base_vel, n, 6)
         self.sim.write_state(mask, q, qd)
+        self.sim.contact_force[mask] = 0.0  # the last episode's contacts are gone

@@ -17,7 +17,11 @@ __all__ = ["RobotLayout", "SceneModel", "build_scene", "resolve_scene_path"]
 
 @dataclass
 class RobotLayout:
-    """Where one robot's entries sit inside every world of the replicated model."""
+    """Where one robot's entries sit inside every world of the replicated model.
+
+    A world holds the robot first and then its props, so the robot's local indices are the same
+    in every world and the strides count the whole world.
+    """
 
     joint_names: list[str]
     """Actuated joints, in model (and action) order."""
@@ -34,6 +38,8 @@ class RobotLayout:
     penalized_shapes: list[int]
     termination_shapes: list[int]
     shape_stride: int
+    articulation_stride: int
+    """Articulations per world (the robot's is the first)."""
     default_joint_pos: np.ndarray
     torque_limits: np.ndarray
     joint_limits: np.ndarray
@@ -134,6 +140,7 @@ def _robot_layout(robot, cfg: RobotCfg) -> RobotLayout:
             shapes, cfg.termination_contact_shapes, "env.robot.termination_contact_shapes", "shape"
         ),
         shape_stride=robot.shape_count,
+        articulation_stride=1,
         default_joint_pos=_per_joint(cfg.default_joint_pos, joint_names, "env.robot.default_joint_pos"),
         torque_limits=_per_joint(cfg.torque_limits, joint_names, "env.robot.torque_limits"),
         joint_limits=np.stack([lower, upper], axis=1),
@@ -160,6 +167,26 @@ def _configure_robot(robot, layout: RobotLayout, shapes: list[str], cfg: RobotCf
     robot.joint_q[7 : 7 + n] = layout.default_joint_pos.tolist()
 
 
+def _add_props(world, layout: RobotLayout, props) -> None:
+    """Append the prop scenes to the world builder (after the robot) and widen the strides."""
+    import warp as wp
+
+    if len(props.offset) != 3:
+        raise ConfigError(f"env.props.offset must have 3 entries, got {props.offset}")
+    for scene in props.scenes:
+        first = world.joint_count
+        world.add_usd(resolve_scene_path(scene), xform=wp.transform(wp.vec3(*props.offset), wp.quat_identity()))
+        loose = [j for j in range(first, world.joint_count) if world.joint_articulation[j] < 0]
+        if loose:
+            # joints to the world outside any articulation would escape forward kinematics at resets
+            world.add_articulation(loose)
+    layout.coord_stride = len(world.joint_q)
+    layout.dof_stride = len(world.joint_qd)
+    layout.body_stride = world.body_count
+    layout.shape_stride = world.shape_count
+    layout.articulation_stride = world.articulation_count
+
+
 def _spawn_origins(num_envs: int, terrain: TerrainMap | None, spacing: float = 2.0) -> np.ndarray:
     if terrain is None:
         side = int(np.ceil(np.sqrt(num_envs)))
@@ -184,6 +211,7 @@ def build_scene(cfg: EnvCfg, device: str) -> SceneModel:
     robot = _load_robot(cfg.robot)
     layout, shapes = _robot_layout(robot, cfg.robot)
     _configure_robot(robot, layout, shapes, cfg.robot)
+    _add_props(robot, layout, cfg.props)
 
     terrain = generate_terrain(cfg.terrain) if cfg.terrain.kind == "heightfield" else None
     origins = _spawn_origins(cfg.num_envs, terrain)

@@ -145,8 +145,8 @@ class Simulation:
         self.base_mass = self.body_mass[:, lay.base_body].clone()
         """Base mass with domain randomization, before any payload [kg]."""
         self.payload_mass = torch.zeros(n, device=self.joint_q.device)
-        self._fk_mask = wp.zeros(n, dtype=wp.bool, device=self.device)
-        self._fk_mask_t = wp.to_torch(self._fk_mask)
+        self._fk_mask = wp.zeros(self.model.articulation_count, dtype=wp.bool, device=self.device)
+        self._fk_mask_t = wp.to_torch(self._fk_mask).view(n, lay.articulation_stride)
 
     # ------------------------------------------------------------------------------------------
     # stepping
@@ -209,15 +209,14 @@ class Simulation:
     # state edits
 
     def write_state(self, env_mask: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
-        """Set joint coordinates and velocities of the masked envs and refresh their body poses."""
+        """Set joint coordinates and velocities of the masked envs (robot and props) and refresh their bodies."""
         import newton
 
         mask = env_mask.to(torch.bool)
         self.joint_q[mask] = joint_q[mask]
         self.joint_qd[mask] = joint_qd[mask]
-        self._fk_mask_t.copy_(mask)
+        self._fk_mask_t.copy_(mask.unsqueeze(1).expand_as(self._fk_mask_t))
         newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=self._fk_mask)
-        self.contact_force[mask] = 0.0
 
     def set_payload(self, payload_mass: torch.Tensor) -> None:
         """Add ``payload_mass`` [kg] per env to the base (a point mass at its COM)."""

@@ -46,3 +46,15 @@ def tiny_hfplp_run(tmp_path_factory) -> str:
 
     summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path_factory.mktemp("logs")), *TINY_TRAIN]))
     return summary["run_dir"]
+
+
+@pytest.fixture(scope="session")
+def tiny_variants(tmp_path_factory, tiny_hfplp_run) -> dict[str, str]:
+    """Two-iteration stand-ins for the paper's policies: {variant name: run directory}."""
+    from hfplp_newton.tools.train import parse_args, train
+
+    logs = str(tmp_path_factory.mktemp("variants"))
+    one = [*TINY_TRAIN, "--max-iterations", "1"]
+    dreamwaq, _ = train(parse_args(["--task", "dreamwaq", "--logdir", logs, *one]))
+    daac, _ = train(parse_args(["--task", "hfplp_daac", "--base", tiny_hfplp_run, "--logdir", logs, *one]))
+    return {"HFPLP-FT": tiny_hfplp_run, "DreamWaQ-FT": dreamwaq["run_dir"], "HFPLP-DAAC": daac["run_dir"]}

@@ -61,3 +61,29 @@ def test_bad_inputs_fail_clearly(tmp_path, capsys):
     assert "MJCF file not found" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="USD scene 'nope.usda' not found"):
         resolve_scene_path("nope.usda")
+
+
+def test_committed_pendulum_is_current(tmp_path):
+    from hfplp_newton.tools.make_scene import pendulum_usd
+
+    out = tmp_path / "p.usda"
+    pendulum_usd(str(out))
+    with open(resolve_scene_path("impact_pendulum.usda")) as f:
+        assert f.read() == out.read_text(), "scenes/impact_pendulum.usda is stale: rerun tools/make_scene.py --pendulum"
+
+
+def test_props_join_every_world_and_follow_resets():
+    import torch
+
+    from .conftest import make_env
+
+    env = make_env(2, overrides=['env.props.scenes=["impact_pendulum.usda"]'])
+    sim = env.sim
+    assert sim.layout.articulation_stride == 2 and sim.model.articulation_count == 4
+    q = sim.joint_q.clone()
+    q[:, -1] = 1.0  # swing the bob out by 1 rad
+    sim.write_state(torch.ones(2, dtype=torch.bool), q, torch.zeros_like(sim.joint_qd))
+    rel = sim.body_q[:, -1, :3] - torch.cat([torch.as_tensor(sim.spawn_origins, dtype=torch.float32), torch.zeros(2, 1)], 1)
+    torch.testing.assert_close(rel[0], torch.tensor([3.0, np.sin(1.0), 1.3 - np.cos(1.0)], dtype=torch.float32), atol=1e-5, rtol=0)
+    env.reset_envs(torch.tensor([0]))
+    assert float(sim.joint_q[0, -1]) == 0.0 and float(sim.joint_q[1, -1]) == 1.0

@@ -8,6 +8,7 @@ Omniverse and ``ModelBuilder.add_usd`` open.
 
 Usage:
     python tools/make_scene.py scenes/go2_mjcf/go2.xml scenes/go2.usda
+    python tools/make_scene.py --pendulum scenes/impact_pendulum.usda
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["mjcf_to_usd"]
+__all__ = ["mjcf_to_usd", "pendulum_usd"]
 
 
 def _short(label: str) -> str:
@@ -221,13 +222,71 @@ def mjcf_to_usd(mjcf_path: str, usd_path: str, robot_name: str | None = None) ->
     return {"bodies": len(body_paths), "joints": n_joints, "shapes": n_shapes}
 
 
+def pendulum_usd(
+    usd_path: str, pivot=(3.0, 0.0, 1.3), length: float = 1.0, bob_radius: float = 0.08, bob_mass: float = 5.0
+) -> None:
+    """Author the impact pendulum of Table I: a bob on a rigid massless rope, hinged to the world about x.
+
+    Hanging straight, the bob's centre is ``length`` below ``pivot`` (world frame, relative to the
+    env's spawn point when used as a prop); it swings in the y-z plane, across a robot walking along x.
+    The rope is drawn but does not collide; the bob's mass is set per env by the impact experiment.
+    """
+    from pxr import Gf, Sdf, Usd, UsdGeom, UsdPhysics
+
+    if length <= 0.0 or bob_radius <= 0.0 or bob_mass <= 0.0:
+        raise ValueError(f"length, bob_radius and bob_mass must be positive, got {length}, {bob_radius}, {bob_mass}")
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    UsdPhysics.SetStageKilogramsPerUnit(stage, 1.0)
+    root = UsdGeom.Xform.Define(stage, "/pendulum")
+    stage.SetDefaultPrim(root.GetPrim())
+    px, py, pz = map(float, pivot)
+    bob = UsdGeom.Xform.Define(stage, "/pendulum/bob")
+    _set_pose(bob, (px, py, pz - length), (0.0, 0.0, 0.0, 1.0))
+    UsdPhysics.RigidBodyAPI.Apply(bob.GetPrim())
+    mass = UsdPhysics.MassAPI.Apply(bob.GetPrim())
+    mass.CreateMassAttr(bob_mass)
+    mass.CreateCenterOfMassAttr(Gf.Vec3f(0.0, 0.0, 0.0))
+    inertia = 0.4 * bob_mass * bob_radius**2
+    mass.CreateDiagonalInertiaAttr(Gf.Vec3f(inertia, inertia, inertia))
+    sphere = UsdGeom.Sphere.Define(stage, "/pendulum/bob/weight")
+    sphere.CreateRadiusAttr(bob_radius)
+    UsdPhysics.CollisionAPI.Apply(sphere.GetPrim())
+    rope = UsdGeom.Cylinder.Define(stage, "/pendulum/bob/rope")
+    rope.CreateRadiusAttr(0.005)
+    rope.CreateHeightAttr(length)
+    rope.CreateAxisAttr("Z")
+    _set_pose(rope, (0.0, 0.0, length / 2.0), (0.0, 0.0, 0.0, 1.0))
+    hinge = UsdPhysics.RevoluteJoint.Define(stage, "/pendulum/hinge")
+    hinge.CreateBody1Rel().SetTargets([Sdf.Path("/pendulum/bob")])
+    hinge.CreateLocalPos0Attr(Gf.Vec3f(px, py, pz))
+    hinge.CreateLocalRot0Attr(Gf.Quatf(1.0))
+    hinge.CreateLocalPos1Attr(Gf.Vec3f(0.0, 0.0, length))
+    hinge.CreateLocalRot1Attr(Gf.Quatf(1.0))
+    hinge.CreateAxisAttr("X")
+    # A world-anchored articulation is rooted at its joint to the world.
+    UsdPhysics.ArticulationRootAPI.Apply(hinge.GetPrim())
+
+    from hfplp_newton.io import atomic_write_text
+
+    atomic_write_text(usd_path, stage.GetRootLayer().ExportToString())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mjcf", help="source MJCF file")
+    parser.add_argument("mjcf", nargs="?", help="source MJCF file")
     parser.add_argument("usd", help="destination .usda file")
     parser.add_argument("--name", default=None, help="root prim name (default: MJCF file stem)")
+    parser.add_argument("--pendulum", action="store_true", help="write the impact pendulum prop instead")
     args = parser.parse_args(argv)
     try:
+        if args.pendulum:
+            pendulum_usd(args.usd)
+            print(f"wrote {args.usd}: impact pendulum")
+            return 0
+        if args.mjcf is None:
+            raise ValueError("give the source MJCF file (or --pendulum)")
         counts = mjcf_to_usd(args.mjcf, args.usd, args.name)
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

@@ -1,0 +1,1 @@
+"""Evaluation of trained policies: metrics, rollouts and the paper's experiments (tools/eval.py)."""

@@ -1,0 +1,56 @@
+"""Markdown report of the experiments: one section per experiment, its table and figures."""
+
+from __future__ import annotations
+
+import datetime
+import os
+
+from ..io import atomic_write_text
+from .metrics import __doc__ as METRICS_DOC
+
+__all__ = ["markdown_table", "write_report"]
+
+
+def markdown_table(rows: list[dict]) -> str:
+    if not rows:
+        return "_no rows: none of the variants this experiment needs was given_\n"
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(keys) + " |", "| " + " | ".join("---" for _ in keys) + " |"]
+    for row in rows:
+        lines.append("| " + " | ".join(_fmt(row.get(k)) for k in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}" if abs(value) < 1e4 else f"{value:.3g}"
+    return str(value)
+
+
+def write_report(exp, results: list[dict]) -> str:
+    """Write ``report.md`` into ``exp.out_dir`` (figure links relative to it); returns its path."""
+    lines = [
+        "# HFPLP-DAAC experiments in simulation",
+        "",
+        f"Generated {datetime.datetime.now():%Y-%m-%d %H:%M} on `{exp.device}` with {exp.trials} trials per condition"
+        + (f" and trials shortened x{exp.time_scale}" if exp.time_scale != 1.0 else "") + ".",
+        "",
+        "Policies:",
+        "",
+        *[f"- **{name}**: `{path}`" for name, path in exp.policies.items()],
+        "",
+        "## Metrics",
+        "",
+        METRICS_DOC.strip().split("\n\n", 1)[1],
+        "",
+    ]
+    for result in results:
+        lines += [f"## {result['title']}", "", markdown_table(result["table"])]
+        for fig in result["figures"]:
+            rel = os.path.relpath(fig, exp.out_dir)
+            lines += [f"![{os.path.basename(fig)}]({rel})", ""]
+        if result.get("csv"):
+            lines += ["Data: " + ", ".join(f"`{os.path.relpath(c, exp.out_dir)}`" for c in result["csv"]), ""]
+    path = os.path.join(exp.out_dir, "report.md")
+    atomic_write_text(path, "\n".join(lines))
+    return path

@@ -1,0 +1,94 @@
+"""Run the paper's experiments on trained policies; each writes CSV + PNG, all together a Markdown report.
+
+Policies are named by the paper's variants:
+    hfplp-eval --policy "HFPLP-DAAC=logs/hfplp_daac/<run>" --policy "DreamWaQ-FT=logs/dreamwaq_ft/<run>" \\
+               --scenario all --out docs/results
+Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
+payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), or all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+__all__ = ["SCENARIOS", "main"]
+
+
+def _scenarios():
+    from hfplp_newton.evaluation import analysis, experiments, impact
+
+    return {
+        "joint_tracking": experiments.joint_tracking,
+        "disturbance": experiments.disturbance_adaptation,
+        "ablation": experiments.ablation_ate,
+        "kp": experiments.actuator_mismatch,
+        "payload": experiments.payload,
+        "impact": impact.impact,
+        "tsne": analysis.tsne_actions,
+        "terrain": analysis.terrain_traversal,
+    }
+
+
+SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain")
+
+
+def _parse_policies(items: list[str]) -> dict[str, str]:
+    from hfplp_newton.evaluation.common import VARIANTS
+    from hfplp_newton.rl.runner import find_checkpoint
+
+    policies = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"--policy {item!r} must be NAME=CHECKPOINT")
+        name, path = item.split("=", 1)
+        if name not in VARIANTS:
+            raise ValueError(f"--policy: unknown variant {name!r}; variants are {', '.join(VARIANTS)}")
+        find_checkpoint(path)  # fail now, not after an hour of other scenarios
+        policies[name] = path
+    if not policies:
+        raise ValueError("give at least one --policy NAME=CHECKPOINT")
+    return policies
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="hfplp-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--policy", action="append", default=[], metavar="NAME=CKPT", help="a variant and its checkpoint")
+    p.add_argument("--scenario", nargs="+", default=["all"], choices=[*SCENARIOS, "all"])
+    p.add_argument("--out", default="eval_results", help="folder for CSV, PNG and report.md")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--trials", type=int, default=5, help="trials (parallel envs) per condition")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-scale", type=float, default=1.0, help="shorten every trial (smoke runs), 0 < s <= 1")
+    args = p.parse_args(argv)
+    from hfplp_newton.config import ConfigError
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.evaluation.common import Experiment
+    from hfplp_newton.evaluation.report import write_report
+
+    try:
+        if args.trials < 1 or not 0.0 < args.time_scale <= 1.0:
+            raise ValueError(f"--trials must be >= 1 and 0 < --time-scale <= 1, got {args.trials}, {args.time_scale}")
+        exp = Experiment(_parse_policies(args.policy), args.out, resolve_device(args.device), args.trials, args.seed,
+                         args.time_scale)
+        names = SCENARIOS if "all" in args.scenario else tuple(args.scenario)
+        table = _scenarios()
+        results = []
+        for name in names:
+            t0 = time.monotonic()
+            print(f"[hfplp-eval] {name} ...", flush=True)
+            result = table[name](exp)
+            results.append(result)
+            print(f"[hfplp-eval] {name}: {len(result['table'])} rows, {len(result['figures'])} figures "
+                  f"({time.monotonic() - t0:.0f} s)", flush=True)
+        report = write_report(exp, results)
+    except (ConfigError, FileNotFoundError, ValueError) as err:
+        print(f"hfplp-eval: error: {err}", file=sys.stderr)
+        return 2
+    print(f"[hfplp-eval] report: {report}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
