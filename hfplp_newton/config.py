@@ -287,6 +287,7 @@ class RewardCfg:
             "foot_clearance": -0.01,
             "dof_pos_limits": -10.0,
             "joint_tracking": -0.2,
+            "termination": -10.0,
         }
     )
     tracking_sigma: float = 0.25
@@ -294,7 +295,7 @@ class RewardCfg:
     foot_clearance_target: float = 0.08
     soft_dof_pos_limit: float = 0.9
     only_positive: bool = True
-    """Clip the summed reward at zero (legged_gym)."""
+    """Clip the summed reward at zero (legged_gym); the termination term is added after the clip."""
 
 
 @dataclass
@@ -354,7 +355,7 @@ class TrainCfg:
             "gamma": 0.99,
             "lam": 0.95,
             "value_loss_coef": 1.0,
-            "entropy_coef": 0.01,
+            "entropy_coef": 0.005,
             "learning_rate": 1e-3,
             "max_grad_norm": 1.0,
             "schedule": "adaptive",
@@ -367,7 +368,9 @@ class TrainCfg:
             "hidden_dims": [512, 256, 128],
             "activation": "elu",
             "obs_normalization": False,
-            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+            # 0.5, not legged_gym's 1.0: the 24 HFPLP actions include feed-forward torques, whose noise
+            # acts on the joints directly; at 1.0 the clipped reward stayed at zero and nothing was learned.
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
         }
     )
     critic: dict[str, Any] = field(

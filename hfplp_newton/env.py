@@ -96,6 +96,7 @@ class LocomotionEnv:
 
         self._init_height_scan()
         self._init_buffers()
+        self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
         self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
         self.reset()
 
@@ -256,11 +257,11 @@ class LocomotionEnv:
             self.sim.check_contact_capacity()
         self._refresh_state()
 
-        terminated = self._check_terminations()
+        self.terminated = self._check_terminations()
         rewards = self._compute_rewards()
         self.commands_manager.advance(self.dt)
-        self.reset_buf = terminated | self.time_out_buf
-        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, terminated)}
+        self.reset_buf = self.terminated | self.time_out_buf
+        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, self.terminated)}
         self._reset_envs(self.reset_buf)
         self.obs = self._compute_observations(self.reset_buf)
         return self.obs, rewards, self.reset_buf.clone(), extras
@@ -276,12 +277,18 @@ class LocomotionEnv:
 
     def _compute_rewards(self) -> torch.Tensor:
         total = torch.zeros(self.num_envs, device=self.device)
+        after_clip = torch.zeros(self.num_envs, device=self.device)
         for name, fn, weight, params in self._reward_terms:
             value = fn(self, **params) * (weight * self.dt)
             self.episode_sums[name] += value
-            total += value
+            if name == "termination":
+                after_clip += value
+            else:
+                total += value
         if self.cfg.rewards.only_positive:
+            # legged_gym: clip the sum at zero, then add the termination penalty so that falling still costs
             total = total.clamp(min=0.0)
+        total += after_clip
         self._episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
         return total
 

@@ -86,8 +86,13 @@ class Simulation:
 
         self.solver.mjw_model.opt.warn_overflow &= ~int(mjw.OverflowType.ITERATIONS | mjw.OverflowType.LS_ITERATIONS)
         self._capacity_bits = _capacity_bits()
+        # With MuJoCo's own collision detection the pipeline only lends its contact buffer to the
+        # sensors, so its triangle-pair workspace (GBs at 16k worlds on heightfields) stays minimal.
         self.collision_pipeline = newton.CollisionPipeline(
-            self.model, rigid_contact_max=self.solver.get_max_contact_count(), soft_contact_max=0
+            self.model,
+            rigid_contact_max=self.solver.get_max_contact_count(),
+            soft_contact_max=0,
+            max_triangle_pairs=1_000_000 if cfg.sim.use_mujoco_contacts else None,
         )
         self.contacts = self.collision_pipeline.contacts()
         kinds = set(SensorContact.solver_observable_kinds) | {self.solver.ObservableKind.OVERFLOW}

@@ -95,3 +95,21 @@ def test_default_pose_stands_for_two_seconds():
     # the feet carry the weight
     weight = env.sim.body_mass.sum(dim=1) * 9.81
     torch.testing.assert_close(env.sim.foot_contact_force[..., 2].sum(dim=1), weight, rtol=0.05, atol=0.0)
+
+
+def test_termination_penalty_is_added_after_the_clip():
+    import math
+
+    weights = "{" + ", ".join(f"{k} = 0.0" for k in ("lin_vel_z", "ang_vel_xy", "orientation", "dof_acc", "base_height",
+                                                  "collision", "action_rate", "joint_power", "smoothness",
+                                                  "power_distribution", "foot_clearance", "dof_pos_limits",
+                                                  "joint_tracking", "tracking_ang_vel")) + "}"
+    env = make_env(2, overrides=[f"env.rewards.weights={weights}"])
+    q = env.sim.joint_q.clone()
+    q[0, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0])  # env 0 upside down: it terminates on the next step
+    env.sim.write_state(torch.ones(2, dtype=torch.bool), q, torch.zeros_like(env.sim.joint_qd))
+    _, reward, done, extras = env.step(torch.zeros(2, env.num_actions))
+    assert done.tolist() == [True, False] and not extras["time_outs"].any()
+    dt = env.dt
+    assert -10.0 * dt <= reward[0].item() <= -10.0 * dt + 1.0 * dt + 1e-6  # clip(tracking, 0) - 10 dt
+    assert 0.0 <= reward[1].item() <= 1.0 * dt + 1e-6 and not math.isnan(reward[1].item())

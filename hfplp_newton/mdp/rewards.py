@@ -83,6 +83,11 @@ def dof_pos_limits(env, soft_dof_pos_limit: float) -> torch.Tensor:
     return ((lo - env.joint_pos).clamp(min=0.0) + (env.joint_pos - hi).clamp(min=0.0)).sum(dim=1)
 
 
+def termination(env) -> torch.Tensor:
+    """1 for an episode that ended by falling (not by time-out). The env adds it after clipping at zero."""
+    return (env.terminated & ~env.time_out_buf).float()
+
+
 def joint_tracking(env) -> torch.Tensor:
     """HFPLP's (q_ref - q)^2: feed-forward torque, not a position error, should carry the load."""
     return (env.sim.actuator.q_ref - env.joint_pos).square().sum(dim=1)
@@ -106,5 +111,6 @@ REWARD_TERMS = {
         foot_clearance,
         dof_pos_limits,
         joint_tracking,
+        termination,
     )
 }
