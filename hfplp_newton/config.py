@@ -302,8 +302,8 @@ class RewardCfg:
 class TerminationCfg:
     episode_length_s: float = 20.0
     base_contact: bool = True
-    max_tilt: float = 0.8
-    """Terminate when |projected gravity_xy| exceeds this (about 53 degrees)."""
+    max_tilt: float = 1.0
+    """Terminate when the base's up axis leans more than this from vertical [rad] (upside down included)."""
 
 
 @dataclass

@@ -269,7 +269,7 @@ class LocomotionEnv:
     def _check_terminations(self) -> torch.Tensor:
         tcfg = self.cfg.terminations
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
-        terminated = self.projected_gravity[:, :2].norm(dim=1) > tcfg.max_tilt
+        terminated = self.projected_gravity[:, 2] > -math.cos(tcfg.max_tilt)
         if tcfg.base_contact:
             terminated |= (self.sim.termination_contact_force.norm(dim=-1) > 1.0).any(dim=1)
         terminated |= ~torch.isfinite(self.base_pos).all(dim=1)
