@@ -13,6 +13,7 @@ from tensordict import TensorDict
 
 from .config import ConfigError
 from .env import LocomotionEnv
+from .rl.vecenv import episode_length_of
 
 __all__ = ["CompensationEnv"]
 
@@ -50,13 +51,7 @@ class CompensationEnv:
         # everything else (commands, state views, sim) is the wrapped env's
         return getattr(self.env, name)
 
-    @property
-    def episode_length_buf(self) -> torch.Tensor:
-        return self.env.episode_length_buf
-
-    @episode_length_buf.setter
-    def episode_length_buf(self, value: torch.Tensor) -> None:
-        self.env.episode_length_buf = value
+    episode_length_buf = episode_length_of("env")
 
     @torch.inference_mode()
     def _refresh_base_action(self) -> None:

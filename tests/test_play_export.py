@@ -45,3 +45,23 @@ def test_export_matches_policy(run_dir, tmp_path):
 def test_play_missing_checkpoint(capsys):
     assert play_main(["does/not/exist", "--device", "cpu"]) == 2
     assert "checkpoint not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("variant", ["DreamWaQ-FT", "HFPLP-DAAC"])
+def test_export_with_estimator_or_observer(variant, tiny_variants, tmp_path):
+    """DreamWaQ's export carries its CENet, DAAC's its DO; both match the live policy."""
+    from tensordict import TensorDict
+
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
+
+    run = tiny_variants[variant]
+    jit = torch.jit.load(export(run, str(tmp_path), ["jit"])[0])
+    cfg, ckpt = load_run_config(run, ["env.terrain.kind=plane"])
+    cfg.env.num_envs = 2
+    env = make_env(cfg, "cpu")
+    policy, runner = load_policy(cfg, ckpt, env, "cpu")
+    obs = env.get_observations()
+    flat = torch.cat([obs[g] for g in runner.cfg["obs_groups"]["actor"]], dim=-1)
+    with torch.no_grad():
+        torch.testing.assert_close(jit(flat), policy(TensorDict(dict(obs), batch_size=[2])))

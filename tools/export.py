@@ -1,6 +1,7 @@
 """Export a trained policy for deployment: TorchScript and ONNX, through rsl-rl's exporters.
 
-The exported module maps the flattened observation history (``policy`` group) to actions.
+The exported module maps the flat observation (the ``policy`` history; for DAAC the history followed by
+the base policy's action) to actions.
 
 Example:
     hfplp-export logs/hfplp/<run> --out exported/
@@ -17,12 +18,12 @@ __all__ = ["export", "main"]
 
 def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
     """Write ``policy.pt`` and/or ``policy.onnx`` for ``checkpoint`` into ``out_dir``; returns the paths."""
-    from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
 
     cfg, ckpt = load_run_config(checkpoint, ["env.terrain.kind=plane"])
     cfg.env.num_envs = 1
-    env = LocomotionEnv(cfg.env, "cpu")
+    env = make_env(cfg, "cpu")
     _, runner = load_policy(cfg, ckpt, env, "cpu")
     written = []
     if "jit" in formats:

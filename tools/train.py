@@ -112,7 +112,13 @@ def train(args: argparse.Namespace):
 
     cfg, resume_ckpt, run_dir = _resolve_config(args)
     validate_train_config(cfg)  # before the slow env build
+    rank, world = int(os.getenv("RANK", "0")), int(os.getenv("WORLD_SIZE", "1"))
     device = resolve_device(args.device)
+    if world > 1:
+        # torchrun: one process per GPU, each with its own model and envs (--num-envs is per process)
+        if device.startswith("cuda"):
+            device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
+        cfg.env.seed += rank
     fine_tune = None
     if args.fine_tune:
         fine_tune = load_checkpoint(find_checkpoint(args.fine_tune), "cpu")
@@ -122,13 +128,16 @@ def train(args: argparse.Namespace):
     from hfplp_newton.rl.runner import make_runner
     from hfplp_newton.tasks import make_env
 
-    os.makedirs(run_dir, exist_ok=True)
-    atomic_write_json(os.path.join(run_dir, "config.json"), config_to_dict(cfg))
-    print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device} | run {run_dir}", flush=True)
+    lead = rank == 0  # only the first process writes the run directory
+    if lead:
+        os.makedirs(run_dir, exist_ok=True)
+        atomic_write_json(os.path.join(run_dir, "config.json"), config_to_dict(cfg))
+    where = f" (rank {rank} of {world})" if world > 1 else ""
+    print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device}{where} | run {run_dir}", flush=True)
     t0 = time.monotonic()
     env = make_env(cfg, device)
     total = cfg.train.max_iterations
-    runner = make_runner(cfg, env, device, log_dir=run_dir, tensorboard=not args.no_tensorboard)
+    runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
     if resume_ckpt:
         runner.load(resume_ckpt, map_location=device)
         runner.current_learning_iteration += 1  # the saved iteration is complete
@@ -154,7 +163,19 @@ def train(args: argparse.Namespace):
             print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
             break
     learn_time = time.monotonic() - t_learn
+    if world > 1:
+        print(f"[hfplp-train] rank {rank}: policy checksum {_checksum(runner):.9e}", flush=True)
+    if not lead:
+        return {"run_dir": run_dir, "rank": rank}, runner
     return _summary(runner, run_dir, start, learn_time), runner
+
+
+def _checksum(runner) -> float:
+    """A number that differs between processes if their policies (with CENet or DO) went out of sync."""
+    import torch
+
+    with torch.no_grad():
+        return float(sum((p.double() * (i + 1)).sum() for i, p in enumerate(runner.alg.get_policy().parameters())))
 
 
 def _summary(runner, run_dir: str, start: int, learn_time: float) -> dict:
@@ -196,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError, ValueError) as err:
         print(f"hfplp-train: error: {err}", file=sys.stderr)
         return 2
-    _print_summary(summary)
+    if "rank" not in summary:
+        _print_summary(summary)
     return 0
 
 

@@ -17,6 +17,8 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
+from .models import ExportInterface
+
 __all__ = ["DAACActor", "DisturbanceObserver"]
 
 LABEL_DIMS = {"base_lin_acc": 3, "base_ang_acc": 3, "foot_contact_forces": 12, "external_force": 3}
@@ -128,7 +130,7 @@ class DAACActor(MLPModel):
         return _DAACExport(self)
 
 
-class _DAACExport(nn.Module):
+class _DAACExport(ExportInterface, nn.Module):
     """[history, base action] (concatenated) -> delta_tau, for TorchScript and ONNX."""
 
     def __init__(self, model: DAACActor):
@@ -141,7 +143,6 @@ class _DAACExport(nn.Module):
         self.frame_dim = model.frame_dim
         self.history_dim = model.obs_dim - model.action_dim
         self.input_size = model.obs_dim
-        self.is_recurrent = False
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         history, base_action = x[:, : self.history_dim], x[:, self.history_dim :]
@@ -151,18 +152,3 @@ class _DAACExport(nn.Module):
         parts.append(base_action)
         out = self.mlp(self.obs_normalizer(torch.cat(parts, dim=-1)))
         return self.deterministic_output(out)
-
-    @torch.jit.export
-    def reset(self) -> None:
-        pass
-
-    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
-        return (torch.zeros(1, self.input_size),)
-
-    @property
-    def input_names(self) -> list[str]:
-        return ["obs"]
-
-    @property
-    def output_names(self) -> list[str]:
-        return ["actions"]

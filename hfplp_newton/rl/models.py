@@ -14,7 +14,31 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
-__all__ = ["CENet", "DreamWaQActor"]
+__all__ = ["CENet", "DreamWaQActor", "ExportInterface"]
+
+
+class ExportInterface:
+    """What rsl-rl's JIT and ONNX exporters call on an export module besides ``forward``.
+
+    Subclasses (``nn.Module`` too) set ``input_size``: the width of the flat observation input.
+    """
+
+    is_recurrent = False
+
+    @torch.jit.export
+    def reset(self) -> None:
+        pass
+
+    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
+        return (torch.zeros(1, self.input_size),)
+
+    @property
+    def input_names(self) -> list[str]:
+        return ["obs"]
+
+    @property
+    def output_names(self) -> list[str]:
+        return ["actions"]
 
 
 class CENet(nn.Module):
@@ -138,7 +162,7 @@ class DreamWaQActor(MLPModel):
         return _DreamWaQExport(self, onnx=True)
 
 
-class _DreamWaQExport(nn.Module):
+class _DreamWaQExport(ExportInterface, nn.Module):
     """History -> deterministic action, for TorchScript and ONNX export."""
 
     def __init__(self, model: DreamWaQActor, onnx: bool = False):
@@ -152,25 +176,9 @@ class _DreamWaQExport(nn.Module):
         self.frame_dim = model.frame_dim
         self.code_dim = model.code_dim
         self.input_size = model.obs_dim
-        self.is_recurrent = False
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = self.obs_normalizer(x)
         code = self.encoder(x)[:, : self.code_dim]
         out = self.mlp(torch.cat([x[:, -self.frame_dim :], code], dim=-1))
         return self.deterministic_output(out)
-
-    @torch.jit.export
-    def reset(self) -> None:
-        pass
-
-    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
-        return (torch.zeros(1, self.input_size),)
-
-    @property
-    def input_names(self) -> list[str]:
-        return ["obs"]
-
-    @property
-    def output_names(self) -> list[str]:
-        return ["actions"]

@@ -88,8 +88,27 @@ def runner_config(cfg: TaskCfg, total_iterations: int, tensorboard: bool = True)
 class AtomicCheckpointRunner(OnPolicyRunner):
     """rsl-rl's runner, with checkpoints written through a temporary file and one rename.
 
-    A crash mid-save then leaves the previous checkpoint intact instead of a truncated file.
+    A crash mid-save then leaves the previous checkpoint intact instead of a truncated file. Under
+    ``torchrun`` on CPUs (tests, laptops) the multi-GPU path runs on the gloo backend, since rsl-rl
+    itself assumes NCCL and one GPU per process.
     """
+
+    def _configure_multi_gpu(self) -> None:
+        world_size = int(os.getenv("WORLD_SIZE", "1"))
+        if world_size == 1 or str(self.device).startswith("cuda"):
+            super()._configure_multi_gpu()
+            return
+        self.gpu_world_size = world_size
+        self.is_distributed = True
+        self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0"))
+        self.gpu_global_rank = int(os.getenv("RANK", "0"))
+        self.cfg["multi_gpu"] = {
+            "global_rank": self.gpu_global_rank,
+            "local_rank": self.gpu_local_rank,
+            "world_size": world_size,
+        }
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=world_size)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()

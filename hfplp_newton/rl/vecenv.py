@@ -8,7 +8,19 @@ from tensordict import TensorDict
 
 from ..env import LocomotionEnv
 
-__all__ = ["RslRlVecEnv"]
+__all__ = ["RslRlVecEnv", "episode_length_of"]
+
+
+def episode_length_of(inner: str) -> property:
+    """A read-write ``episode_length_buf`` that is the wrapped env's (rsl-rl assigns it at start)."""
+
+    def get(self) -> torch.Tensor:
+        return getattr(self, inner).episode_length_buf
+
+    def set(self, value: torch.Tensor) -> None:
+        getattr(self, inner).episode_length_buf = value
+
+    return property(get, set, doc="Steps since each env's reset (the wrapped env's buffer).")
 
 
 class RslRlVecEnv(VecEnv):
@@ -22,13 +34,7 @@ class RslRlVecEnv(VecEnv):
         self.device = env.device
         self.cfg = cfg if cfg is not None else {}
 
-    @property
-    def episode_length_buf(self) -> torch.Tensor:
-        return self.env.episode_length_buf
-
-    @episode_length_buf.setter
-    def episode_length_buf(self, value: torch.Tensor) -> None:
-        self.env.episode_length_buf = value
+    episode_length_buf = episode_length_of("env")
 
     def _wrap(self, obs: dict[str, torch.Tensor]) -> TensorDict:
         return TensorDict(dict(obs), batch_size=[self.num_envs], device=self.device)
