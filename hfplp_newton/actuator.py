@@ -58,6 +58,9 @@ class HybridActuator:
         self.tau_max = wp.to_torch(self.wp_tau_max)
         self.tau_applied = wp.to_torch(self.wp_tau_applied)
         self.default_joint_pos = torch.as_tensor(layout.default_joint_pos, device=self.q_ref.device)
+        self.kp_nominal = self.kp.clone()
+        self.kd_nominal = self.kd.clone()
+        """Per-env nominal gains; domain randomization scales them at each reset (a Kp sweep sets them)."""
 
     def apply_actions(self, actions: torch.Tensor) -> None:
         """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = s_tau a_tau."""

@@ -213,7 +213,8 @@ class LocomotionEnv:
         else:
             self.obs_history = torch.cat([self.obs_history[:, 1:], obs.unsqueeze(1)], dim=1)
             # a fresh episode has no past: fill its history with the first observation
-            self.obs_history[reset_mask] = obs[reset_mask].unsqueeze(1)
+            fresh = obs.unsqueeze(1).expand_as(self.obs_history)
+            self.obs_history = torch.where(reset_mask.view(-1, 1, 1), fresh, self.obs_history)
         clean = self._term_values("policy", noisy=False)
         privileged = self._term_values("privileged", noisy=False)
         labels = torch.cat([fn(self) for fn in self._label_terms], dim=1)
@@ -294,14 +295,17 @@ class LocomotionEnv:
 
     def _episode_log(self, done: torch.Tensor, terminated: torch.Tensor) -> dict[str, torch.Tensor | float]:
         log: dict[str, torch.Tensor | float] = {}
-        if not bool(done.any()):
+        count = int(done.sum())  # the step's one host synchronization
+        if count == 0:
             return log
+        w = done.float() / count  # averages over the finished episodes, without boolean indexing
+
         duration = self.cfg.terminations.episode_length_s
         for name, sums in self.episode_sums.items():
-            log[f"Episode_Reward/{name}"] = sums[done].mean() / duration
-        steps = self.episode_length_buf[done].clamp(min=1).float()
-        log["Metrics/vel_tracking_error"] = (self._episode_vel_error[done] / steps).mean()
-        log["Metrics/fall_rate"] = (terminated[done] & ~self.time_out_buf[done]).float().mean()
+            log[f"Episode_Reward/{name}"] = (sums * w).sum() / duration
+        steps = self.episode_length_buf.clamp(min=1).float()
+        log["Metrics/vel_tracking_error"] = (self._episode_vel_error / steps * w).sum()
+        log["Metrics/fall_rate"] = ((terminated & ~self.time_out_buf).float() * w).sum()
         if self.curriculum is not None:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
         return log
@@ -327,29 +331,32 @@ class LocomotionEnv:
         self.obs = self._compute_observations(mask)
 
     def _reset_envs(self, mask: torch.Tensor, first: bool = False) -> None:
-        if not bool(mask.any()):
-            return
+        # Masked writes only (no boolean indexing): they need no host synchronization on the GPU.
         if self.curriculum is not None:
             if not first:
                 distance = (self.base_pos[:, :2] - self.env_origins[:, :2]).norm(dim=1)
                 commanded = self.commands[:, :2].norm(dim=1) * self.cfg.terminations.episode_length_s
                 self.curriculum.update(mask, distance, commanded)
-            self.env_origins[mask] = self.curriculum.origins()[mask]
+            self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
         self._reset_robot_state(mask)
         self.commands_manager.resample(mask)
         self.sim.disturbance.reset(mask)
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
+        rows = mask[:, None]
         for buf in (self.actions, self.last_actions, self.last_last_actions):
-            buf[mask] = 0.0
-        self.episode_length_buf[mask] = 0
+            buf.masked_fill_(rows, 0.0)
+        self.episode_length_buf.masked_fill_(mask, 0)
         for sums in self.episode_sums.values():
-            sums[mask] = 0.0
-        self._episode_vel_error[mask] = 0.0
+            sums.masked_fill_(mask, 0.0)
+        self._episode_vel_error.masked_fill_(mask, 0.0)
         # a fresh episode has no past: zero finite differences
         lay, sim = self.sim.layout, self.sim
-        self.last_joint_vel[mask] = sim.joint_qd[mask, lay.dof_offset : lay.dof_offset + sim.num_joints]
-        self.last_lin_vel_w[mask] = sim.body_qd[mask, lay.base_body, :3]
-        self.last_ang_vel_w[mask] = sim.body_qd[mask, lay.base_body, 3:6]
+        for last, now in (
+            (self.last_joint_vel, sim.joint_qd[:, lay.dof_offset : lay.dof_offset + sim.num_joints]),
+            (self.last_lin_vel_w, sim.body_qd[:, lay.base_body, :3]),
+            (self.last_ang_vel_w, sim.body_qd[:, lay.base_body, 3:6]),
+        ):
+            last.copy_(torch.where(rows, now, last))
         self._refresh_state()
 
     def _reset_robot_state(self, mask: torch.Tensor) -> None:
@@ -373,4 +380,4 @@ class LocomotionEnv:
         q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(self.joint_limits[:, 0], self.joint_limits[:, 1])
         qd[:, 0:6] = uniform(-rcfg.init_base_vel, rcfg.init_base_vel, n, 6)
         self.sim.write_state(mask, q, qd)
-        self.sim.contact_force[mask] = 0.0  # the last episode's contacts are gone
+        self.sim.contact_force.masked_fill_(mask.view(-1, 1, 1), 0.0)  # the last episode's contacts are gone

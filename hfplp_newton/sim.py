@@ -218,8 +218,8 @@ class Simulation:
         import newton
 
         mask = env_mask.to(torch.bool)
-        self.joint_q[mask] = joint_q[mask]
-        self.joint_qd[mask] = joint_qd[mask]
+        self.joint_q.copy_(torch.where(mask[:, None], joint_q, self.joint_q))
+        self.joint_qd.copy_(torch.where(mask[:, None], joint_qd, self.joint_qd))
         self._fk_mask_t.copy_(mask.unsqueeze(1).expand_as(self._fk_mask_t))
         newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=self._fk_mask)
 

@@ -113,3 +113,13 @@ def test_termination_penalty_is_added_after_the_clip():
     dt = env.dt
     assert -10.0 * dt <= reward[0].item() <= -10.0 * dt + 1.0 * dt + 1e-6  # clip(tracking, 0) - 10 dt
     assert 0.0 <= reward[1].item() <= 1.0 * dt + 1e-6 and not math.isnan(reward[1].item())
+
+
+def test_per_env_nominal_gains_survive_resets():
+    """A Kp sweep sets per-env nominal gains; resets re-randomize around them (here with factor 1)."""
+    env = make_env(3, overrides=["env.domain_rand.kp_factor=[1.0, 1.0]"])
+    act = env.sim.actuator
+    act.kp_nominal[:] = torch.tensor([[10.0], [20.0], [40.0]])
+    env.reset()
+    torch.testing.assert_close(act.kp[:, 0], torch.tensor([10.0, 20.0, 40.0]))
+    assert act.kp.data_ptr() == act.wp_kp.ptr  # what the actuator kernel reads

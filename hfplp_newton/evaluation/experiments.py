@@ -161,8 +161,8 @@ def actuator_mismatch(exp: Experiment) -> dict:
     fig, ax = plt.subplots(figsize=(6, 4))
     for name in exp.available():
         ev = exp.load(name, n)
-        kp = torch.tensor(KP_VALUES).repeat_interleave(exp.trials)
-        ev.base.sim.actuator.kp[:] = kp.unsqueeze(1).to(ev.base.sim.actuator.kp.device)
+        act = ev.base.sim.actuator
+        act.kp_nominal[:] = torch.tensor(KP_VALUES).repeat_interleave(exp.trials).unsqueeze(1).to(act.kp.device)
         tr = run_trial(ev, exp.seconds(10.0), lambda t: (1.0, 0.0, 0.0))
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
         means = []

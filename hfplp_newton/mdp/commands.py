@@ -37,16 +37,14 @@ class VelocityCommand:
             self.command[:] = self.fixed
             return
         mask = env_mask.to(torch.bool)
-        k = int(mask.sum())
-        if k == 0:
-            return
-        u = torch.rand(k, 4, generator=self.generator, device=self.command.device)
+        # drawn for every env and kept where masked: no host synchronization
+        u = torch.rand(self.command.shape[0], 4, generator=self.generator, device=self.command.device)
         lo, hi = self._ranges[:, 0], self._ranges[:, 1]
         cmd = lo + (hi - lo) * u[:, :3]
         cmd[:, :2] *= (cmd[:, :2].norm(dim=1, keepdim=True) > 0.2).float()  # tiny commands mean stand
         cmd *= (u[:, 3:] >= self.cfg.standing_fraction).float()
-        self.command[mask] = cmd
-        self.time_left[mask] = self.cfg.resampling_time_s
+        self.command.copy_(torch.where(mask[:, None], cmd, self.command))
+        self.time_left.masked_fill_(mask, self.cfg.resampling_time_s)
 
     def advance(self, dt: float) -> None:
         """Count down the timers and re-sample the commands that ran out."""

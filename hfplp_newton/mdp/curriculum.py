@@ -42,5 +42,5 @@ class TerrainCurriculum:
         levels = torch.where(beyond, random_levels, levels.clamp(min=0))
         self.levels = torch.where(mask, levels, self.levels)
 
-    def mean_level(self) -> float:
-        return float(self.levels.float().mean())
+    def mean_level(self) -> torch.Tensor:
+        return self.levels.float().mean()

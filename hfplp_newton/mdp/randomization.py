@@ -51,20 +51,18 @@ def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int)
 
 
 def randomize_actuator(actuator, env_mask: torch.Tensor, cfg: DomainRandCfg, generator: torch.Generator) -> None:
-    """Resample motor strength and Kp/Kd factors of the masked envs around the nominal gains."""
+    """Resample motor strength and Kp/Kd factors of the masked envs around their nominal gains."""
     for key in ("motor_strength", "kp_factor", "kd_factor"):
         _check(getattr(cfg, key), key, positive=True)
-    mask = env_mask.to(torch.bool)
-    k = int(mask.sum())
-    if k == 0:
-        return
-    shape = (k, actuator.num_joints)
+    rows = env_mask.to(torch.bool)[:, None]
+    shape = actuator.kp.shape
     device = actuator.kp.device
 
-    def sample(bounds: list[float]) -> torch.Tensor:
+    def resample(target: torch.Tensor, nominal, bounds: list[float]) -> None:
+        # drawn for every env and kept where masked: no host synchronization
         u = torch.rand(shape, generator=generator, device=device)
-        return bounds[0] + (bounds[1] - bounds[0]) * u
+        target.copy_(torch.where(rows, nominal * (bounds[0] + (bounds[1] - bounds[0]) * u), target))
 
-    actuator.motor_strength[mask] = sample(cfg.motor_strength)
-    actuator.kp[mask] = actuator.cfg.kp * sample(cfg.kp_factor)
-    actuator.kd[mask] = actuator.cfg.kd * sample(cfg.kd_factor)
+    resample(actuator.motor_strength, 1.0, cfg.motor_strength)
+    resample(actuator.kp, actuator.kp_nominal, cfg.kp_factor)
+    resample(actuator.kd, actuator.kd_nominal, cfg.kd_factor)
