@@ -50,3 +50,22 @@ def test_swing_time_matches_small_angle_limit():
     # a quarter period pi/2 sqrt(L/g) for small swings, longer for large ones
     assert swing_time(0.01) == pytest.approx(np.pi / 2 * np.sqrt(1.0 / 9.81), rel=1e-3)
     assert swing_time(np.radians(60)) > swing_time(0.01) * 1.05
+
+
+def test_learning_curves_mean_and_std(tmp_path):
+    from hfplp_newton.io import atomic_write_text
+    from hfplp_newton.tools.curves import learning_curves
+    from hfplp_newton.tools.curves import main as curves_main
+
+    header = "iteration,wall_time_s,steps_per_s,mean_reward,mean_episode_length,terrain_level,vel_tracking_error,fall_rate\n"
+    runs = []
+    for seed, rewards in enumerate(([1.0, 2.0, 3.0], [3.0, 4.0, 5.0, 6.0])):
+        run = tmp_path / f"run{seed}"
+        atomic_write_text(run / "progress.csv", header + "".join(f"{i},0,0,{r},,,,\n" for i, r in enumerate(rewards)))
+        runs.append(str(run))
+    c = learning_curves({"A": runs})["A"]
+    np.testing.assert_allclose(c["mean"], [2.0, 3.0, 4.0])  # up to the shortest run
+    np.testing.assert_allclose(c["std"], [1.0, 1.0, 1.0])
+    assert curves_main(["--group", f"A={runs[0]},{runs[1]}", "--out", str(tmp_path / "lc")]) == 0
+    assert (tmp_path / "lc.png").is_file() and (tmp_path / "lc.csv").is_file()
+    assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from ..gm_observer import GeneralizedMomentumObserver
+from ..math import quat_rotate_inv
 from .common import Experiment, disturbance_estimate, foot_forces, mean_std, save_csv, save_figure
 from .metrics import absolute_tracking_error, rmse, success_rate
 from .rollout import run_trial
@@ -62,6 +64,25 @@ def joint_tracking(exp: Experiment) -> dict:
     }
 
 
+def gm_external_force(gm: GeneralizedMomentumObserver, ev) -> torch.Tensor:
+    """F_ext from the classical GM observer, base frame [N].
+
+    The observer's first three components are the world-frame sum of all external forces on the
+    floating base; the contact forces (from the simulator's sensors, as a real robot would get from
+    foot force sensing) are subtracted. It is sampled at the policy rate with the last substep's
+    torques, so it lags the force a little more than its cutoff alone implies.
+    """
+    base = ev.base
+    sim = base.sim
+    joint_f = torch.zeros(base.num_envs, gm.dofs, device=base.device)
+    lay = sim.layout
+    joint_f[:, lay.dof_offset : lay.dof_offset + sim.num_joints] = sim.actuator.tau_applied
+    gm.reset(base.episode_length_buf == 0)  # a reset teleports the robot: restart the filter
+    tau_d = gm.update(sim.state, joint_f)
+    force_w = tau_d[:, :3] - sim.contact_force.sum(dim=1)
+    return quat_rotate_inv(base.base_quat, force_w)
+
+
 def _switching_force(t: float, magnitude: float = 100.0, period: float = 5.0) -> tuple[float, float]:
     """+X, +Y, -X, -Y, each for ``period`` seconds."""
     phase = int(t // period) % 4
@@ -80,21 +101,26 @@ def disturbance_adaptation(exp: Experiment) -> dict:
             fx, fy = _switching_force(t)
             e.base.sim.disturbance.pull[:] = torch.tensor([fx, fy, 0.0])
 
+        gm = GeneralizedMomentumObserver(ev.base.sim.model, ev.base.dt, cutoff=20.0)
         record = {
             "applied": lambda e: e.base.external_force_base,
             "estimate": disturbance_estimate,
+            "gm": lambda e: gm_external_force(gm, e),
             "foot_force": lambda e: foot_forces(e, e.base.sim.actuator.delta_tau).sum(dim=1),
         }
         tr = run_trial(ev, exp.seconds(20.0), lambda t: (1.0, 0.0, 0.0), on_step=push, record=record)
-        applied, estimate, foot = (tr.extra[k][:, 0] for k in ("applied", "estimate", "foot_force"))
+        applied, estimate, gm_est, foot = (tr.extra[k][:, 0] for k in ("applied", "estimate", "gm", "foot_force"))
         err = rmse(estimate[:, :2], applied[:, :2], axis=0)
+        gm_err = rmse(gm_est[:, :2], applied[:, :2], axis=0)
         table.append({"variant": name, "do_rmse_x_N": round(float(err[0]), 2), "do_rmse_y_N": round(float(err[1]), 2),
+                      "gm_rmse_x_N": round(float(gm_err[0]), 2), "gm_rmse_y_N": round(float(gm_err[1]), 2),
                       "ate_mps": round(float(absolute_tracking_error(tr.command, tr.base_lin_vel)[0]), 3),
                       "fell": bool(tr.fell[0])})
         fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         for k, axis in enumerate("XY"):
             axes[k].plot(tr.time, applied[:, k], label="applied F_ext")
             axes[k].plot(tr.time, estimate[:, k], label="DO estimate")
+            axes[k].plot(tr.time, gm_est[:, k], ":", label="GM observer (model-based reference)")
             axes[k].plot(tr.time, foot[:, k], label="DAAC foot force (sum, J^-T dtau)")
             axes[k].set_ylabel(f"F_{axis} [N]")
         axes[2].plot(tr.time, tr.command[:, 0, 0], "k--", label="v_x command")
