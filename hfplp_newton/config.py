@@ -59,9 +59,10 @@ class SimCfg:
     use_mujoco_contacts: bool = True
     """MuJoCo's collision detection; False uses Newton's collision pipeline."""
     nconmax: int = 48
-    """Contact capacity per world; overflow raises an error naming this key."""
-    njmax: int = 192
-    """Constraint-row capacity per world."""
+    """Contact capacity per world (MuJoCo-Warp pools it over worlds); overflow raises an error naming this key."""
+    njmax: int = 96
+    """Constraint-row capacity per world. Falling Go2s with random actions and forces used at most 36
+    rows on a plane and on rough terrain; the solver's cost grows with this capacity (CPU: -17 % at 192)."""
     iterations: int = 10
     ls_iterations: int = 10
     cone: str = "pyramidal"
