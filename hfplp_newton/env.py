@@ -34,6 +34,19 @@ def _resolve_terms(names, registry: dict, key: str) -> list:
     return [registry[n] for n in names]
 
 
+def _check_reset_ranges(cfg: EnvCfg) -> None:
+    r = cfg.robot
+    for key in ("init_yaw", "init_joint_pos_scale"):
+        bounds = getattr(r, key)
+        if len(bounds) != 2 or bounds[0] > bounds[1]:
+            raise ConfigError(f"env.robot.{key} must be a [min, max] range, got {bounds}")
+    for key in ("init_base_vel", "init_xy_offset"):
+        if getattr(r, key) < 0.0:
+            raise ConfigError(f"env.robot.{key} must be non-negative, got {getattr(r, key)}")
+    if cfg.terminations.episode_length_s <= 0.0:
+        raise ConfigError(f"env.terminations.episode_length_s must be positive, got {cfg.terminations.episode_length_s}")
+
+
 class LocomotionEnv:
     """Vectorized Go2 environment; see :mod:`hfplp_newton.env` for the step order.
 
@@ -46,6 +59,7 @@ class LocomotionEnv:
     def __init__(self, cfg: EnvCfg, device: str = "cpu"):
         self.cfg = cfg
         self.device = torch.device(device)
+        _check_reset_ranges(cfg)
         self.sim = Simulation(cfg, device)
         self.num_envs = n = cfg.num_envs
         self.dt = self.sim.dt

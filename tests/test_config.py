@@ -39,3 +39,19 @@ def test_wrong_type_and_task_errors():
         load_task("walk")
     with pytest.raises(ConfigError, match="not of the form"):
         load_task("hfplp", ["env.sim.dt"])
+
+
+def test_bad_values_name_their_key():
+    from .conftest import make_env
+
+    for override, key in (
+        ("env.robot.init_yaw=[1.0, 0.0]", "env.robot.init_yaw"),
+        ("env.disturbance.duration_s=[0.0, 1.0]", "env.disturbance.duration_s"),
+        ("env.actuator.mode='torque'", "env.actuator.mode"),
+        ("env.terrain.kind='lava'", "env.terrain.kind"),
+        ("env.robot.foot_shapes=['XX']", "env.robot.foot_shapes"),
+        ("env.observations.policy=['joint_acc']", "env.observations.policy"),
+        ("env.rewards.weights={spin = 1.0}", "env.rewards.weights"),
+    ):
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            make_env(1, overrides=[override])
