@@ -28,7 +28,7 @@ class DisturbanceGenerator:
     the env).
     """
 
-    def __init__(self, cfg: DisturbanceCfg, num_envs: int, base_bodies: np.ndarray, seed: int, device: str):
+    def __init__(self, cfg: DisturbanceCfg, num_envs: int, base_body: wp.array, seed: int, device: str):
         key = "env.disturbance."
         _check_range(cfg.force_min, cfg.force_max, key + "force_min", key + "force_max", 3)
         if len(cfg.duration_s) != 2 or not 0.0 < cfg.duration_s[0] <= cfg.duration_s[1]:
@@ -54,7 +54,8 @@ class DisturbanceGenerator:
         self.wp_pull = wp.array(np.tile(np.asarray(cfg.pull, np.float32), (n, 1)), dtype=wp.vec3, device=device)
         self.wp_force_ext = wp.zeros(n, dtype=wp.vec3, device=device)
         self.wp_reset_mask = wp.zeros(n, dtype=wp.bool, device=device)
-        self.wp_base_body = wp.array(base_bodies.astype(np.int32), dtype=wp.int32, device=device)
+        self.wp_base_body = base_body
+        """Base body index of each env in the model."""
 
         self.disturbed = wp.to_torch(self.wp_disturbed)
         self.pull = wp.to_torch(self.wp_pull)

@@ -81,14 +81,10 @@ class LocomotionEnv:
         self.env_origins = torch.zeros(n, 3, device=dev)
         self.env_origins[:, :2] = torch.as_tensor(self.sim.spawn_origins, dtype=torch.float32, device=dev)
 
-        self._policy_terms = _resolve_terms(cfg.observations.policy, OBSERVATION_TERMS, "env.observations.policy")
-        self._privileged_terms = _resolve_terms(
-            cfg.observations.privileged, OBSERVATION_TERMS, "env.observations.privileged"
-        )
         self._label_terms = _resolve_terms(cfg.observations.labels, OBSERVATION_TERMS, "env.observations.labels")
         self._obs_groups = {
-            "policy": (self._policy_terms, cfg.observations.policy),
-            "privileged": (self._privileged_terms, cfg.observations.privileged),
+            group: (_resolve_terms(names, OBSERVATION_TERMS, f"env.observations.{group}"), names)
+            for group, names in (("policy", cfg.observations.policy), ("privileged", cfg.observations.privileged))
         }
         self._obs_scale: dict[str, torch.Tensor] = {}
         self._obs_noise: dict[str, torch.Tensor] = {}
@@ -111,6 +107,7 @@ class LocomotionEnv:
         self._init_height_scan()
         self._init_buffers()
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
+        self._steps = 0
         self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
         self.reset()
 
@@ -188,7 +185,7 @@ class LocomotionEnv:
         self.foot_height = self.foot_pos[..., 2] - self.sim.heights_at(self.foot_pos) - self._foot_radius
         self.foot_contact = sim.foot_contact_force[..., 2] > 1.0
         sim.height_scan(self._scan_points, self._wp_scan)
-        force_w = sim.disturbance.force_ext + sim.payload_weight()
+        force_w = sim.disturbance.force_ext + sim.payload_weight
         self.external_force_world = force_w
         self.external_force_base = quat_rotate_inv(self.base_quat, force_w)
 
@@ -200,8 +197,8 @@ class LocomotionEnv:
     # ------------------------------------------------------------------------------------------
     # observations
 
-    def _term_values(self, group: str, noisy: bool) -> torch.Tensor:
-        """The terms of an observation group, concatenated, scaled and (optionally) noisy."""
+    def _scaled_terms(self, group: str) -> torch.Tensor:
+        """The terms of an observation group, concatenated and scaled (not yet clipped)."""
         ocfg = self.cfg.observations
         terms, names = self._obs_groups[group]
         values = [fn(self) for fn in terms]
@@ -213,15 +210,14 @@ class LocomotionEnv:
             )
             self._obs_scale[group] = rep(ocfg.scales, 1.0)
             self._obs_noise[group] = rep(ocfg.noise, 0.0) * self._obs_scale[group]
-        out = torch.cat(values, dim=1) * self._obs_scale[group]
-        if noisy:
-            u = torch.rand(out.shape, generator=self.generator, device=self.device)
-            out = out + (2.0 * u - 1.0) * self._obs_noise[group]
-        return out.clamp(-ocfg.clip, ocfg.clip)
+        return torch.cat(values, dim=1) * self._obs_scale[group]
 
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
         ocfg = self.cfg.observations
-        obs = self._term_values("policy", noisy=True)
+        scaled = self._scaled_terms("policy")
+        u = torch.rand(scaled.shape, generator=self.generator, device=self.device)
+        obs = (scaled + (2.0 * u - 1.0) * self._obs_noise["policy"]).clamp(-ocfg.clip, ocfg.clip)
+        clean = scaled.clamp(-ocfg.clip, ocfg.clip)
         if self.obs_history is None:
             self.obs_history = obs.unsqueeze(1).repeat(1, ocfg.history_length, 1)
         else:
@@ -229,8 +225,7 @@ class LocomotionEnv:
             # a fresh episode has no past: fill its history with the first observation
             fresh = obs.unsqueeze(1).expand_as(self.obs_history)
             self.obs_history = torch.where(reset_mask.view(-1, 1, 1), fresh, self.obs_history)
-        clean = self._term_values("policy", noisy=False)
-        privileged = self._term_values("privileged", noisy=False)
+        privileged = self._scaled_terms("privileged").clamp(-ocfg.clip, ocfg.clip)
         labels = torch.cat([fn(self) for fn in self._label_terms], dim=1)
         return {
             "policy": self.obs_history.flatten(1),
@@ -267,7 +262,7 @@ class LocomotionEnv:
 
         self.sim.step()
         self.episode_length_buf += 1
-        self._steps = getattr(self, "_steps", 0) + 1
+        self._steps += 1
         if self._steps % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_contact_capacity()
         self._refresh_state()
@@ -276,8 +271,10 @@ class LocomotionEnv:
         rewards = self._compute_rewards()
         self.commands_manager.advance(self.dt)
         self.reset_buf = self.terminated | self.time_out_buf
-        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, self.terminated)}
-        self._reset_envs(self.reset_buf)
+        count = int(self.reset_buf.sum())  # the step's one host synchronization
+        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, count)}
+        if count:
+            self._reset_envs(self.reset_buf)
         self.obs = self._compute_observations(self.reset_buf)
         return self.obs, rewards, self.reset_buf.clone(), extras
 
@@ -307,9 +304,9 @@ class LocomotionEnv:
         self._episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
         return total
 
-    def _episode_log(self, done: torch.Tensor, terminated: torch.Tensor) -> dict[str, torch.Tensor | float]:
+    def _episode_log(self, done: torch.Tensor, count: int) -> dict[str, torch.Tensor | float]:
+        """Means over the ``count`` episodes that ended this step."""
         log: dict[str, torch.Tensor | float] = {}
-        count = int(done.sum())  # the step's one host synchronization
         if count == 0:
             return log
         w = done.float() / count  # averages over the finished episodes, without boolean indexing
@@ -319,7 +316,7 @@ class LocomotionEnv:
             log[f"Episode_Reward/{name}"] = (sums * w).sum() / duration
         steps = self.episode_length_buf.clamp(min=1).float()
         log["Metrics/vel_tracking_error"] = (self._episode_vel_error / steps * w).sum()
-        log["Metrics/fall_rate"] = ((terminated & ~self.time_out_buf).float() * w).sum()
+        log["Metrics/fall_rate"] = ((self.terminated & ~self.time_out_buf).float() * w).sum()
         if self.curriculum is not None:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
         return log

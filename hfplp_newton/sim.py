@@ -65,7 +65,7 @@ class Simulation:
         self.terrain = scene.terrain
         self.spawn_origins = scene.spawn_origins
         self.num_joints = len(lay.joint_names)
-        self.added_base_mass = randomize_model(self.model, lay, n, cfg.domain_rand, cfg.seed)
+        randomize_model(self.model, lay, n, cfg.domain_rand, cfg.seed)
 
         self.solver = newton.solvers.SolverMuJoCo(
             self.model,
@@ -111,9 +111,9 @@ class Simulation:
         newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state)
 
         base_bodies = np.arange(n) * lay.body_stride + lay.base_body
-        self.actuator = HybridActuator(cfg.actuator, lay, n, device)
-        self.disturbance = DisturbanceGenerator(cfg.disturbance, n, base_bodies, cfg.seed, device)
         self.wp_base_body = wp.array(base_bodies.astype(np.int32), dtype=wp.int32, device=device)
+        self.actuator = HybridActuator(cfg.actuator, lay, n, device)
+        self.disturbance = DisturbanceGenerator(cfg.disturbance, n, self.wp_base_body, cfg.seed, device)
         self._init_terrain_lookup()
         self._init_views()
         self._graph = None
@@ -150,6 +150,8 @@ class Simulation:
         self.base_mass = self.body_mass[:, lay.base_body].clone()
         """Base mass with domain randomization, before any payload [kg]."""
         self.payload_mass = torch.zeros(n, device=self.joint_q.device)
+        self.payload_weight = torch.zeros(n, 3, device=self.joint_q.device)
+        """World-frame weight of the payload [N], shape (envs, 3)."""
         self._fk_mask = wp.zeros(self.model.articulation_count, dtype=wp.bool, device=self.device)
         self._fk_mask_t = wp.to_torch(self._fk_mask).view(n, lay.articulation_stride)
 
@@ -231,16 +233,12 @@ class Simulation:
         if bool((self.base_mass + payload <= 0.0).any()):
             raise ConfigError(f"payload mass {payload.min().item():.3f} kg would make the base mass non-positive")
         self.payload_mass = payload.clone()
+        self.payload_weight = torch.zeros_like(self.payload_weight)
+        self.payload_weight[:, 2] = -GRAVITY * self.payload_mass
         base = self.layout.base_body
         self.body_mass[:, base] = self.base_mass + payload
         self.body_inv_mass[:, base] = 1.0 / (self.base_mass + payload)
         self.solver.notify_model_changed(newton.ModelFlags.BODY_INERTIAL_PROPERTIES)
-
-    def payload_weight(self) -> torch.Tensor:
-        """World-frame weight of the payload [N], shape (envs, 3)."""
-        w = torch.zeros(self.num_envs, 3, device=self.payload_mass.device)
-        w[:, 2] = -GRAVITY * self.payload_mass
-        return w
 
     # ------------------------------------------------------------------------------------------
     # terrain lookups

@@ -1,7 +1,7 @@
 """Body-force disturbances: the schedule's statistics, and Newton's response to a known force."""
 
-import numpy as np
 import torch
+import warp as wp
 
 from hfplp_newton.config import DisturbanceCfg
 from hfplp_newton.disturbance import DisturbanceGenerator
@@ -12,7 +12,7 @@ from .conftest import make_env
 def test_schedule_statistics():
     cfg = DisturbanceCfg(enabled=True)
     n = 4000
-    gen = DisturbanceGenerator(cfg, n, np.zeros(n, np.int32), seed=3, device="cpu")
+    gen = DisturbanceGenerator(cfg, n, wp.zeros(n, dtype=wp.int32), seed=3, device="cpu")
     gen.reset(torch.ones(n, dtype=torch.bool))
     share = gen.disturbed.float().mean().item()
     assert abs(share - 0.6) < 0.03, share
@@ -37,7 +37,7 @@ def test_schedule_statistics():
 
 
 def test_reset_disables_schedule_when_inactive():
-    gen = DisturbanceGenerator(DisturbanceCfg(enabled=False), 100, np.zeros(100, np.int32), seed=0, device="cpu")
+    gen = DisturbanceGenerator(DisturbanceCfg(enabled=False), 100, wp.zeros(100, dtype=wp.int32), seed=0, device="cpu")
     gen.reset(torch.ones(100, dtype=torch.bool))
     assert int(gen.disturbed.sum()) == 0
 

@@ -1,7 +1,6 @@
 """Environment semantics: observation layout, zero-copy views, resets, determinism, standing."""
 
 import torch
-import warp as wp
 
 from .conftest import make_env
 

@@ -16,14 +16,15 @@ def _check(bounds: list[float], key: str, positive: bool = False) -> None:
         raise ConfigError(f"env.domain_rand.{key} must be a {kind}[min, max] range, got {bounds}")
 
 
-def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int) -> np.ndarray:
+def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int) -> None:
     """Sample per-env friction, base mass and base COM into the model, before the solver is built.
 
-    Returns:
-        The added base mass of every env [kg].
+    Also validates the reset-time ranges, so that :func:`randomize_actuator` need not on every reset.
     """
     for key, positive in (("friction", True), ("added_mass", False), ("com_shift", False)):
         _check(getattr(cfg, key), key, positive)
+    for key in ("motor_strength", "kp_factor", "kd_factor"):
+        _check(getattr(cfg, key), key, positive=True)
     rng = np.random.default_rng(seed)
     n, lay = num_envs, layout
 
@@ -47,13 +48,13 @@ def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int)
     com = model.body_com.numpy().reshape(n, lay.body_stride, 3)
     com[:, lay.base_body] += rng.uniform(*cfg.com_shift, size=(n, 3)).astype(np.float32)
     model.body_com.assign(com.reshape(-1, 3))
-    return added
 
 
 def randomize_actuator(actuator, env_mask: torch.Tensor, cfg: DomainRandCfg, generator: torch.Generator) -> None:
-    """Resample motor strength and Kp/Kd factors of the masked envs around their nominal gains."""
-    for key in ("motor_strength", "kp_factor", "kd_factor"):
-        _check(getattr(cfg, key), key, positive=True)
+    """Resample motor strength and Kp/Kd factors of the masked envs around their nominal gains.
+
+    The ranges were validated by :func:`randomize_model` at creation.
+    """
     rows = env_mask.to(torch.bool)[:, None]
     shape = actuator.kp.shape
     device = actuator.kp.device
