@@ -1,6 +1,5 @@
 """play and export on a freshly trained tiny checkpoint."""
 
-import os
 
 import pytest
 import torch

@@ -151,14 +151,13 @@ def train(args: argparse.Namespace):
     deadline = None if args.max_minutes is None else time.monotonic() + 60.0 * args.max_minutes
     chunk = max(cfg.train.save_interval, 1)
     t_learn = time.monotonic()
-    first = True
     while runner.current_learning_iteration < total:
         todo = min(chunk, total - runner.current_learning_iteration)
         quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
         with quiet:
-            runner.learn(todo, init_at_random_ep_len=first and not resume_ckpt)
+            first_chunk = runner.current_learning_iteration == start
+            runner.learn(todo, init_at_random_ep_len=first_chunk and not resume_ckpt)
         runner.current_learning_iteration += 1
-        first = False
         if deadline is not None and time.monotonic() > deadline:
             print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
             break

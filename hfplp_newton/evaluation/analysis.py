@@ -6,8 +6,8 @@ import numpy as np
 import torch
 
 from ..terrain import TERRAIN_TYPES
-from .common import Experiment, mean_std, save_csv, save_figure
-from .metrics import absolute_tracking_error, success_rate
+from .common import Experiment, block_stats, save_csv, save_figure
+from .metrics import absolute_tracking_error
 from .rollout import run_trial
 
 __all__ = ["knn_accuracy", "terrain_traversal", "tsne", "tsne_actions"]
@@ -125,14 +125,10 @@ def terrain_traversal(exp: Experiment) -> dict:
         ev.base.sim.set_payload(torch.full((n,), 5.0))
         tr = run_trial(ev, exp.seconds(8.0), lambda t: (0.6, 0.0, 0.0))
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
-        srs = []
-        for k, kind in enumerate(ev.base.sim.terrain.col_types):
-            sl = slice(k * exp.trials, (k + 1) * exp.trials)
-            m, s = mean_std(ate[sl])
-            srs.append(success_rate(tr.fell[sl]))
-            table.append({"variant": name, "terrain": kind, "success_rate": srs[-1], "ate_mean_mps": round(m, 3),
-                          "ate_std_mps": round(s, 3)})
-        ax.bar(np.arange(len(srs)) + i * width, srs, width, label=name)
+        block = [{"variant": name, "terrain": kind, **block_stats(ate, tr.fell, k, exp.trials)}
+                 for k, kind in enumerate(ev.base.sim.terrain.col_types)]
+        table += block
+        ax.bar(np.arange(len(block)) + i * width, [r["success_rate"] for r in block], width, label=name)
     ax.set_xticks(np.arange(len(types)) + 0.4 - width / 2, types, rotation=20)
     ax.set_ylabel("success rate (5 kg payload)")
     ax.legend(fontsize=7)

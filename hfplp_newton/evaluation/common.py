@@ -16,6 +16,7 @@ from .rollout import EvalPolicy, load_eval_policy, nominal_overrides
 __all__ = [
     "VARIANTS",
     "Experiment",
+    "block_stats",
     "disturbance_estimate",
     "foot_forces",
     "save_csv",
@@ -129,6 +130,15 @@ def _rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     from ..math import quat_rotate
 
     return quat_rotate(q, v.expand(q.shape[:-1] + (3,)))
+
+
+def block_stats(ate: np.ndarray, fell: np.ndarray, index: int, trials: int) -> dict[str, float]:
+    """Success rate and ATE mean/std of the ``index``-th block of ``trials`` envs (one sweep condition)."""
+    from .metrics import success_rate
+
+    sl = slice(index * trials, (index + 1) * trials)
+    m, s = mean_std(ate[sl])
+    return {"success_rate": success_rate(fell[sl]), "ate_mean_mps": round(m, 3), "ate_std_mps": round(s, 3)}
 
 
 def mean_std(values: np.ndarray) -> tuple[float, float]:

@@ -13,7 +13,7 @@ import torch
 
 from ..gm_observer import GeneralizedMomentumObserver
 from ..math import quat_rotate_inv
-from .common import Experiment, disturbance_estimate, foot_forces, mean_std, save_csv, save_figure
+from .common import Experiment, block_stats, disturbance_estimate, foot_forces, mean_std, save_csv, save_figure
 from .metrics import absolute_tracking_error, rmse, success_rate
 from .rollout import run_trial
 
@@ -191,14 +191,9 @@ def actuator_mismatch(exp: Experiment) -> dict:
         act.kp_nominal[:] = torch.tensor(KP_VALUES).repeat_interleave(exp.trials).unsqueeze(1).to(act.kp.device)
         tr = run_trial(ev, exp.seconds(10.0), lambda t: (1.0, 0.0, 0.0))
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
-        means = []
-        for i, value in enumerate(KP_VALUES):
-            sl = slice(i * exp.trials, (i + 1) * exp.trials)
-            m, s = mean_std(ate[sl])
-            means.append(m)
-            table.append({"variant": name, "kp": value, "ate_mean_mps": round(m, 3), "ate_std_mps": round(s, 3),
-                          "success_rate": success_rate(tr.fell[sl])})
-        ax.plot(KP_VALUES, means, "o-", label=name)
+        rows = [{"variant": name, "kp": value, **block_stats(ate, tr.fell, i, exp.trials)} for i, value in enumerate(KP_VALUES)]
+        table += rows
+        ax.plot(KP_VALUES, [r["ate_mean_mps"] for r in rows], "o-", label=name)
     ax.axvline(20.0, color="k", ls=":", lw=1)
     ax.set_xlabel("Kp at evaluation [N·m/rad] (trained at 20)")
     ax.set_ylabel("ATE [m/s]")
@@ -222,16 +217,11 @@ def payload(exp: Experiment) -> dict:
         ev.base.sim.set_payload(torch.tensor(PAYLOADS).repeat_interleave(exp.trials))
         tr = run_trial(ev, exp.seconds(10.0), lambda t: (1.0, 0.0, 0.0))
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
-        sr, means = [], []
-        for i, mass in enumerate(PAYLOADS):
-            sl = slice(i * exp.trials, (i + 1) * exp.trials)
-            m, s = mean_std(ate[sl])
-            sr.append(success_rate(tr.fell[sl]))
-            means.append(m)
-            table.append({"variant": name, "payload_kg": mass, "success_rate": sr[-1], "ate_mean_mps": round(m, 3),
-                          "ate_std_mps": round(s, 3)})
-        ax_sr.plot(PAYLOADS, sr, "o-", label=name)
-        ax_ate.plot(PAYLOADS, means, "o-", label=name)
+        block = [{"variant": name, "payload_kg": mass, **block_stats(ate, tr.fell, i, exp.trials)}
+                 for i, mass in enumerate(PAYLOADS)]
+        table += block
+        ax_sr.plot(PAYLOADS, [r["success_rate"] for r in block], "o-", label=name)
+        ax_ate.plot(PAYLOADS, [r["ate_mean_mps"] for r in block], "o-", label=name)
     ax_sr.set_xlabel("payload [kg]")
     ax_sr.set_ylabel("success rate")
     ax_ate.set_xlabel("payload [kg]")
