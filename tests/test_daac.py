@@ -29,6 +29,34 @@ def test_daac_training_leaves_the_base_policy_bit_identical(tiny_hfplp_run, tmp_
     assert any(k.startswith("observer.") for k in daac_ckpt["actor_state_dict"])
 
 
+def test_daac_run_is_self_contained(tiny_hfplp_run, tmp_path):
+    """The run keeps its own copy of the frozen base, so it loads after the stage-1 run is moved away."""
+    import json
+    import os
+    import shutil
+
+    from hfplp_newton.rl.policy import load_run_config
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
+
+    base_run = shutil.copytree(tiny_hfplp_run, tmp_path / "stage1")
+    args = parse_args(["--task", "hfplp_daac", "--base", str(base_run), "--logdir", str(tmp_path / "logs"), *TINY_TRAIN,
+                       "--max-iterations", "1"])
+    summary, _ = train(args)
+    with open(os.path.join(summary["run_dir"], "config.json")) as f:
+        assert json.load(f)["daac"]["base_checkpoint"] == os.path.join("base", "model_1.pt")
+    shutil.rmtree(base_run)
+    moved = shutil.move(summary["run_dir"], tmp_path / "moved")
+    cfg, _ = load_run_config(str(moved))
+    assert cfg.daac.base_checkpoint == os.path.join(str(moved), "base", "model_1.pt")
+    copy = load_checkpoint(cfg.daac.base_checkpoint, "cpu")
+    original = load_checkpoint(find_checkpoint(tiny_hfplp_run), "cpu")
+    assert set(copy) == {"actor_state_dict", "iter", "infos"}  # the frozen base needs its actor alone
+    for name, tensor in original["actor_state_dict"].items():
+        assert torch.equal(copy["actor_state_dict"][name], tensor)
+    resumed, _ = train(parse_args(["--resume", str(moved), *TINY_TRAIN]))
+    assert resumed["iterations"] == 2
+
+
 def test_daac_without_observer_sees_93_inputs(tiny_hfplp_run, tmp_path):
     args = parse_args(["--task", "hfplp_daac_wo_do", "--base", tiny_hfplp_run, "--logdir", str(tmp_path), *TINY_TRAIN,
                        "--max-iterations", "1"])

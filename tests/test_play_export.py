@@ -23,6 +23,22 @@ def test_play_records_usd(run_dir, tmp_path, capsys):
     assert "velocity tracking error" in capsys.readouterr().out
 
 
+def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
+    import csv
+
+    out = tmp_path / "walk.csv"
+    code = play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.2", "--settle", "0.1", "--walk-test", str(out)])
+    assert code == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [int(r["iteration"]) for r in rows] == [0, 1]  # save_interval 1: model_0.pt and model_1.pt
+    for r in rows:
+        walks = float(r["vel_tracking_error_mps"]) < 0.2 and int(r["falls"]) == 0
+        assert int(r["walks"]) == walks and float(r["wall_time_s"]) >= 0.0
+    # an untrained policy standing still at a 1 m/s command is about 1 m/s off
+    assert float(rows[0]["vel_tracking_error_mps"]) > 0.5
+    assert "no checkpoint walks yet" in capsys.readouterr().out
+
+
 def test_export_matches_policy(run_dir, tmp_path):
     from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.rl.policy import load_policy, load_run_config

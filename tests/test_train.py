@@ -48,6 +48,34 @@ def test_resume_continues_the_run(tmp_path):
     assert os.path.basename(resumed["checkpoint"]) == "model_2.pt"
 
 
+def test_slim_checkpoint_acts_the_same_and_cannot_resume(tiny_hfplp_run, tmp_path, capsys):
+    import json
+    import shutil
+
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint, slim_checkpoint
+
+    full = find_checkpoint(tiny_hfplp_run)
+    run = tmp_path / "slim_run"
+    run.mkdir()
+    shutil.copyfile(os.path.join(tiny_hfplp_run, "config.json"), run / "config.json")
+    slim = slim_checkpoint(full, str(run / "model_1.pt"))
+    assert "optimizer_state_dict" not in load_checkpoint(slim, "cpu")
+    assert os.path.getsize(slim) < 0.5 * os.path.getsize(full)
+    cfg, _ = load_run_config(str(run), ["env.num_envs=2"])
+    env = LocomotionEnv(cfg.env, "cpu")
+    obs = env.get_observations()
+    with torch.no_grad():
+        a_full = load_policy(cfg, full, env, "cpu")[0](obs)
+        a_slim = load_policy(cfg, slim, env, "cpu")[0](obs)
+    torch.testing.assert_close(a_slim, a_full, rtol=0, atol=0)
+    assert train_main(["--resume", str(run), *TINY]) == 2
+    assert "slim checkpoint" in capsys.readouterr().err
+    with open(run / "config.json") as f:
+        assert json.load(f)["env"]["num_envs"] != 2  # a failed resume leaves the run's files alone
+
+
 def test_cenet_loss_decreases_on_a_fixed_batch():
     from hfplp_newton.rl.models import CENet
 

@@ -29,6 +29,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--usd", default=None, help="record the rollout as a USD animation (usdview, Omniverse)")
     p.add_argument("--mp4", default=None, help="record an MP4 (needs an OpenGL context and imageio[ffmpeg])")
     p.add_argument("--fps", type=int, default=50)
+    p.add_argument("--walk-test", metavar="CSV", default=None,
+                   help="evaluate every checkpoint of the run on flat ground at --command (default 1 0 0) "
+                        "and write the time-to-walk table")
+    p.add_argument("--walk-threshold", type=float, default=0.2, help="tracking error that counts as walking [m/s]")
+    p.add_argument("--settle", type=float, default=1.0, help="walk test: seconds of start-up left out of the error")
     return p.parse_args(argv)
 
 
@@ -106,33 +111,108 @@ def play(args: argparse.Namespace) -> dict:
     if args.mp4:
         recorders.append(_Mp4Recorder(args.mp4, env.sim.model, args.fps))
 
-    from tensordict import TensorDict
-
-    obs = env.get_observations()
-    err_sum = torch.zeros(env.num_envs, device=env.device)
-    falls = torch.zeros(env.num_envs, dtype=torch.long, device=env.device)
-    every = max(int(round(1.0 / (args.fps * env.dt))), 1)
-    with torch.inference_mode():
-        for k in range(steps):
-            actions = policy(TensorDict(dict(obs), batch_size=[env.num_envs]))
-            obs, _, done, extras = env.step(actions)
-            err_sum += (env.commands[:, :2] - env.base_lin_vel[:, :2]).norm(dim=1)
-            falls += (done & ~extras["time_outs"]).long()
-            if k % every == 0:
-                for r in recorders:
-                    r.frame(k * env.dt, env.sim.state)
+    err, falls = _rollout(env, policy, steps, recorders, every=max(int(round(1.0 / (args.fps * env.dt))), 1))
     for r in recorders:
         r.close()
-    ate = (err_sum / steps).cpu()
     return {
         "checkpoint": ckpt,
         "envs": env.num_envs,
         "seconds": steps * env.dt,
-        "vel_tracking_error_mps": float(ate.mean()),
-        "falls": int(falls.sum()),
-        "fall_rate_per_env": float((falls > 0).float().mean()),
+        "vel_tracking_error_mps": err,
+        "falls": falls,
         "recorded": [p for p in (args.usd, args.mp4) if p],
     }
+
+
+def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0) -> tuple[float, int]:
+    """Roll ``policy`` out for ``steps`` from a reset.
+
+    Returns:
+        The mean of |v_cmd - v_xy| [m/s] over the steps after the first ``settle`` (the start from
+        standstill), and the number of falls.
+    """
+    import torch
+    from tensordict import TensorDict
+
+    obs = env.reset()
+    err_sum = torch.zeros(env.num_envs, device=env.device)
+    falls = torch.zeros(env.num_envs, dtype=torch.long, device=env.device)
+    with torch.inference_mode():
+        for k in range(steps):
+            actions = policy(TensorDict(dict(obs), batch_size=[env.num_envs]))
+            obs, _, done, extras = env.step(actions)
+            if k >= settle:
+                err_sum += (env.commands[:, :2] - env.base_lin_vel[:, :2]).norm(dim=1)
+            falls += (done & ~extras["time_outs"]).long()
+            if k % every == 0:
+                for r in recorders:
+                    r.frame(k * env.dt, env.sim.state)
+    return float((err_sum / max(steps - settle, 1)).mean()), int(falls.sum())
+
+
+def walk_test(args: argparse.Namespace) -> list[dict]:
+    """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances.
+
+    Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
+    first ``--settle`` seconds, the start from standstill), falls, and whether it walks (error below ``--walk-threshold`` and no falls). Time-to-walk is the first such row.
+    """
+    import glob
+    import re
+
+    import torch
+
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.rl.logging import read_progress
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+
+    run_dir = args.checkpoint
+    if not os.path.isdir(run_dir):
+        raise ValueError(f"--walk-test needs a run directory, got {run_dir!r}")
+    if not 0.0 <= args.settle < args.seconds:
+        raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
+    found = sorted(
+        (int(m.group(1)), f) for f in glob.glob(os.path.join(run_dir, "model_*.pt")) if (m := re.search(r"model_(\d+)\.pt$", f))
+    )
+    if not found:
+        raise FileNotFoundError(f"no checkpoint (model_<iteration>.pt) in run directory {run_dir!r}")
+    cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides])
+    device = resolve_device(args.device)
+    env = LocomotionEnv(cfg.env, device)
+    env.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
+    wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}
+    steps = int(round(args.seconds / env.dt))
+    rows = []
+    for iteration, path in found:
+        policy, _ = load_policy(cfg, path, env, device)
+        err, falls = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)))
+        walks = err < args.walk_threshold and falls == 0
+        rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
+                     "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks)})
+        print(f"[hfplp-play] iteration {iteration:5d} ({rows[-1]['wall_time_s']:7.1f} s): "
+              f"error {err:.3f} m/s, {falls} falls{'  <- walks' if walks else ''}", flush=True)
+    return rows
+
+
+def _report_walk_test(args: argparse.Namespace, rows: list[dict]) -> int:
+    import csv
+    import io
+
+    from hfplp_newton.io import atomic_write_text
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(args.walk_test, buf.getvalue())
+    first = next((r for r in rows if r["walks"]), None)
+    if first is None:
+        print(f"[hfplp-play] no checkpoint walks yet (error < {args.walk_threshold} m/s, no falls); wrote {args.walk_test}")
+    else:
+        print(f"[hfplp-play] walks from iteration {first['iteration']} at {first['wall_time_s']:.0f} s of training; "
+              f"wrote {args.walk_test}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -140,14 +220,15 @@ def main(argv: list[str] | None = None) -> int:
 
     args = parse_args(argv)
     try:
+        if args.walk_test:
+            return _report_walk_test(args, walk_test(args))
         result = play(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as err:
         print(f"hfplp-play: error: {err}", file=sys.stderr)
         return 2
     print(
         f"[hfplp-play] {result['envs']} envs x {result['seconds']:.1f} s: velocity tracking error "
-        f"{result['vel_tracking_error_mps']:.3f} m/s, {result['falls']} falls "
-        f"({result['fall_rate_per_env']:.0%} of envs fell at least once)"
+        f"{result['vel_tracking_error_mps']:.3f} m/s, {result['falls']} falls"
     )
     for path in result["recorded"]:
         print(f"[hfplp-play] wrote {path}")

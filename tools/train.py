@@ -73,6 +73,9 @@ def _resolve_config(args: argparse.Namespace):
         for text in overrides:
             data = deep_update(data, parse_override(text))
         cfg = config_from_dict(data)
+        from hfplp_newton.rl.policy import resolve_base_checkpoint
+
+        resolve_base_checkpoint(cfg, run_dir)
     else:
         ckpt, run_dir = None, None
         cfg = load_task(args.task, overrides)
@@ -131,7 +134,10 @@ def train(args: argparse.Namespace):
     lead = rank == 0  # only the first process writes the run directory
     if lead:
         os.makedirs(run_dir, exist_ok=True)
-        atomic_write_json(os.path.join(run_dir, "config.json"), config_to_dict(cfg))
+        saved = config_to_dict(cfg)
+        if args.base is not None and not resume_ckpt:
+            saved["daac"]["base_checkpoint"] = _copy_base(cfg.daac.base_checkpoint, run_dir)
+        atomic_write_json(os.path.join(run_dir, "config.json"), saved)
     where = f" (rank {rank} of {world})" if world > 1 else ""
     print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device}{where} | run {run_dir}", flush=True)
     t0 = time.monotonic()
@@ -139,6 +145,8 @@ def train(args: argparse.Namespace):
     total = cfg.train.max_iterations
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
     if resume_ckpt:
+        if "optimizer_state_dict" not in load_checkpoint(resume_ckpt, "cpu"):
+            raise ValueError(f"cannot resume from {resume_ckpt!r}: a slim checkpoint (no optimizer state); use --fine-tune")
         runner.load(resume_ckpt, map_location=device)
         runner.current_learning_iteration += 1  # the saved iteration is complete
         print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
@@ -167,6 +175,22 @@ def train(args: argparse.Namespace):
     if not lead:
         return {"run_dir": run_dir, "rank": rank}, runner
     return _summary(runner, run_dir, start, learn_time), runner
+
+
+def _copy_base(base_ckpt: str, run_dir: str) -> str:
+    """Store the frozen base policy (actor only) and its config in ``run_dir/base``, so the run is self-contained.
+
+    Returns the copy's path relative to ``run_dir``, as the saved config names it.
+    """
+    import shutil
+
+    from hfplp_newton.rl.runner import slim_checkpoint
+
+    base_dir = os.path.join(run_dir, "base")
+    os.makedirs(base_dir, exist_ok=True)
+    shutil.copyfile(os.path.join(os.path.dirname(base_ckpt), "config.json"), os.path.join(base_dir, "config.json"))
+    slim_checkpoint(base_ckpt, os.path.join(base_dir, os.path.basename(base_ckpt)), keep_critic=False)
+    return os.path.join("base", os.path.basename(base_ckpt))
 
 
 def _checksum(runner) -> float:

@@ -8,7 +8,14 @@ import os
 from ..config import TaskCfg, config_from_dict, deep_update, parse_override
 from .runner import find_checkpoint, make_runner
 
-__all__ = ["load_policy", "load_run_config"]
+__all__ = ["load_policy", "load_run_config", "resolve_base_checkpoint"]
+
+
+def resolve_base_checkpoint(cfg: TaskCfg, run_dir: str) -> None:
+    """Make a DAAC run's ``daac.base_checkpoint`` absolute: a relative path names a file in ``run_dir``."""
+    base = cfg.daac.base_checkpoint
+    if base and not os.path.isabs(base):
+        cfg.daac.base_checkpoint = os.path.join(os.path.abspath(run_dir), base)
 
 
 def load_run_config(checkpoint: str, overrides: list[str] | None = None) -> tuple[TaskCfg, str]:
@@ -28,11 +35,13 @@ def load_run_config(checkpoint: str, overrides: list[str] | None = None) -> tupl
         data = json.load(f)
     for text in overrides or []:
         data = deep_update(data, parse_override(text))
-    return config_from_dict(data), ckpt
+    cfg = config_from_dict(data)
+    resolve_base_checkpoint(cfg, os.path.dirname(path))
+    return cfg, ckpt
 
 
 def load_policy(cfg: TaskCfg, checkpoint: str, env, device: str):
     """The deterministic policy of ``checkpoint`` for ``env``; returns ``(policy, runner)``."""
     runner = make_runner(cfg, env, device, verbose=False)
-    runner.load(checkpoint, load_cfg={"actor": True, "critic": True}, map_location=device)
+    runner.load(checkpoint, load_cfg={"actor": True}, map_location=device)
     return runner.get_inference_policy(device=device), runner

@@ -20,6 +20,7 @@ __all__ = [
     "load_checkpoint",
     "make_runner",
     "runner_config",
+    "slim_checkpoint",
     "validate_train_config",
 ]
 
@@ -142,6 +143,18 @@ def load_checkpoint(path: str, device) -> dict:
     if not isinstance(data, dict) or "actor_state_dict" not in data:
         raise ValueError(f"{path!r} is not an rsl-rl checkpoint (no actor_state_dict)")
     return data
+
+
+def slim_checkpoint(src: str, dst: str, keep_critic: bool = True) -> str:
+    """Copy checkpoint ``src`` to ``dst`` without the optimizer state (a third of its size).
+
+    A slim checkpoint serves inference, evaluation, export and ``--fine-tune`` (with the critic);
+    ``--resume`` needs the optimizer and refuses it. ``keep_critic=False`` keeps the actor alone.
+    """
+    data = load_checkpoint(src, "cpu")
+    keep = {"actor_state_dict", "iter", "infos"} | ({"critic_state_dict"} if keep_critic else set())
+    atomic_torch_save({k: v for k, v in data.items() if k in keep}, dst)
+    return dst
 
 
 def make_runner(
