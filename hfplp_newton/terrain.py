@@ -93,9 +93,9 @@ def _sub_terrain(kind: str, d: float, n: int, cfg: TerrainCfg, rng: np.random.Ge
         h = np.zeros((n, n))
         height = _lerp(cfg.obstacle_height, d)
         for _ in range(20):
-            w, l = rng.integers(int(0.5 / cell), int(2.0 / cell) + 1, size=2)
+            w, length = rng.integers(int(0.5 / cell), int(2.0 / cell) + 1, size=2)
             x, y = rng.integers(0, n - 1, size=2)
-            h[x : x + w, y : y + l] = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.0) * height
+            h[x : x + w, y : y + length] = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.0) * height
         h[r < _PLATFORM / 2.0] = 0.0
         return h
     raise ConfigError(f"unknown terrain type {kind!r}; valid: {list(TERRAIN_TYPES)}")

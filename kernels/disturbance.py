@@ -34,7 +34,7 @@ def reset_disturbance_schedule(
     if not reset_mask[i]:
         return
     s = rng_state[i]
-    is_disturbed = int(0)
+    is_disturbed = 0
     if wp.randf(s) < disturbed_fraction:
         is_disturbed = 1
     disturbed[i] = is_disturbed

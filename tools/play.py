@@ -67,7 +67,7 @@ class _Mp4Recorder:
             import newton
 
             self.viewer = newton.viewer.ViewerGL(width=1280, height=720, headless=True)
-        except Exception as err:  # noqa: BLE001 - any GL or codec failure means "cannot record here"
+        except Exception as err:
             raise RuntimeError(f"--mp4 needs an OpenGL context and imageio[ffmpeg]: {err}") from err
         self.viewer.set_model(model)
         self.path = os.path.abspath(path)

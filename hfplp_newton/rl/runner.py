@@ -138,7 +138,7 @@ def load_checkpoint(path: str, device) -> dict:
     """Load a checkpoint, with a clear error for files that are not rsl-rl checkpoints."""
     try:
         data = torch.load(path, map_location=device, weights_only=False)
-    except Exception as err:  # noqa: BLE001 - any unpickling failure means "not a checkpoint"
+    except Exception as err:
         raise ValueError(f"cannot read checkpoint {path!r}: {err}") from err
     if not isinstance(data, dict) or "actor_state_dict" not in data:
         raise ValueError(f"{path!r} is not an rsl-rl checkpoint (no actor_state_dict)")
