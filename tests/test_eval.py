@@ -26,6 +26,11 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     for f in files:
         if f.endswith(".png"):
             assert f"]({f})" in report
+    # the saved per-scenario results rebuild the same report
+    (tmp_path / "report.md").unlink()
+    assert eval_main(["--report-only", "--out", str(tmp_path)]) == 0
+    rebuilt = (tmp_path / "report.md").read_text()
+    assert rebuilt.split("\n", 3)[3] == report.split("\n", 3)[3]  # equal past the generation date line
 
 
 def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):

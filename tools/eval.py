@@ -5,11 +5,16 @@ Policies are named by the paper's variants:
                --scenario all --out docs/results
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
 payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), or all.
+
+Each finished scenario also leaves ``<scenario>.result.json`` in the output folder, so scenarios can run
+in separate processes (side by side on one GPU) and ``--report-only`` joins them into one report.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import time
 
@@ -52,6 +57,37 @@ def _parse_policies(items: list[str]) -> dict[str, str]:
     return policies
 
 
+def _jsonable(data):
+    """``data`` with numpy scalars turned into Python numbers."""
+    return json.loads(json.dumps(data, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
+
+
+def _describe(exp) -> dict:
+    return {"policies": exp.policies, "out_dir": exp.out_dir, "device": exp.device, "trials": exp.trials,
+            "seed": exp.seed, "time_scale": exp.time_scale}
+
+
+def _report_only(args: argparse.Namespace) -> int:
+    """Join the saved scenario results in ``args.out`` (in the paper's order) into report.md."""
+    from hfplp_newton.evaluation.common import Experiment
+    from hfplp_newton.evaluation.report import write_report
+
+    results, described = [], None
+    for name in SCENARIOS:
+        path = os.path.join(args.out, f"{name}.result.json")
+        if os.path.isfile(path):
+            with open(path) as f:
+                result = json.load(f)
+            described = described or result.pop("experiment")
+            result.pop("experiment", None)
+            results.append(result)
+    if not results:
+        raise FileNotFoundError(f"no <scenario>.result.json in {args.out!r}: run the scenarios first")
+    exp = Experiment(**{**described, "out_dir": args.out})
+    print(f"[hfplp-eval] report of {len(results)} scenarios: {write_report(exp, results)}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hfplp-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", action="append", default=[], metavar="NAME=CKPT", help="a variant and its checkpoint")
@@ -61,13 +97,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trials", type=int, default=5, help="trials (parallel envs) per condition")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--time-scale", type=float, default=1.0, help="shorten every trial (smoke runs), 0 < s <= 1")
+    p.add_argument("--report-only", action="store_true",
+                   help="write report.md from the <scenario>.result.json files already in --out")
     args = p.parse_args(argv)
     from hfplp_newton.config import ConfigError
     from hfplp_newton.device import resolve_device
     from hfplp_newton.evaluation.common import Experiment
     from hfplp_newton.evaluation.report import write_report
+    from hfplp_newton.io import atomic_write_json
 
     try:
+        if args.report_only:
+            return _report_only(args)
         if args.trials < 1 or not 0.0 < args.time_scale <= 1.0:
             raise ValueError(f"--trials must be >= 1 and 0 < --time-scale <= 1, got {args.trials}, {args.time_scale}")
         exp = Experiment(_parse_policies(args.policy), args.out, resolve_device(args.device), args.trials, args.seed,
@@ -80,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[hfplp-eval] {name} ...", flush=True)
             result = table[name](exp)
             results.append(result)
+            atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable({**result, "experiment": _describe(exp)}))
             print(f"[hfplp-eval] {name}: {len(result['table'])} rows, {len(result['figures'])} figures "
                   f"({time.monotonic() - t0:.0f} s)", flush=True)
         report = write_report(exp, results)
