@@ -286,6 +286,7 @@ class RewardCfg:
             "smoothness": -0.01,
             "power_distribution": -1e-5,
             "foot_clearance": -0.01,
+            "feet_air_time": 0.0,
             "dof_pos_limits": -10.0,
             "joint_tracking": -0.2,
             "termination": -10.0,
@@ -294,6 +295,8 @@ class RewardCfg:
     tracking_sigma: float = 0.25
     base_height_target: float = 0.30
     foot_clearance_target: float = 0.08
+    air_time_target: float = 0.5
+    """Swing duration [s] above which feet_air_time pays."""
     soft_dof_pos_limit: float = 0.9
     only_positive: bool = True
     """Clip the summed reward at zero (legged_gym); the termination term is added after the clip."""

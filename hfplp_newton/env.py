@@ -21,7 +21,7 @@ from .mdp.commands import VelocityCommand
 from .mdp.curriculum import TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
 from .mdp.randomization import randomize_actuator
-from .mdp.rewards import REWARD_TERMS
+from .mdp.rewards import REWARD_TERMS, advance_air_time
 from .sim import Simulation
 
 __all__ = ["LocomotionEnv"]
@@ -151,6 +151,11 @@ class LocomotionEnv:
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_sums = {name: zeros(n) for name, *_ in self._reward_terms}
         self._episode_vel_error = zeros(n)
+        nf = len(self.sim.layout.foot_bodies)
+        self.foot_air_time = zeros(n, nf)
+        self.foot_touchdown = torch.zeros(n, nf, dtype=torch.bool, device=dev)
+        self.foot_swing_time = zeros(n, nf)
+        self._last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=dev)
         self.obs_history: torch.Tensor | None = None
         self._refresh_state()
 
@@ -266,6 +271,10 @@ class LocomotionEnv:
         if self._steps % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_contact_capacity()
         self._refresh_state()
+        self.foot_air_time, self.foot_touchdown, self.foot_swing_time = advance_air_time(
+            self.foot_air_time, self._last_foot_contact, self.foot_contact, self.dt
+        )
+        self._last_foot_contact = self.foot_contact
 
         self.terminated = self._check_terminations()
         rewards = self._compute_rewards()
@@ -360,6 +369,8 @@ class LocomotionEnv:
         for sums in self.episode_sums.values():
             sums.masked_fill_(mask, 0.0)
         self._episode_vel_error.masked_fill_(mask, 0.0)
+        self.foot_air_time.masked_fill_(rows, 0.0)
+        self._last_foot_contact = self._last_foot_contact & ~rows
         # a fresh episode has no past: zero finite differences
         lay, sim = self.sim.layout, self.sim
         for last, now in (

@@ -122,3 +122,39 @@ def test_per_env_nominal_gains_survive_resets():
     env.reset()
     torch.testing.assert_close(act.kp[:, 0], torch.tensor([10.0, 20.0, 40.0]))
     assert act.kp.data_ptr() == act.wp_kp.ptr  # what the actuator kernel reads
+
+
+def test_air_time_pays_the_swing_once_at_touchdown():
+    import torch
+
+    from hfplp_newton.mdp.rewards import advance_air_time
+
+    dt, k = 0.02, 7
+    # one foot: stance, k steps of swing, touch-down, stance
+    contacts = [True] + [False] * k + [True, True]
+    air = torch.zeros(1, 1)
+    last = torch.ones(1, 1, dtype=torch.bool)
+    touchdowns, swings = [], []
+    for c in contacts:
+        air, touchdown, swing = advance_air_time(air, last, torch.tensor([[c]]), dt)
+        last = torch.tensor([[c]])
+        touchdowns.append(bool(touchdown))
+        swings.append(float(swing))
+    assert touchdowns == [False] * (k + 1) + [True, False]
+    assert abs(swings[k + 1] - k * dt) < 1e-6  # the step off the ground is ridden out by the contact filter
+    assert float(air) == 0.0
+
+
+def test_feet_air_time_rewards_only_commanded_motion(plane_env):
+    import torch
+
+    from hfplp_newton.mdp.rewards import feet_air_time
+
+    env = plane_env
+    env.foot_touchdown = torch.ones_like(env.foot_touchdown)
+    env.foot_swing_time = torch.full_like(env.foot_swing_time, 0.7)
+    env.commands_manager.set_fixed(torch.tensor([1.0, 0.0, 0.0]))
+    torch.testing.assert_close(feet_air_time(env, 0.5), torch.full((env.num_envs,), 4 * 0.2))
+    env.commands_manager.set_fixed(torch.tensor([0.0, 0.0, 0.5]))
+    assert float(feet_air_time(env, 0.5).abs().sum()) == 0.0
+    env.reset()

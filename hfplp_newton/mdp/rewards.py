@@ -9,7 +9,29 @@ from __future__ import annotations
 
 import torch
 
-__all__ = ["REWARD_TERMS"]
+__all__ = ["REWARD_TERMS", "advance_air_time"]
+
+
+def advance_air_time(
+    air_time: torch.Tensor, last_contact: torch.Tensor, contact: torch.Tensor, dt: float
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One policy step of per-foot swing timing (legged_gym's feet air time).
+
+    Args:
+        air_time: (envs, feet) seconds since each foot last touched down.
+        last_contact, contact: (envs, feet) contact flags of the previous and this step.
+        dt: Policy step [s].
+
+    Returns:
+        The new air time (zero on contact), the touch-down flags (first contact after a swing,
+        judged on contact or last contact to ride out one-step flicker), and the swing duration that
+        each touch-down ended [s].
+    """
+    touching = contact | last_contact
+    air_time = air_time + dt
+    touchdown = touching & (air_time > dt)
+    swing = air_time * touchdown
+    return air_time * ~touching, touchdown, swing
 
 
 def tracking_lin_vel(env, tracking_sigma: float) -> torch.Tensor:
@@ -77,6 +99,15 @@ def foot_clearance(env, foot_clearance_target: float) -> torch.Tensor:
     return ((foot_clearance_target - env.foot_height).square() * speed).sum(dim=1)
 
 
+def feet_air_time(env, air_time_target: float) -> torch.Tensor:
+    """sum_feet (t_swing - t*) at each touch-down, while a velocity is commanded (legged_gym, not in DreamWaQ's set).
+
+    Rewards steps longer than ``air_time_target`` [s]: the push that gets a standing policy walking.
+    """
+    reward = ((env.foot_swing_time - air_time_target) * env.foot_touchdown).sum(dim=1)
+    return reward * (env.commands[:, :2].norm(dim=1) > 0.1)
+
+
 def dof_pos_limits(env, soft_dof_pos_limit: float) -> torch.Tensor:
     """Distance [rad] beyond the soft joint limits (a fraction of the model's range about its middle)."""
     lo, hi = env.soft_joint_limits(soft_dof_pos_limit)
@@ -109,6 +140,7 @@ REWARD_TERMS = {
         smoothness,
         power_distribution,
         foot_clearance,
+        feet_air_time,
         dof_pos_limits,
         joint_tracking,
         termination,
