@@ -5,6 +5,7 @@ Plugged into rsl-rl's ``Logger`` through ``cfg["logger"] = {"class_name": ...}``
 
 from __future__ import annotations
 
+import atexit
 import csv
 import io
 import os
@@ -41,6 +42,10 @@ def _fmt_time(seconds: float) -> str:
     return f"{seconds // 3600:02d}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
+_TB_WRITERS: dict = {}
+"""Open TensorBoard writers by run directory, closed at exit."""
+
+
 class ProgressLogWriter(LogWriter):
     """Writes every scalar to TensorBoard and one row per iteration to ``progress.csv``.
 
@@ -69,7 +74,11 @@ class ProgressLogWriter(LogWriter):
                 raise RuntimeError(
                     "TensorBoard logging needs the 'tensorboard' package; install it or set train.tensorboard = false"
                 ) from err
-            self._tb = SummaryWriter(log_dir=log_dir, flush_secs=10)
+            if log_dir not in _TB_WRITERS:
+                # one event file per run, although rsl-rl builds a log writer per learn() call (per chunk)
+                _TB_WRITERS[log_dir] = SummaryWriter(log_dir=log_dir, flush_secs=10)
+                atexit.register(_TB_WRITERS[log_dir].close)
+            self._tb = _TB_WRITERS[log_dir]
 
     def add_scalar(self, tag: str, scalar_value: float, global_step: int) -> None:
         if self._tb is not None:
@@ -128,4 +137,4 @@ class ProgressLogWriter(LogWriter):
     def stop(self) -> None:
         self._emit()
         if self._tb is not None:
-            self._tb.close()
+            self._tb.flush()
