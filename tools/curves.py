@@ -68,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     fig, ax = plt.subplots(figsize=(7, 4))
     rows = []
     for name, c in curves.items():
-        ax.plot(c["iteration"], c["mean"], label=f"{name} ({c['runs']} seeds)")
+        seeds = f"{c['runs']} seed{'s' if c['runs'] != 1 else ''}"
+        ax.plot(c["iteration"], c["mean"], label=f"{name} ({seeds})")
         ax.fill_between(c["iteration"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
         rows += [{"variant": name, "iteration": int(i), "mean": float(m), "std": float(s)}
                  for i, m, s in zip(c["iteration"], c["mean"], c["std"], strict=True)]
