@@ -109,3 +109,38 @@ def test_cli_errors_are_one_clear_line(argv, message, capsys):
     assert train_main(["--device", "cpu", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("hfplp-train: error:") and message in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("task", ["dreamwaq", "hfplp_daac"])
+def test_ppo_update_starts_from_the_policy_that_acted(task, tiny_hfplp_run):
+    """The auxiliary network (CENet, DO) feeds the policy, so it may only change after PPO's update:
+    PPO's first mini-batch must see the rollout's own action distribution (KL = 0)."""
+    from hfplp_newton.rl.runner import make_runner
+    from hfplp_newton.tasks import make_env
+
+    overrides = ["env.terrain.kind=plane", "env.num_envs=4", "train.num_steps_per_env=8"]
+    cfg = load_task(task, overrides)
+    if task == "hfplp_daac":
+        from hfplp_newton.rl.runner import find_checkpoint
+
+        cfg.daac.base_checkpoint = find_checkpoint(tiny_hfplp_run)
+    runner = make_runner(cfg, make_env(cfg, "cpu"), "cpu", verbose=False)
+    alg = runner.alg
+    obs = runner.env.get_observations()
+    with torch.inference_mode():
+        for _ in range(cfg.train.num_steps_per_env):
+            obs, rewards, dones, extras = runner.env.step(alg.act(obs))
+            alg.process_env_step(obs, rewards, dones, extras)
+    alg.compute_returns(obs)
+    kls = []
+    measure = alg.actor.get_kl_divergence
+
+    def recording(old, new):
+        kl = measure(old, new)
+        kls.append(float(kl.mean()))
+        return kl
+
+    alg.actor.get_kl_divergence = recording
+    alg.update()
+    assert kls[0] == pytest.approx(0.0, abs=1e-10)
+    assert max(kls) > 0.0  # later mini-batches see the updated policy

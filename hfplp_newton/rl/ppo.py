@@ -25,9 +25,11 @@ class AuxiliaryPPO(PPO):
     - ``auxiliary_dataset(storage)`` -> tensors with one row per sample, drawn from the rollout,
     - ``auxiliary_loss(*rows)`` -> a dict of losses with a ``"total"`` entry.
 
-    It is trained by its own Adam optimizer, before each PPO update, for as many epochs and
+    It is trained by its own Adam optimizer, after each PPO update, for as many epochs and
     mini-batches as PPO uses. The actor's policy reads its output detached, so PPO's gradients never
-    reach it.
+    reach it. After, not before: the policy's input includes the network's output, and PPO's
+    importance ratios and KL (which sets the adaptive learning rate) must compare the policy on the
+    inputs it acted on.
     """
 
     def __init__(self, actor, critic, storage, auxiliary_learning_rate: float = 1e-3, **kwargs):
@@ -67,9 +69,8 @@ class AuxiliaryPPO(PPO):
         reduce_gradients_in_buckets(self.auxiliary.parameters(), self.gpu_world_size, self.grad_reduce_bucket_mb)
 
     def update(self) -> dict[str, float]:
-        auxiliary_losses = self.update_auxiliary()
         losses = super().update()
-        losses.update(auxiliary_losses)
+        losses.update(self.update_auxiliary())
         return losses
 
     def save(self) -> dict:
