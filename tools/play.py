@@ -156,9 +156,6 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
     first ``--settle`` seconds, the start from standstill), falls, and whether it walks (error below ``--walk-threshold`` and no falls). Time-to-walk is the first such row.
     """
-    import glob
-    import re
-
     import torch
 
     from hfplp_newton.device import resolve_device
@@ -166,17 +163,14 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     from hfplp_newton.evaluation.rollout import nominal_overrides
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.rl.runner import list_checkpoints
 
     run_dir = args.checkpoint
     if not os.path.isdir(run_dir):
         raise ValueError(f"--walk-test needs a run directory, got {run_dir!r}")
     if not 0.0 <= args.settle < args.seconds:
         raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
-    found = sorted(
-        (int(m.group(1)), f) for f in glob.glob(os.path.join(run_dir, "model_*.pt")) if (m := re.search(r"model_(\d+)\.pt$", f))
-    )
-    if not found:
-        raise FileNotFoundError(f"no checkpoint (model_<iteration>.pt) in run directory {run_dir!r}")
+    found = list_checkpoints(run_dir)
     cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides])
     device = resolve_device(args.device)
     env = LocomotionEnv(cfg.env, device)

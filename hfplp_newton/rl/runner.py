@@ -17,6 +17,7 @@ from ..io import atomic_torch_save
 __all__ = [
     "AtomicCheckpointRunner",
     "find_checkpoint",
+    "list_checkpoints",
     "load_checkpoint",
     "make_runner",
     "runner_config",
@@ -122,15 +123,24 @@ class AtomicCheckpointRunner(OnPolicyRunner):
 _CKPT = re.compile(r"model_(\d+)\.pt$")
 
 
+def list_checkpoints(run_dir: str) -> list[tuple[int, str]]:
+    """``(iteration, path)`` of every ``model_<it>.pt`` in ``run_dir``, oldest first.
+
+    Raises:
+        FileNotFoundError: If the run directory holds no checkpoint.
+    """
+    found = sorted((int(m.group(1)), f) for f in glob.glob(os.path.join(run_dir, "model_*.pt")) if (m := _CKPT.search(f)))
+    if not found:
+        raise FileNotFoundError(f"no checkpoint (model_<iteration>.pt) in run directory {run_dir!r}")
+    return found
+
+
 def find_checkpoint(path: str) -> str:
     """``path`` itself if it is a checkpoint file, else the newest ``model_<it>.pt`` in that run directory."""
     if os.path.isfile(path):
         return path
     if os.path.isdir(path):
-        found = [(int(m.group(1)), f) for f in glob.glob(os.path.join(path, "model_*.pt")) if (m := _CKPT.search(f))]
-        if found:
-            return max(found)[1]
-        raise FileNotFoundError(f"no checkpoint (model_<iteration>.pt) in run directory {path!r}")
+        return list_checkpoints(path)[-1][1]
     raise FileNotFoundError(f"checkpoint not found: {path!r}")
 
 
