@@ -59,11 +59,13 @@ def _resolve_config(args: argparse.Namespace):
     """The task config with CLI values applied; a resumed run reuses its saved config."""
     import json
 
-    from hfplp_newton.rl.runner import find_checkpoint
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
 
     overrides = list(args.overrides)
     if args.resume:
         ckpt = find_checkpoint(args.resume)
+        if "optimizer_state_dict" not in load_checkpoint(ckpt, "cpu"):
+            raise ValueError(f"cannot resume from {ckpt!r}: a slim checkpoint (no optimizer state); use --fine-tune")
         run_dir = os.path.dirname(os.path.abspath(ckpt))
         path = os.path.join(run_dir, "config.json")
         if not os.path.isfile(path):
@@ -145,8 +147,6 @@ def train(args: argparse.Namespace):
     total = cfg.train.max_iterations
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
     if resume_ckpt:
-        if "optimizer_state_dict" not in load_checkpoint(resume_ckpt, "cpu"):
-            raise ValueError(f"cannot resume from {resume_ckpt!r}: a slim checkpoint (no optimizer state); use --fine-tune")
         runner.load(resume_ckpt, map_location=device)
         runner.current_learning_iteration += 1  # the saved iteration is complete
         print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
