@@ -13,6 +13,7 @@ in separate processes (side by side on one GPU) and ``--report-only`` joins them
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -62,11 +63,6 @@ def _jsonable(data):
     return json.loads(json.dumps(data, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
 
 
-def _describe(exp) -> dict:
-    return {"policies": exp.policies, "out_dir": exp.out_dir, "device": exp.device, "trials": exp.trials,
-            "seed": exp.seed, "time_scale": exp.time_scale}
-
-
 def _report_only(args: argparse.Namespace) -> int:
     """Join the saved scenario results in ``args.out`` (in the paper's order) into report.md."""
     from hfplp_newton.evaluation.common import Experiment
@@ -78,8 +74,8 @@ def _report_only(args: argparse.Namespace) -> int:
         if os.path.isfile(path):
             with open(path) as f:
                 result = json.load(f)
-            described = described or result.pop("experiment")
-            result.pop("experiment", None)
+            experiment = result.pop("experiment")
+            described = described or experiment
             results.append(result)
     if not results:
         raise FileNotFoundError(f"no <scenario>.result.json in {args.out!r}: run the scenarios first")
@@ -121,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[hfplp-eval] {name} ...", flush=True)
             result = table[name](exp)
             results.append(result)
-            atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable({**result, "experiment": _describe(exp)}))
+            atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable({**result, "experiment": dataclasses.asdict(exp)}))
             print(f"[hfplp-eval] {name}: {len(result['table'])} rows, {len(result['figures'])} figures "
                   f"({time.monotonic() - t0:.0f} s)", flush=True)
         report = write_report(exp, results)
