@@ -469,7 +469,7 @@ def _merge(obj: Any, data: dict[str, Any], prefix: str) -> None:
             continue
         tp = hints[key]
         if isinstance(current, dict) and isinstance(value, dict):
-            value = {**current, **value}  # a table extends the default table key by key
+            value = deep_update(current, value)  # a table extends the default table key by key, at every depth
         if not _type_ok(value, tp):
             raise ConfigError(f"config key '{prefix}{key}' expects {_type_name(tp)}, got {value!r}")
         setattr(obj, key, _coerce(value, tp))

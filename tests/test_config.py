@@ -25,6 +25,13 @@ def test_overrides_are_typed():
     assert parse_override("a.b=true") == {"a": {"b": True}}
 
 
+def test_nested_table_override_keeps_its_siblings():
+    cfg = load_task("hfplp", ["train.actor.distribution_cfg.init_std=1.0"])
+    dist = cfg.train.actor["distribution_cfg"]
+    assert dist["init_std"] == 1.0
+    assert dist["class_name"] == "GaussianDistribution" and dist["std_type"] == "scalar"
+
+
 def test_unknown_key_names_the_key_and_suggests():
     with pytest.raises(ConfigError, match=r"unknown config key 'env\.sim\.dtt'.*Did you mean 'env\.sim\.dt'"):
         load_task("hfplp", ["env.sim.dtt=0.01"])
