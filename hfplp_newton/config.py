@@ -279,17 +279,21 @@ class RewardCfg:
             "ang_vel_xy": -0.05,
             "orientation": -0.2,
             "dof_acc": -2.5e-7,
-            "base_height": -1.0,
             "collision": -1.0,
             "action_rate": -0.01,
             "joint_power": -2e-5,
-            "smoothness": -0.01,
-            "power_distribution": -1e-5,
-            "foot_clearance": -0.01,
-            "feet_air_time": 0.0,
+            "feet_air_time": 1.0,
             "dof_pos_limits": -10.0,
             "joint_tracking": -0.2,
             "termination": -10.0,
+            # DreamWaQ's four further terms, off: at their paper weights (base_height -1.0,
+            # smoothness -0.01, power_distribution -1e-5, foot_clearance -0.01) a position policy
+            # with the base velocity in its input tracked at 0.33 m/s error after 225 iterations on an
+            # H100 (2048 envs, flat), against 0.15 m/s without them (docs/training.md, sweep 2).
+            "base_height": 0.0,
+            "smoothness": 0.0,
+            "power_distribution": 0.0,
+            "foot_clearance": 0.0,
         }
     )
     tracking_sigma: float = 0.25
@@ -359,7 +363,7 @@ class TrainCfg:
             "gamma": 0.99,
             "lam": 0.95,
             "value_loss_coef": 1.0,
-            "entropy_coef": 0.005,
+            "entropy_coef": 0.01,
             "learning_rate": 1e-3,
             "max_grad_norm": 1.0,
             "schedule": "adaptive",
@@ -372,9 +376,8 @@ class TrainCfg:
             "hidden_dims": [512, 256, 128],
             "activation": "elu",
             "obs_normalization": False,
-            # 0.5, not legged_gym's 1.0: the 24 HFPLP actions include feed-forward torques, whose noise
-            # acts on the joints directly; at 1.0 the clipped reward stayed at zero and nothing was learned.
-            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
+            # legged_gym's 1.0: at 0.5 no stage-1 policy left the standing optimum (docs/training.md)
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
         }
     )
     critic: dict[str, Any] = field(
@@ -519,7 +522,21 @@ def _read_task_file(task: str, seen: tuple[str, ...] = ()) -> dict[str, Any]:
     parent = data.pop("extends", None)
     if parent is None:
         return data
-    return deep_update(_read_task_file(parent, (*seen, path)), data)
+    return _inherit(_read_task_file(parent, (*seen, path)), data)
+
+
+def _inherit(parent: dict[str, Any], child: dict[str, Any]) -> dict[str, Any]:
+    """A task file over the one it extends: tables merge, except that a table naming another
+    ``class_name`` replaces its parent's (DreamWaQ's estimator arguments mean nothing to DAAC's actor)."""
+    out = dict(parent)
+    for key, value in child.items():
+        base = out.get(key)
+        if isinstance(value, dict) and isinstance(base, dict):
+            switched = "class_name" in value and value["class_name"] != base.get("class_name", value["class_name"])
+            out[key] = value if switched else _inherit(base, value)
+        else:
+            out[key] = value
+    return out
 
 
 def deep_update(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:

@@ -25,10 +25,18 @@ def test_overrides_are_typed():
     assert parse_override("a.b=true") == {"a": {"b": True}}
 
 
+def test_a_task_switching_the_actor_class_drops_the_parents_actor_arguments():
+    daac = load_task("dreamwaq_daac")  # extends dreamwaq_ft, whose actor is DreamWaQ's
+    assert daac.train.actor["class_name"].endswith("DAACActor")
+    assert "latent_dim" not in daac.train.actor and "velocity_group" not in daac.train.actor
+    assert daac.train.actor["hidden_dims"] == [512, 256, 128]  # the defaults still fill in
+    assert load_task("dreamwaq").train.actor["latent_dim"] == 16
+
+
 def test_nested_table_override_keeps_its_siblings():
-    cfg = load_task("hfplp", ["train.actor.distribution_cfg.init_std=1.0"])
+    cfg = load_task("hfplp", ["train.actor.distribution_cfg.init_std=0.7"])
     dist = cfg.train.actor["distribution_cfg"]
-    assert dist["init_std"] == 1.0
+    assert dist["init_std"] == 0.7
     assert dist["class_name"] == "GaussianDistribution" and dist["std_type"] == "scalar"
 
 
