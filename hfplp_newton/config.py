@@ -216,6 +216,13 @@ class CommandCfg:
     ang_vel_yaw: list[float] = field(default_factory=lambda: [-1.0, 1.0])
     standing_fraction: float = 0.05
     """Share of envs commanded to stand still."""
+    curriculum: bool = False
+    """legged_gym's command curriculum: once per episode length, widen ``lin_vel_x`` by 0.5 m/s at
+    each end when the envs that reset tracked well (see ``curriculum_threshold``)."""
+    max_curriculum: float = 1.0
+    """Bound of the widened ``lin_vel_x`` range [m/s]."""
+    curriculum_threshold: float = 0.8
+    """Share of the largest possible tracking_lin_vel reward an episode must earn to widen the range."""
 
 
 @dataclass

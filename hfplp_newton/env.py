@@ -328,6 +328,8 @@ class LocomotionEnv:
         log["Metrics/fall_rate"] = ((self.terminated & ~self.time_out_buf).float() * w).sum()
         if self.curriculum is not None:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
+        if self.cfg.commands.curriculum:
+            log["Curriculum/max_command_x"] = self.commands_manager._ranges[0, 1]
         return log
 
     # ------------------------------------------------------------------------------------------
@@ -359,6 +361,12 @@ class LocomotionEnv:
                 self.curriculum.update(mask, distance, commanded)
             self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
         self._reset_robot_state(mask)
+        if not first and self._steps % self.max_episode_length == 0 and "tracking_lin_vel" in self.episode_sums:
+            # legged_gym: judged once per episode length, on the envs that reset at that step
+            weight = self.cfg.rewards.weights["tracking_lin_vel"]
+            self.commands_manager.update_curriculum(
+                mask, self.episode_sums["tracking_lin_vel"] / self.max_episode_length, weight * self.dt
+            )
         self.commands_manager.resample(mask)
         self.sim.disturbance.reset(mask)
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)

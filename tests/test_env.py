@@ -158,3 +158,18 @@ def test_feet_air_time_rewards_only_commanded_motion(plane_env):
     env.commands_manager.set_fixed(torch.tensor([0.0, 0.0, 0.5]))
     assert float(feet_air_time(env, 0.5).abs().sum()) == 0.0
     env.reset()
+
+
+def test_command_curriculum_widens_after_a_well_tracked_episode():
+    # stand-still commands are tracked almost perfectly by a robot that drops onto its feet
+    env = make_env(2, overrides=[
+        "env.terminations.episode_length_s=0.1", "env.commands.curriculum=true", "env.commands.max_curriculum=1.0",
+        "env.robot.init_base_vel=0.0",
+        "env.commands.lin_vel_x=[0.0, 0.0]", "env.commands.lin_vel_y=[0.0, 0.0]", "env.commands.ang_vel_yaw=[0.0, 0.0]",
+    ])
+    assert env.commands_manager.lin_vel_x_range == (0.0, 0.0)
+    for _ in range(env.max_episode_length):
+        _, _, done, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
+    assert bool(done.all()) and bool(extras["time_outs"].all())
+    assert env.commands_manager.lin_vel_x_range == (-0.5, 0.5)
+    assert float(extras["log"]["Curriculum/max_command_x"]) == 0.5

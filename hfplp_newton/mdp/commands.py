@@ -1,4 +1,4 @@
-"""Velocity commands: uniform (v_x, v_y, yaw rate), re-sampled on a timer."""
+"""Velocity commands: uniform (v_x, v_y, yaw rate), re-sampled on a timer, with legged_gym's curriculum."""
 
 from __future__ import annotations
 
@@ -19,6 +19,10 @@ class VelocityCommand:
                 raise ConfigError(f"env.commands.{key} must be a [min, max] range, got {bounds}")
         if cfg.resampling_time_s <= 0.0:
             raise ConfigError(f"env.commands.resampling_time_s must be positive, got {cfg.resampling_time_s}")
+        if cfg.curriculum and cfg.max_curriculum < max(abs(b) for b in cfg.lin_vel_x):
+            raise ConfigError(
+                f"env.commands.max_curriculum ({cfg.max_curriculum}) must cover env.commands.lin_vel_x {cfg.lin_vel_x}"
+            )
         self.cfg = cfg
         self.generator = generator
         self.command = torch.zeros(num_envs, 3, device=device)
@@ -45,6 +49,30 @@ class VelocityCommand:
         cmd *= (u[:, 3:] >= self.cfg.standing_fraction).float()
         self.command.copy_(torch.where(mask[:, None], cmd, self.command))
         self.time_left.masked_fill_(mask, self.cfg.resampling_time_s)
+
+    def update_curriculum(self, mask: torch.Tensor, tracking_per_step: torch.Tensor, best_per_step: float) -> None:
+        """Widen the v_x range by 0.5 m/s at each end (up to ``max_curriculum``) when the ``mask`` envs,
+        whose episodes just ended, earned more than ``curriculum_threshold`` of ``best_per_step`` on average.
+
+        Args:
+            mask: (envs,) envs that reset now.
+            tracking_per_step: (envs,) their tracking_lin_vel reward sum divided by the episode length in steps.
+            best_per_step: The term's largest reward per step (its weight times the policy dt).
+        """
+        if not self.cfg.curriculum:
+            return
+        weight = mask.float()
+        mean = (tracking_per_step * weight).sum() / weight.sum().clamp(min=1.0)
+        good = (weight.sum() > 0) & (mean > self.cfg.curriculum_threshold * best_per_step)
+        cap = self.cfg.max_curriculum
+        wider = torch.stack([(self._ranges[0, 0] - 0.5).clamp(-cap, 0.0), (self._ranges[0, 1] + 0.5).clamp(0.0, cap)])
+        self._ranges[0] = torch.where(good, wider, self._ranges[0])  # tensor ops: no host synchronization
+
+    @property
+    def lin_vel_x_range(self) -> tuple[float, float]:
+        """The v_x range commands are drawn from now [m/s] (widened by the curriculum)."""
+        lo, hi = self._ranges[0].tolist()
+        return lo, hi
 
     def advance(self, dt: float) -> None:
         """Count down the timers and re-sample the commands that ran out."""
