@@ -74,3 +74,17 @@ def test_learning_curves_mean_and_std(tmp_path):
     assert curves_main(["--group", f"A={runs[0]},{runs[1]}", "--out", str(tmp_path / "lc")]) == 0
     assert (tmp_path / "lc.png").is_file() and (tmp_path / "lc.csv").is_file()
     assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2
+
+
+def test_heading_hold_steers_back_the_short_way_and_saturates():
+    import math
+
+    import torch
+
+    from hfplp_newton.evaluation.rollout import heading_hold_yaw_rate
+
+    yaw = torch.tensor([0.1, -0.1, math.pi - 0.1, 0.0, 0.0])
+    target = torch.tensor([0.0, 0.0, -math.pi + 0.1, 3.0, -3.0])
+    rate = heading_hold_yaw_rate(yaw, target)
+    torch.testing.assert_close(rate[:3], torch.tensor([-0.05, 0.05, 0.1]), atol=1e-5, rtol=0)  # across +-pi: the short way
+    assert rate[3].item() == 1.0 and rate[4].item() == -1.0  # clipped to 1 rad/s

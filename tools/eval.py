@@ -1,6 +1,6 @@
 """Run the paper's experiments on trained policies; each writes CSV + PNG, all together a Markdown report.
 
-Policies are named by the paper's variants:
+Policies are named by the paper's variants (or DreamWaQ and HFPLP for the stage-1 policies):
     hfplp-eval --policy "HFPLP-DAAC=logs/hfplp_daac/<run>" --policy "DreamWaQ-FT=logs/dreamwaq_ft/<run>" \\
                --scenario all --out docs/results
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),

@@ -23,8 +23,8 @@ __all__ = [
     "save_figure",
 ]
 
-VARIANTS = ("DreamWaQ-FT", "DreamWaQ-DAAC", "HFPLP-FT", "HFPLP-DAAC w/o DO", "HFPLP-DAAC")
-"""The paper's five policies (Sec. V), in its order."""
+VARIANTS = ("DreamWaQ", "HFPLP", "DreamWaQ-FT", "DreamWaQ-DAAC", "HFPLP-FT", "HFPLP-DAAC w/o DO", "HFPLP-DAAC")
+"""The two stage-1 policies, then the paper's five (Sec. V) in its order."""
 
 
 @dataclass

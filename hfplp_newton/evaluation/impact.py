@@ -62,7 +62,7 @@ def impact(exp: Experiment) -> dict:
     extra = ['env.props.scenes=["impact_pendulum.usda"]', "env.terminations.base_contact=true"]
     table, rows = [], []
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name in exp.available(("DreamWaQ-FT", "HFPLP-DAAC", "HFPLP-FT", "DreamWaQ-DAAC", "HFPLP-DAAC w/o DO")):
+    for name in exp.available():
         ev = exp.load(name, n, extra=extra)
         sim = ev.base.sim
         hinge = sim.layout.coord_stride - 1

@@ -11,7 +11,7 @@ from tensordict import TensorDict
 
 from ..config import TaskCfg
 
-__all__ = ["EvalPolicy", "Trace", "load_eval_policy", "nominal_overrides", "run_trial"]
+__all__ = ["EvalPolicy", "Trace", "heading_hold_yaw_rate", "load_eval_policy", "nominal_overrides", "run_trial"]
 
 
 def nominal_overrides(num_envs: int, seed: int, terrain: str = "plane") -> list[str]:
@@ -76,19 +76,32 @@ class Trace:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def heading_hold_yaw_rate(yaw: torch.Tensor, target: torch.Tensor, gain: float = 0.5, limit: float = 1.0) -> torch.Tensor:
+    """legged_gym's heading command: yaw rate [rad/s] = clip(gain * wrap(target - yaw), -limit, limit)."""
+    error = torch.atan2(torch.sin(target - yaw), torch.cos(target - yaw))
+    return (gain * error).clamp(-limit, limit)
+
+
 def run_trial(
     ev: EvalPolicy,
     seconds: float,
     command: Callable[[float], tuple[float, float, float]],
     on_step: Callable[[EvalPolicy, float], None] | None = None,
     record: dict[str, Callable[[EvalPolicy], torch.Tensor]] | None = None,
+    hold_heading: bool = True,
 ) -> Trace:
     """Roll out ``seconds`` of ``ev`` from a reset, holding ``command(t)``; ``on_step(ev, t)`` runs before each step.
 
-    A fallen env is not reset (its episode is long); it is marked and excluded from the metrics.
+    With ``hold_heading``, a zero yaw-rate command becomes :func:`heading_hold_yaw_rate` toward the
+    start heading, as an operator keeps the robot on its path (legged_gym's heading command): the
+    policies track base-frame velocities, and an uncorrected heading drift would count as lateral
+    displacement. A fallen env is not reset (its episode is long); it is marked and excluded from the metrics.
     """
+    from ..math import yaw_of
+
     env, base = ev.env, ev.base
     obs = env.reset()
+    start_heading = yaw_of(base.base_quat).clone()
     steps = int(round(seconds / base.dt))
     rec = {k: [] for k in (record or {})}
     cmd_t, vel_t, pos_t, alive_t = [], [], [], []
@@ -96,7 +109,11 @@ def run_trial(
     with torch.inference_mode():
         for k in range(steps):
             t = k * base.dt
-            base.commands_manager.set_fixed(torch.as_tensor(command(t), dtype=torch.float32))
+            cmd = torch.as_tensor(command(t), dtype=torch.float32, device=base.device).expand(base.num_envs, 3).clone()
+            if hold_heading:
+                steer = heading_hold_yaw_rate(yaw_of(base.base_quat), start_heading)
+                cmd[:, 2] = torch.where(cmd[:, 2] == 0.0, steer, cmd[:, 2])
+            base.commands_manager.set_fixed(cmd)
             if on_step is not None:
                 on_step(ev, t)
             obs, _, done, extras = env.step(ev.act(obs))
