@@ -8,7 +8,7 @@
 # Knobs (environment): LOGDIR (runs), OUT (docs/results), DEVICE (cuda), ENVS1 (4096), ENVS2 (4096),
 # MINUTES1 / MINUTES2 (wall-time cap per run of stage 1 / 2; empty = the task's max_iterations),
 # SEEDS (1 2 3), PARALLEL (0: stage-2 runs one after another; 1: side by side on the one GPU),
-# EXTRA1 (extra hfplp-train arguments for stage 1, e.g. "--set env.rewards.weights.feet_air_time=1.0").
+# EXTRA1 (extra hfplp-train arguments for stage 1, e.g. "--set env.terrain.kind=plane").
 set -euo pipefail
 LOGDIR=${LOGDIR:-runs}; OUT=${OUT:-docs/results}; DEVICE=${DEVICE:-cuda}
 ENVS1=${ENVS1:-4096}; ENVS2=${ENVS2:-4096}; SEEDS=${SEEDS:-1 2 3}; PARALLEL=${PARALLEL:-0}
