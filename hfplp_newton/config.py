@@ -529,28 +529,22 @@ def _read_task_file(task: str, seen: tuple[str, ...] = ()) -> dict[str, Any]:
     parent = data.pop("extends", None)
     if parent is None:
         return data
-    return _inherit(_read_task_file(parent, (*seen, path)), data)
+    return deep_update(_read_task_file(parent, (*seen, path)), data, replace_switched_class=True)
 
 
-def _inherit(parent: dict[str, Any], child: dict[str, Any]) -> dict[str, Any]:
-    """A task file over the one it extends: tables merge, except that a table naming another
-    ``class_name`` replaces its parent's (DreamWaQ's estimator arguments mean nothing to DAAC's actor)."""
-    out = dict(parent)
-    for key, value in child.items():
-        base = out.get(key)
-        if isinstance(value, dict) and isinstance(base, dict):
-            switched = "class_name" in value and value["class_name"] != base.get("class_name", value["class_name"])
-            out[key] = value if switched else _inherit(base, value)
-        else:
-            out[key] = value
-    return out
+def deep_update(base: dict[str, Any], update: dict[str, Any], replace_switched_class: bool = False) -> dict[str, Any]:
+    """``base`` with ``update`` merged in, table by table at every depth.
 
-
-def deep_update(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    With ``replace_switched_class`` (a task file over the one it extends), a table naming another
+    ``class_name`` replaces its parent's instead: DreamWaQ's estimator arguments mean nothing to DAAC's actor.
+    """
     out = dict(base)
     for key, value in update.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = deep_update(out[key], value)
+        current = out.get(key)
+        if isinstance(value, dict) and isinstance(current, dict):
+            classes = (value.get("class_name"), current.get("class_name"))
+            switched = replace_switched_class and None not in classes and classes[0] != classes[1]
+            out[key] = value if switched else deep_update(current, value, replace_switched_class)
         else:
             out[key] = value
     return out

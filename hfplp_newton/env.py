@@ -60,6 +60,8 @@ class LocomotionEnv:
         self.cfg = cfg
         self.device = torch.device(device)
         _check_reset_ranges(cfg)
+        if cfg.commands.curriculum and not cfg.rewards.weights.get("tracking_lin_vel"):
+            raise ConfigError("env.commands.curriculum judges the tracking_lin_vel reward, but its weight is 0 or missing")
         self.sim = Simulation(cfg, device)
         self.num_envs = n = cfg.num_envs
         self.dt = self.sim.dt
@@ -329,7 +331,7 @@ class LocomotionEnv:
         if self.curriculum is not None:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
         if self.cfg.commands.curriculum:
-            log["Curriculum/max_command_x"] = self.commands_manager._ranges[0, 1]
+            log["Curriculum/max_command_x"] = self.commands_manager.lin_vel_x_bounds[1]
         return log
 
     # ------------------------------------------------------------------------------------------
@@ -361,7 +363,7 @@ class LocomotionEnv:
                 self.curriculum.update(mask, distance, commanded)
             self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
         self._reset_robot_state(mask)
-        if not first and self._steps % self.max_episode_length == 0 and "tracking_lin_vel" in self.episode_sums:
+        if self.cfg.commands.curriculum and not first and self._steps % self.max_episode_length == 0:
             # legged_gym: judged once per episode length, on the envs that reset at that step
             weight = self.cfg.rewards.weights["tracking_lin_vel"]
             self.commands_manager.update_curriculum(

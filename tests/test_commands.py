@@ -44,3 +44,10 @@ def test_curriculum_off_never_widens_and_a_small_cap_is_refused():
     assert cmd.lin_vel_x_range == (-1.0, 1.0)
     with pytest.raises(ConfigError, match="max_curriculum"):
         VelocityCommand(CommandCfg(lin_vel_x=[-1.0, 1.0], curriculum=True, max_curriculum=0.5), 4, "cpu", torch.Generator())
+
+
+def test_env_refuses_a_curriculum_without_the_tracking_term():
+    from tests.conftest import make_env
+
+    with pytest.raises(ConfigError, match="tracking_lin_vel"):
+        make_env(1, overrides=["env.commands.curriculum=true", "env.rewards.weights.tracking_lin_vel=0.0"])

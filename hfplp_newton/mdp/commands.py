@@ -69,9 +69,14 @@ class VelocityCommand:
         self._ranges[0] = torch.where(good, wider, self._ranges[0])  # tensor ops: no host synchronization
 
     @property
+    def lin_vel_x_bounds(self) -> torch.Tensor:
+        """(2,) the v_x range commands are drawn from now [m/s] (widened by the curriculum), on the device."""
+        return self._ranges[0]
+
+    @property
     def lin_vel_x_range(self) -> tuple[float, float]:
-        """The v_x range commands are drawn from now [m/s] (widened by the curriculum)."""
-        lo, hi = self._ranges[0].tolist()
+        """:attr:`lin_vel_x_bounds` as floats (a host synchronization)."""
+        lo, hi = self.lin_vel_x_bounds.tolist()
         return lo, hi
 
     def advance(self, dt: float) -> None:
