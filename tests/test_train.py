@@ -144,3 +144,24 @@ def test_ppo_update_starts_from_the_policy_that_acted(task, tiny_hfplp_run):
     alg.update()
     assert kls[0] == pytest.approx(0.0, abs=1e-10)
     assert max(kls) > 0.0  # later mini-batches see the updated policy
+
+
+def test_interrupt_saves_the_last_finished_iteration(tmp_path, monkeypatch):
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.runner import list_checkpoints
+
+    real_step, calls = LocomotionEnv.step, [0]
+
+    def step(self, actions):
+        calls[0] += 1
+        if calls[0] == 2 * 8 + 3:  # inside the third iteration's rollout
+            raise KeyboardInterrupt
+        return real_step(self, actions)
+
+    monkeypatch.setattr(LocomotionEnv, "step", step)
+    args = [*TINY, "--max-iterations", "3", "--set", "train.save_interval=100", "--logdir", str(tmp_path)]
+    summary, _ = train(parse_args(["--task", "hfplp", *args]))
+    assert [it for it, _ in list_checkpoints(summary["run_dir"])] == [0, 1]
+    monkeypatch.setattr(LocomotionEnv, "step", real_step)
+    resumed, _ = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
+    assert resumed["iterations_this_call"] == 1 and os.path.basename(resumed["checkpoint"]) == "model_2.pt"

@@ -159,22 +159,49 @@ def train(args: argparse.Namespace):
     deadline = None if args.max_minutes is None else time.monotonic() + 60.0 * args.max_minutes
     chunk = max(cfg.train.save_interval, 1)
     t_learn = time.monotonic()
-    while runner.current_learning_iteration < total:
-        todo = min(chunk, total - runner.current_learning_iteration)
-        quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
-        with quiet:
-            first_chunk = runner.current_learning_iteration == start
-            runner.learn(todo, init_at_random_ep_len=first_chunk and not resume_ckpt)
-        runner.current_learning_iteration += 1
-        if deadline is not None and time.monotonic() > deadline:
-            print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
-            break
+    finished = _count_updates(runner, start - 1)
+    try:
+        while runner.current_learning_iteration < total:
+            todo = min(chunk, total - runner.current_learning_iteration)
+            quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
+            with quiet:
+                first_chunk = runner.current_learning_iteration == start
+                runner.learn(todo, init_at_random_ep_len=first_chunk and not resume_ckpt)
+            runner.current_learning_iteration += 1
+            if deadline is not None and time.monotonic() > deadline:
+                print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
+                break
+    except KeyboardInterrupt:
+        # Ctrl-C (or `timeout -s INT`) keeps the work since the last periodic checkpoint: the weights
+        # are those of the last finished update, saved under that iteration's number.
+        done = finished[0]
+        if lead and done >= start:
+            runner.current_learning_iteration = done
+            runner.save(os.path.join(run_dir, f"model_{done}.pt"))
+            runner.current_learning_iteration = done + 1
+        print(f"[hfplp-train] interrupted after iteration {done}; resume with --resume {run_dir}", flush=True)
     learn_time = time.monotonic() - t_learn
     if world > 1:
         print(f"[hfplp-train] rank {rank}: policy checksum {_checksum(runner):.9e}", flush=True)
     if not lead:
         return {"run_dir": run_dir, "rank": rank}, runner
     return _summary(runner, run_dir, start, learn_time), runner
+
+
+def _count_updates(runner, last: int) -> list[int]:
+    """Count PPO updates from iteration ``last``: element 0 of the returned list is the last finished iteration.
+
+    The runner's own counter cannot tell an interrupted first iteration of ``learn`` from a finished one.
+    """
+    finished, update = [last], runner.alg.update
+
+    def counted_update(*args, **kwargs):
+        out = update(*args, **kwargs)
+        finished[0] += 1
+        return out
+
+    runner.alg.update = counted_update
+    return finished
 
 
 def _copy_base(base_ckpt: str, run_dir: str) -> str:
