@@ -8,8 +8,14 @@ from .env import LocomotionEnv
 __all__ = ["check_base_compatible", "make_env"]
 
 
-def check_base_compatible(cfg: TaskCfg, base: TaskCfg) -> None:
-    """The DAAC env must present the base policy the observations and actions it was trained on."""
+def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_checkpoint") -> None:
+    """The env must present a trained policy (a DAAC base, or one to fine-tune) the observations and actions it learned.
+
+    Args:
+        cfg: the task about to run.
+        base: the resolved config the policy was trained with.
+        source: how the user named the policy, for the error message.
+    """
     pairs = {
         "env.actuator.mode": (cfg.env.actuator.mode, base.env.actuator.mode),
         "env.observations.policy": (cfg.env.observations.policy, base.env.observations.policy),
@@ -20,10 +26,12 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg) -> None:
     }
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
-            raise ConfigError(
-                f"daac.base_checkpoint was trained with {key} = {theirs!r} but this task has {mine!r}; "
+            hint = (
                 "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
+                if source == "daac.base_checkpoint"
+                else f"pass --set {key}={theirs!r} or fine-tune with the task it was trained as ({base.name})"
             )
+            raise ConfigError(f"{source} was trained with {key} = {theirs!r} but this task has {mine!r}; {hint}")
 
 
 def make_env(cfg: TaskCfg, device: str):

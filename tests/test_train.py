@@ -165,3 +165,10 @@ def test_interrupt_saves_the_last_finished_iteration(tmp_path, monkeypatch):
     monkeypatch.setattr(LocomotionEnv, "step", real_step)
     resumed, _ = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
     assert resumed["iterations_this_call"] == 1 and os.path.basename(resumed["checkpoint"]) == "model_2.pt"
+
+
+def test_fine_tune_refuses_a_checkpoint_of_another_action_mapping(tiny_hfplp_run, capsys):
+    argv = ["--device", "cpu", "--task", "hfplp_ft", "--fine-tune", tiny_hfplp_run, "--set", "env.actuator.torque_scale=2.0"]
+    assert train_main(argv) == 2
+    err = capsys.readouterr().err
+    assert "env.actuator.torque_scale = 5.0 but this task has 2.0" in err and "--set env.actuator.torque_scale=5.0" in err

@@ -126,7 +126,13 @@ def train(args: argparse.Namespace):
         cfg.env.seed += rank
     fine_tune = None
     if args.fine_tune:
-        fine_tune = load_checkpoint(find_checkpoint(args.fine_tune), "cpu")
+        fine_tune_path = find_checkpoint(args.fine_tune)
+        if os.path.isfile(os.path.join(os.path.dirname(fine_tune_path), "config.json")):
+            from hfplp_newton.rl.policy import load_run_config
+            from hfplp_newton.tasks import check_base_compatible
+
+            check_base_compatible(cfg, load_run_config(fine_tune_path)[0], source=f"--fine-tune {args.fine_tune}")
+        fine_tune = load_checkpoint(fine_tune_path, "cpu")
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json
