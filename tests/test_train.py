@@ -172,3 +172,11 @@ def test_fine_tune_refuses_a_checkpoint_of_another_action_mapping(tiny_hfplp_run
     assert train_main(argv) == 2
     err = capsys.readouterr().err
     assert "env.actuator.torque_scale = 5.0 but this task has 2.0" in err and "--set env.actuator.torque_scale=5.0" in err
+
+
+def test_checkpoints_only_at_save_interval_and_the_end(tmp_path):
+    from hfplp_newton.rl.runner import list_checkpoints
+
+    args = [*TINY, "--max-iterations", "6", "--set", "train.save_interval=2", "--logdir", str(tmp_path)]
+    summary, _ = train(parse_args(["--task", "dreamwaq", *args]))
+    assert [it for it, _ in list_checkpoints(summary["run_dir"])] == [0, 2, 4, 5]

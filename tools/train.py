@@ -168,7 +168,10 @@ def train(args: argparse.Namespace):
     finished = _count_updates(runner, start - 1)
     try:
         while runner.current_learning_iteration < total:
-            todo = min(chunk, total - runner.current_learning_iteration)
+            # end each chunk on a multiple of save_interval, where rsl-rl's periodic save and its
+            # end-of-learn save write the same file (other ends left a second checkpoint per chunk)
+            current = runner.current_learning_iteration
+            todo = min((current // chunk + 1) * chunk - current + 1, total - current)
             quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
             with quiet:
                 first_chunk = runner.current_learning_iteration == start
