@@ -80,3 +80,8 @@ def test_export_with_estimator_or_observer(variant, tiny_variants, tmp_path):
     flat = torch.cat([obs[g] for g in runner.cfg["obs_groups"]["actor"]], dim=-1)
     with torch.no_grad():
         torch.testing.assert_close(jit(flat), policy(TensorDict(dict(obs), batch_size=[2])))
+
+
+def test_play_a_daac_run_on_its_frozen_base(tiny_variants, capsys):
+    code = play_main([tiny_variants["HFPLP-DAAC"], "--device", "cpu", "--num-envs", "2", "--seconds", "0.2"])
+    assert code == 0 and "velocity tracking error" in capsys.readouterr().out

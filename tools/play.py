@@ -90,8 +90,8 @@ def play(args: argparse.Namespace) -> dict:
     import torch
 
     from hfplp_newton.device import resolve_device
-    from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
 
     cfg, ckpt = load_run_config(args.checkpoint, args.overrides)
     cfg.env.num_envs = args.num_envs
@@ -100,7 +100,7 @@ def play(args: argparse.Namespace) -> dict:
     if args.num_envs < 1 or args.seconds <= 0:
         raise ValueError(f"--num-envs and --seconds must be positive, got {args.num_envs} and {args.seconds}")
     device = resolve_device(args.device)
-    env = LocomotionEnv(cfg.env, device)
+    env = make_env(cfg, device)  # a DAAC run plays on its frozen base policy
     policy, _ = load_policy(cfg, ckpt, env, device)
     if args.command is not None:
         env.commands_manager.set_fixed(torch.tensor(args.command))
@@ -159,11 +159,11 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     import torch
 
     from hfplp_newton.device import resolve_device
-    from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.evaluation.rollout import nominal_overrides
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.rl.runner import list_checkpoints
+    from hfplp_newton.tasks import make_env
 
     run_dir = args.checkpoint
     if not os.path.isdir(run_dir):
@@ -173,7 +173,7 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     found = list_checkpoints(run_dir)
     cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides])
     device = resolve_device(args.device)
-    env = LocomotionEnv(cfg.env, device)
+    env = make_env(cfg, device)
     env.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
     wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}
     steps = int(round(args.seconds / env.dt))
