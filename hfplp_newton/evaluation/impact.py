@@ -4,6 +4,10 @@ The pendulum is a real body of the scene (``scenes/impact_pendulum.usda``, added
 prop): a bob on a 1 m rope hinged 3 m ahead of the spawn point, above the robot's path. It is held at
 60 degrees to the robot's left and released when the robot is one swing time away from the hinge,
 so it strikes the robot's side near the bottom of its arc. The bob's mass is set per env.
+
+A trial counts as a hit when the bob loses over a third of its swing energy in its first swing
+after release: a free swing reaches -60 degrees on the far side, a strike stops or throws it back
+(``HIT_ANGLE``). A robot that drifts off the path is not struck; SR over such trials says nothing.
 """
 
 from __future__ import annotations
@@ -17,12 +21,14 @@ from .common import Experiment, mean_std, save_csv, save_figure
 from .metrics import absolute_tracking_error, lateral_displacement, success_rate
 from .rollout import run_trial
 
-__all__ = ["WEIGHTS", "impact", "swing_time"]
+__all__ = ["HIT_ANGLE", "WEIGHTS", "impact", "swing_time"]
 
 WEIGHTS = (2.5, 5.0, 7.5, 10.0)
 HOLD_ANGLE = math.radians(60.0)
 ROPE = 1.0
 HINGE_X = 3.0
+HIT_ANGLE = -0.8 * HOLD_ANGLE
+"""A first swing that stays above this hinge angle [rad] lost energy to a strike (free: -HOLD_ANGLE)."""
 
 
 def swing_time(angle: float, length: float = ROPE, g: float = 9.81, dt: float = 1e-4) -> float:
@@ -71,11 +77,16 @@ def impact(exp: Experiment) -> dict:
         held = torch.ones(n, dtype=torch.bool, device=ev.base.device)
         # trigger a little later for each trial, so the strikes land at spread points of the gait cycle
         jitter = torch.linspace(0.0, 0.1, trials).repeat(len(WEIGHTS)).to(ev.base.device)
+        released_at = torch.full((n,), math.inf, device=ev.base.device)
+        swing_min = torch.zeros(n, device=ev.base.device)
 
         def hold_then_release(e, t):
             nonlocal held
             arrive = (e.base.base_pos[:, 0] - spawn_x) >= HINGE_X - 1.0 * (t_swing - jitter)
+            released_at[held & arrive] = t
             held &= ~arrive
+            first_swing = (t >= released_at) & (t <= released_at + 2.5 * t_swing)
+            swing_min.copy_(torch.where(first_swing, torch.minimum(swing_min, sim.joint_q[:, hinge]), swing_min))
             if bool(held.any()):
                 q, qd = sim.joint_q.clone(), sim.joint_qd.clone()
                 q[:, hinge] = HOLD_ANGLE
@@ -86,6 +97,7 @@ def impact(exp: Experiment) -> dict:
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
         start = tr.base_pos[0, :, :2]
         ld = lateral_displacement(tr.base_pos[..., :2], start, np.tile([1.0, 0.0], (n, 1)))
+        hit = (swing_min > HIT_ANGLE).cpu().numpy()
         srs = []
         for i, w in enumerate(WEIGHTS):
             sl = slice(i * trials, (i + 1) * trials)
@@ -93,10 +105,11 @@ def impact(exp: Experiment) -> dict:
             m_ate, s_ate = mean_std(ate[sl][ok])
             m_ld, s_ld = mean_std(ld[sl][ok])
             srs.append(success_rate(tr.fell[sl]))
-            table.append({"variant": name, "weight_kg": w, "success_rate": srs[-1], "ate_mean_mps": round(m_ate, 3),
+            table.append({"variant": name, "weight_kg": w, "hit_rate": float(hit[sl].mean()),
+                          "success_rate": srs[-1], "ate_mean_mps": round(m_ate, 3),
                           "ate_std_mps": round(s_ate, 3), "ld_mean_m": round(m_ld, 3), "ld_std_m": round(s_ld, 3)})
-        rows += [{"variant": name, "weight_kg": WEIGHTS[k // trials], "trial": k % trials, "fell": bool(tr.fell[k]),
-                  "ate_mps": float(ate[k]), "ld_m": float(ld[k])} for k in range(n)]
+        rows += [{"variant": name, "weight_kg": WEIGHTS[k // trials], "trial": k % trials, "hit": bool(hit[k]),
+                  "swing_min_rad": float(swing_min[k]), "fell": bool(tr.fell[k]), "ate_mps": float(ate[k]), "ld_m": float(ld[k])} for k in range(n)]
         ax.plot(WEIGHTS, srs, "o-", label=name)
     ax.set_xlabel("pendulum weight [kg]")
     ax.set_ylabel("success rate")

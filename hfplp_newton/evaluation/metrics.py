@@ -4,6 +4,8 @@
   velocity error [m/s].
 - SR (success rate): share of trials without a fall.
 - LD (lateral displacement): largest distance of the base from the commanded straight path [m].
+- Hit rate (impact): share of trials in which the pendulum's bob lost over a third of its swing
+  energy in its first swing, i.e. struck the robot (a robot off the path is not struck).
 """
 
 from __future__ import annotations
