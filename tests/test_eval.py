@@ -88,3 +88,20 @@ def test_heading_hold_steers_back_the_short_way_and_saturates():
     rate = heading_hold_yaw_rate(yaw, target)
     torch.testing.assert_close(rate[:3], torch.tensor([-0.05, 0.05, 0.1]), atol=1e-5, rtol=0)  # across +-pi: the short way
     assert rate[3].item() == 1.0 and rate[4].item() == -1.0  # clipped to 1 rad/s
+
+
+def test_impact_counts_no_hit_for_a_free_swing(tiny_variants, tmp_path, monkeypatch):
+    """Released at once, 3 m before the robot reaches the hinge, the bob swings freely: no energy is lost
+    (it reaches the mirrored angle on the far side) and no trial counts as struck."""
+    import csv
+
+    from hfplp_newton.evaluation import impact as impact_module
+    from hfplp_newton.evaluation.common import Experiment
+
+    monkeypatch.setattr(impact_module, "HINGE_X", -10.0)
+    exp = Experiment({"DreamWaQ-FT": tiny_variants["DreamWaQ-FT"]}, str(tmp_path), trials=1, time_scale=0.4)
+    result = impact_module.impact(exp)
+    assert [row["hit_rate"] for row in result["table"]] == [0.0] * len(impact_module.WEIGHTS)
+    rows = list(csv.DictReader(open(result["csv"][0])))
+    for r in rows:
+        assert abs(float(r["swing_min_rad"]) + impact_module.HOLD_ANGLE) < 0.05

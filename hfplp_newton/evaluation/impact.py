@@ -82,7 +82,8 @@ def impact(exp: Experiment) -> dict:
 
         def hold_then_release(e, t):
             nonlocal held
-            arrive = (e.base.base_pos[:, 0] - spawn_x) >= HINGE_X - 1.0 * (t_swing - jitter)
+            # the bob starts held (raised at the first step), however close the robot spawns
+            arrive = ((e.base.base_pos[:, 0] - spawn_x) >= HINGE_X - 1.0 * (t_swing - jitter)) & (t > 0.0)
             released_at[held & arrive] = t
             held &= ~arrive
             first_swing = (t >= released_at) & (t <= released_at + 2.5 * t_swing)
@@ -97,7 +98,7 @@ def impact(exp: Experiment) -> dict:
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
         start = tr.base_pos[0, :, :2]
         ld = lateral_displacement(tr.base_pos[..., :2], start, np.tile([1.0, 0.0], (n, 1)))
-        hit = (swing_min > HIT_ANGLE).cpu().numpy()
+        hit = (torch.isfinite(released_at) & (swing_min > HIT_ANGLE)).cpu().numpy()  # a held bob strikes nothing
         srs = []
         for i, w in enumerate(WEIGHTS):
             sl = slice(i * trials, (i + 1) * trials)
