@@ -8,13 +8,14 @@ from .env import LocomotionEnv
 __all__ = ["check_base_compatible", "make_env"]
 
 
-def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_checkpoint") -> None:
+def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_checkpoint", fine_tune: bool = False) -> None:
     """The env must present a trained policy (a DAAC base, or one to fine-tune) the observations and actions it learned.
 
     Args:
         cfg: the task about to run.
         base: the resolved config the policy was trained with.
         source: how the user named the policy, for the error message.
+        fine_tune: the policy is to be fine-tuned (the hint names the ``--set`` that matches), not a DAAC base.
     """
     pairs = {
         "env.actuator.mode": (cfg.env.actuator.mode, base.env.actuator.mode),
@@ -27,9 +28,9 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
             hint = (
-                "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
-                if source == "daac.base_checkpoint"
-                else f"pass --set {key}={theirs!r} or fine-tune with the task it was trained as ({base.name})"
+                f"pass --set {key}={theirs!r} or fine-tune with the task it was trained as ({base.name})"
+                if fine_tune
+                else "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
             )
             raise ConfigError(f"{source} was trained with {key} = {theirs!r} but this task has {mine!r}; {hint}")
 

@@ -131,7 +131,8 @@ def train(args: argparse.Namespace):
             from hfplp_newton.rl.policy import load_run_config
             from hfplp_newton.tasks import check_base_compatible
 
-            check_base_compatible(cfg, load_run_config(fine_tune_path)[0], source=f"--fine-tune {args.fine_tune}")
+            trained_cfg = load_run_config(fine_tune_path)[0]
+            check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
         fine_tune = load_checkpoint(fine_tune_path, "cpu")
     run_dir = run_dir or _new_run_dir(cfg)
 
@@ -174,8 +175,7 @@ def train(args: argparse.Namespace):
             todo = min((current // chunk + 1) * chunk - current + 1, total - current)
             quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
             with quiet:
-                first_chunk = runner.current_learning_iteration == start
-                runner.learn(todo, init_at_random_ep_len=first_chunk and not resume_ckpt)
+                runner.learn(todo, init_at_random_ep_len=current == start and not resume_ckpt)
             runner.current_learning_iteration += 1
             if deadline is not None and time.monotonic() > deadline:
                 print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)

@@ -74,18 +74,16 @@ def impact(exp: Experiment) -> dict:
         hinge = sim.layout.coord_stride - 1
         _set_bob_mass(sim, torch.tensor(WEIGHTS).repeat_interleave(trials))
         spawn_x = ev.base.env_origins[:, 0].clone()
-        held = torch.ones(n, dtype=torch.bool, device=ev.base.device)
         # trigger a little later for each trial, so the strikes land at spread points of the gait cycle
         jitter = torch.linspace(0.0, 0.1, trials).repeat(len(WEIGHTS)).to(ev.base.device)
-        released_at = torch.full((n,), math.inf, device=ev.base.device)
+        released_at = torch.full((n,), math.inf, device=ev.base.device)  # inf while the bob is held
         swing_min = torch.zeros(n, device=ev.base.device)
 
         def hold_then_release(e, t):
-            nonlocal held
             # the bob starts held (raised at the first step), however close the robot spawns
             arrive = ((e.base.base_pos[:, 0] - spawn_x) >= HINGE_X - 1.0 * (t_swing - jitter)) & (t > 0.0)
-            released_at[held & arrive] = t
-            held &= ~arrive
+            released_at[torch.isinf(released_at) & arrive] = t
+            held = torch.isinf(released_at)
             first_swing = (t >= released_at) & (t <= released_at + 2.5 * t_swing)
             swing_min.copy_(torch.where(first_swing, torch.minimum(swing_min, sim.joint_q[:, hinge]), swing_min))
             if bool(held.any()):
