@@ -23,8 +23,9 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
         "env.observations.history_length": (cfg.env.observations.history_length, base.env.observations.history_length),
         "env.observations.scales": (cfg.env.observations.scales, base.env.observations.scales),
         "env.actuator.position_scale": (cfg.env.actuator.position_scale, base.env.actuator.position_scale),
-        "env.actuator.torque_scale": (cfg.env.actuator.torque_scale, base.env.actuator.torque_scale),
     }
+    if base.env.actuator.mode == "hybrid":  # position actions carry no tau_ff, so no torque scale to agree on
+        pairs["env.actuator.torque_scale"] = (cfg.env.actuator.torque_scale, base.env.actuator.torque_scale)
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
             hint = (

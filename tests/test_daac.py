@@ -1,5 +1,6 @@
 """Stage 2: the frozen base stays frozen, delta_tau enters the actuator sum, the DO learns."""
 
+import pytest
 import torch
 
 from hfplp_newton.config import ConfigError, load_task
@@ -114,3 +115,15 @@ def test_incompatible_base_is_named(tiny_hfplp_run):
         assert "env.actuator.mode" in str(err)
     else:
         raise AssertionError("a DreamWaQ DAAC task must reject an HFPLP base")
+
+
+def test_only_a_hybrid_base_must_match_the_torque_scale():
+    from hfplp_newton.tasks import check_base_compatible
+
+    position_base = load_task("dreamwaq")
+    position_base.env.actuator.torque_scale = 5.0  # unused: position actions have no tau_ff
+    check_base_compatible(load_task("dreamwaq_daac"), position_base)
+    hybrid_base = load_task("hfplp")
+    hybrid_base.env.actuator.torque_scale = 5.0
+    with pytest.raises(ConfigError, match="env.actuator.torque_scale = 5.0"):
+        check_base_compatible(load_task("hfplp_daac"), hybrid_base)

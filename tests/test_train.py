@@ -171,7 +171,7 @@ def test_fine_tune_refuses_a_checkpoint_of_another_action_mapping(tiny_hfplp_run
     argv = ["--device", "cpu", "--task", "hfplp_ft", "--fine-tune", tiny_hfplp_run, "--set", "env.actuator.torque_scale=2.0"]
     assert train_main(argv) == 2
     err = capsys.readouterr().err
-    assert "env.actuator.torque_scale = 5.0 but this task has 2.0" in err and "--set env.actuator.torque_scale=5.0" in err
+    assert "env.actuator.torque_scale = 1.0 but this task has 2.0" in err and "--set env.actuator.torque_scale=1.0" in err
 
 
 def test_checkpoints_only_at_save_interval_and_the_end(tmp_path):

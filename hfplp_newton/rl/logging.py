@@ -28,6 +28,8 @@ PROGRESS_COLUMNS = {
     "terrain_level": "Curriculum/terrain_level",
     "vel_tracking_error": "Metrics/vel_tracking_error",
     "fall_rate": "Metrics/fall_rate",
+    "learning_rate": "Loss/learning_rate",
+    "action_std": "Policy/mean_std",
 }
 
 
