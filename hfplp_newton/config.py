@@ -68,6 +68,9 @@ class SimCfg:
     cone: str = "pyramidal"
     capture_graph: bool = True
     """Record the substeps once as a Warp graph and replay it (GPU and CPU)."""
+    capture_env_step: bool = False
+    """Record the whole env step (torch terms, masked resets and substeps) as one CUDA graph (CUDA only);
+    steps that synchronize (contact-capacity check, command curriculum) still run eagerly."""
     overflow_check_interval: int = 100
     """Policy steps between contact-capacity checks (each check synchronizes the device)."""
 

@@ -110,6 +110,10 @@ class LocomotionEnv:
         self._init_buffers()
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
         self._steps = 0
+        self._step_graph = None
+        self._step_graph_key = None
+        if cfg.sim.capture_env_step and self.device.type != "cuda":
+            raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
         self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
         self.reset()
 
@@ -243,6 +247,8 @@ class LocomotionEnv:
         }
 
     def get_observations(self) -> dict[str, torch.Tensor]:
+        if self._step_graph is not None:  # the graph overwrites self.obs in place
+            return {k: v.clone() for k, v in self.obs.items()}
         return self.obs
 
     # ------------------------------------------------------------------------------------------
@@ -258,6 +264,22 @@ class LocomotionEnv:
         """
         if actions.shape != (self.num_envs, self.num_actions):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
+        self._steps += 1
+        check_capacity = self._steps % self.cfg.sim.overflow_check_interval == 0
+        judge_commands = self.cfg.commands.curriculum and self._steps % self.max_episode_length == 0
+        if self.cfg.sim.capture_env_step and not (check_capacity or judge_commands) and self._steps > 2:
+            return self._replay_step(actions)
+        obs, rewards, dones, time_outs, log, count = self._step_body(actions, graphed=False)
+        if check_capacity:
+            self.sim.check_contact_capacity()
+        if self._step_graph is not None:
+            self._step_graph.pins.restore()  # the graph reads the pinned buffers
+            obs = {k: v.clone() for k, v in self.obs.items()}
+        return obs, rewards, dones, {"time_outs": time_outs, "log": log}
+
+    def _step_body(self, actions: torch.Tensor, graphed: bool):
+        """The device work of one step. ``graphed``: no host synchronization, so every env goes
+        through the (masked) reset and the episode log divides by a device-side count."""
         self.last_last_actions.copy_(self.last_actions)
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
@@ -267,11 +289,8 @@ class LocomotionEnv:
         self.last_ang_vel_w.copy_(self.sim.body_qd[:, lay.base_body, 3:6])
         self.sim.actuator.apply_actions(self.actions)
 
-        self.sim.step()
+        self.sim.step(use_graph=not graphed)  # a Warp graph cannot nest in the torch graph: record its launches
         self.episode_length_buf += 1
-        self._steps += 1
-        if self._steps % self.cfg.sim.overflow_check_interval == 0:
-            self.sim.check_contact_capacity()
         self._refresh_state()
         self.foot_air_time, self.foot_touchdown, self.foot_swing_time = advance_air_time(
             self.foot_air_time, self._last_foot_contact, self.foot_contact, self.dt
@@ -282,12 +301,37 @@ class LocomotionEnv:
         rewards = self._compute_rewards()
         self.commands_manager.advance(self.dt)
         self.reset_buf = self.terminated | self.time_out_buf
-        count = int(self.reset_buf.sum())  # the step's one host synchronization
-        extras = {"time_outs": self.time_out_buf.clone(), "log": self._episode_log(self.reset_buf, count)}
-        if count:
+        if graphed:
+            count = self.reset_buf.sum()
+            log = self._episode_log(self.reset_buf, count.clamp(min=1))
             self._reset_envs(self.reset_buf)
+        else:
+            count = int(self.reset_buf.sum())  # the eager step's one host synchronization
+            log = self._episode_log(self.reset_buf, count) if count else {}
+            if count:
+                self._reset_envs(self.reset_buf)
         self.obs = self._compute_observations(self.reset_buf)
-        return self.obs, rewards, self.reset_buf.clone(), extras
+        return self.obs, rewards, self.reset_buf.clone(), self.time_out_buf.clone(), log, count
+
+    def _replay_step(self, actions: torch.Tensor):
+        """:meth:`step` as one CUDA graph (``env.sim.capture_env_step``), recorded again when a
+        host-side switch the step branches on has changed."""
+        key = (self.sim.disturbance.active, self.commands_manager.fixed is None)
+        if self._step_graph is None or self._step_graph_key != key:
+            from .step_graph import EnvStepGraph
+
+            self._step_graph = None  # free the old graph's memory pool first
+            owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance]
+            if self.curriculum is not None:
+                owners.append(self.curriculum)
+            self._step_graph = EnvStepGraph(
+                self.sim.device, owners, [self.generator], lambda a: self._step_body(a, graphed=True), actions
+            )
+            self._step_graph_key = key
+        obs, rewards, dones, time_outs, log, count = self._step_graph.replay(actions)
+        ended = int(count)  # the one host synchronization: rsl-rl logs only finished episodes
+        extras = {"time_outs": time_outs.clone(), "log": {k: v.clone() for k, v in log.items()} if ended else {}}
+        return {k: v.clone() for k, v in obs.items()}, rewards.clone(), dones.clone(), extras
 
     def _check_terminations(self) -> torch.Tensor:
         tcfg = self.cfg.terminations
@@ -315,11 +359,9 @@ class LocomotionEnv:
         self._episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
         return total
 
-    def _episode_log(self, done: torch.Tensor, count: int) -> dict[str, torch.Tensor | float]:
-        """Means over the ``count`` episodes that ended this step."""
-        log: dict[str, torch.Tensor | float] = {}
-        if count == 0:
-            return log
+    def _episode_log(self, done: torch.Tensor, count: int | torch.Tensor) -> dict[str, torch.Tensor]:
+        """Means over the ``count`` (> 0) episodes that ended this step."""
+        log: dict[str, torch.Tensor] = {}
         w = done.float() / count  # averages over the finished episodes, without boolean indexing
 
         duration = self.cfg.terminations.episode_length_s

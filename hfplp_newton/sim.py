@@ -193,9 +193,9 @@ class Simulation:
         ):
             wp.copy(dst, src)
 
-    def step(self) -> None:
-        """Advance one policy step (``decimation`` physics substeps)."""
-        if self._graph is not None:
+    def step(self, use_graph: bool = True) -> None:
+        """Advance one policy step (``decimation`` physics substeps), replaying the graph if recorded."""
+        if use_graph and self._graph is not None:
             wp.capture_launch(self._graph)
         else:
             self._simulate()

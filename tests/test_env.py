@@ -1,5 +1,6 @@
 """Environment semantics: observation layout, zero-copy views, resets, determinism, standing."""
 
+import pytest
 import torch
 
 from .conftest import make_env
@@ -173,3 +174,30 @@ def test_command_curriculum_widens_after_a_well_tracked_episode():
     assert bool(done.all()) and bool(extras["time_outs"].all())
     assert env.commands_manager.lin_vel_x_range == (-0.5, 0.5)
     assert float(extras["log"]["Curriculum/max_command_x"]) == 0.5
+
+
+def test_state_pins_copy_rebound_tensors_back_into_their_buffers():
+    from types import SimpleNamespace
+
+    from hfplp_newton.step_graph import StatePins
+
+    state = SimpleNamespace(count=torch.zeros(3), groups={"policy": torch.zeros(2)}, name="not a tensor")
+    count_buf, policy_buf = state.count, state.groups["policy"]
+    pins = StatePins([state])
+    state.count = state.count + 1.0  # a step rebinding its attributes, as the env's terms do
+    state.groups = {"policy": torch.ones(2)}
+    pins.restore()
+    assert state.count is count_buf and torch.equal(count_buf, torch.ones(3))
+    assert state.groups["policy"] is policy_buf and torch.equal(policy_buf, torch.ones(2))
+    state.count = torch.zeros(4)
+    with pytest.raises(RuntimeError, match=r"count became \(4,\)"):
+        pins.restore()
+
+
+def test_capturing_the_env_step_needs_cuda():
+    from hfplp_newton.config import ConfigError, load_task
+    from hfplp_newton.env import LocomotionEnv
+
+    cfg = load_task("hfplp", ["env.terrain.kind=plane", "env.num_envs=2", "env.sim.capture_env_step=true"]).env
+    with pytest.raises(ConfigError, match="capture_env_step .* needs a CUDA device, got 'cpu'"):
+        LocomotionEnv(cfg, "cpu")

@@ -1,10 +1,13 @@
 """Benchmark env-steps/s of the full env step against the raw Newton physics step of the same model.
 
 "Raw physics" replays only the solver's substeps (no actuator, disturbance, sensors, terms or
-resets); the ratio full / raw is the share of the policy step's time spent in physics.
+resets); the ratio full / raw is the share of the policy step's time spent in physics. Graph
+settings: "off" (eager), "on" (the substeps as a Warp graph), "env" (the whole env step as one
+CUDA graph, ``env.sim.capture_env_step``; CUDA only).
 
 Examples:
     hfplp-bench --num-envs 4096 8192 16384 --terrain plane heightfield
+    hfplp-bench --num-envs 16384 --terrain plane --capture env on
     hfplp-bench --device cpu --num-envs 16 --steps 50
 """
 
@@ -26,10 +29,9 @@ def _timed(fn, steps: int, sync) -> float:
     return time.perf_counter() - t0
 
 
-def bench_one(num_envs: int, terrain: str, captures: list[bool], steps: int, device: str, contacts: str, task: str):
-    """Time ``steps`` policy steps of the full env and of the raw physics, per capture setting.
-
-    One env is built per call; its graph is switched off for the uncaptured case.
+def bench_one(num_envs: int, terrain: str, captures: list[str], steps: int, device: str, contacts: str, task: str):
+    """Time ``steps`` policy steps of the full env and of the raw physics, per capture setting
+    ("off", "on" or "env"). One env is built per call; its graphs are switched per setting.
     """
     import torch
     import warp as wp
@@ -40,7 +42,7 @@ def bench_one(num_envs: int, terrain: str, captures: list[bool], steps: int, dev
     cfg = load_task(task, [f"env.terrain.kind={terrain}"])
     cfg.env.num_envs = num_envs
     cfg.env.disturbance.enabled = True
-    cfg.env.sim.capture_graph = any(captures)
+    cfg.env.sim.capture_graph = any(c != "off" for c in captures)
     cfg.env.sim.use_mujoco_contacts = contacts == "mujoco"
     t0 = time.perf_counter()
     env = LocomotionEnv(cfg.env, device)
@@ -70,11 +72,13 @@ def bench_one(num_envs: int, terrain: str, captures: list[bool], steps: int, dev
 
     results = []
     for capture in captures:
-        sim._graph = graph if capture else None
+        sim._graph = graph if capture != "off" else None
+        env.cfg.sim.capture_env_step = capture == "env"
+        env._step_graph = None  # the eager steps of the other settings would keep its buffers up to date
         for _ in range(10):  # warm-up: compile, allocate, first resets
             env_step()
         env_s = _timed(env_step, steps, sync)
-        raw = (lambda: wp.capture_launch(raw_graph)) if capture else raw_substeps
+        raw = (lambda: wp.capture_launch(raw_graph)) if capture != "off" else raw_substeps
         raw_s = _timed(raw, steps, sync)
         full, physics = num_envs * steps / env_s, num_envs * steps / raw_s
         results.append(
@@ -96,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hfplp-bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--num-envs", type=int, nargs="+", default=[4096, 8192, 16384])
     p.add_argument("--terrain", nargs="+", default=["plane", "heightfield"], choices=["plane", "heightfield"])
-    p.add_argument("--capture", nargs="+", default=["on", "off"], choices=["on", "off"])
+    p.add_argument("--capture", nargs="+", default=["on", "off"], choices=["on", "off", "env"])
     p.add_argument("--contacts", default="mujoco", choices=["mujoco", "newton"])
     p.add_argument("--steps", type=int, default=200, help="timed policy steps per case")
     p.add_argument("--device", default="auto")
@@ -115,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"hfplp-bench: error: {err}", file=sys.stderr)
         return 2
+    if "env" in args.capture and not device.startswith("cuda"):
+        print(f"hfplp-bench: error: --capture env records a CUDA graph and needs a CUDA device, got {device!r}", file=sys.stderr)
+        return 2
     import warp as wp
 
     name = wp.get_device(device).name
@@ -123,10 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for terrain in args.terrain:
         for n in args.num_envs:
-            captures = [c == "on" for c in args.capture]
-            for r in bench_one(n, terrain, captures, args.steps, device, args.contacts, args.task):
+            for r in bench_one(n, terrain, args.capture, args.steps, device, args.contacts, args.task):
                 results.append(r)
-                graph = "on" if r["capture"] else "off"
+                graph = r["capture"]
                 print(
                     f"{n:>6} {terrain:>11} {graph:>5} {r['build_s']:>8.1f} {r['env_steps_per_s']:>12,} "
                     f"{r['physics_steps_per_s']:>16,} {r['ratio']:>6.2f}",
