@@ -105,6 +105,8 @@ class LocomotionEnv:
         self._foot_radius = torch.as_tensor(model.shape_scale.numpy()[lay.foot_shapes, 0], dtype=torch.float32, device=dev)
         com = model.body_com.numpy()[: lay.body_stride][lay.foot_bodies]
         self._foot_com = torch.as_tensor(com, dtype=torch.float32, device=dev)
+        # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
+        self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
 
         self._init_height_scan()
         self._init_buffers()
@@ -187,8 +189,8 @@ class LocomotionEnv:
         self.joint_pos = sim.joint_q[:, lay.coord_offset : lay.coord_offset + sim.num_joints]
         self.joint_vel = sim.joint_qd[:, lay.dof_offset : lay.dof_offset + sim.num_joints]
 
-        calf_q = sim.body_q[:, lay.foot_bodies]
-        calf_qd = sim.body_qd[:, lay.foot_bodies]
+        calf_q = sim.body_q[:, self._foot_body_index]
+        calf_qd = sim.body_qd[:, self._foot_body_index]
         rot = calf_q[..., 3:7]
         self.foot_pos = calf_q[..., :3] + quat_rotate(rot, self._foot_offset.expand_as(calf_q[..., :3]))
         lever = self.foot_pos - (calf_q[..., :3] + quat_rotate(rot, self._foot_com.expand_as(calf_q[..., :3])))

@@ -201,3 +201,29 @@ def test_capturing_the_env_step_needs_cuda():
     cfg = load_task("hfplp", ["env.terrain.kind=plane", "env.num_envs=2", "env.sim.capture_env_step=true"]).env
     with pytest.raises(ConfigError, match="capture_env_step .* needs a CUDA device, got 'cpu'"):
         LocomotionEnv(cfg, "cpu")
+
+
+@pytest.mark.parametrize("terrain", ["plane", "heightfield"])
+def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
+    """A CUDA graph can record neither a host synchronization (``.item()``, ``int(t)``) nor a copy
+    of host data (a Python list used as an index, ``torch.tensor(...)``); on the CPU both show up
+    as dispatcher ops, so the graphed step body is checked here."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    class HostTraffic(TorchDispatchMode):
+        def __init__(self):
+            super().__init__()
+            self.ops: list[str] = []
+
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            if func.__name__.split(".")[0] in ("lift_fresh", "_local_scalar_dense", "nonzero", "item"):
+                self.ops.append(func.__name__)
+            return func(*args, **(kwargs or {}))
+
+    small_grid = ["env.terrain.num_rows=2", "env.terrain.num_cols=2"] if terrain == "heightfield" else []
+    env = make_env(num_envs=2, overrides=["env.disturbance.enabled=true", f"env.terrain.kind={terrain}", *small_grid])
+    actions = torch.zeros(env.num_envs, env.num_actions)
+    env.episode_length_buf.fill_(env.max_episode_length - 1)  # every env resets: the whole body runs
+    with torch.inference_mode(), HostTraffic() as traffic:
+        env._step_body(actions, graphed=True)
+    assert traffic.ops == []
