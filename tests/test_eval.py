@@ -31,6 +31,11 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     assert eval_main(["--report-only", "--out", str(tmp_path)]) == 0
     rebuilt = (tmp_path / "report.md").read_text()
     assert rebuilt.split("\n", 3)[3] == report.split("\n", 3)[3]  # equal past the generation date line
+    # and so do they after the folder moved (e.g. committed under docs/)
+    moved = tmp_path.parent / (tmp_path.name + "_moved")
+    os.rename(tmp_path, moved)
+    assert eval_main(["--report-only", "--out", str(moved)]) == 0
+    assert (moved / "report.md").read_text().split("\n", 3)[3] == report.split("\n", 3)[3]
 
 
 def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):
@@ -101,7 +106,11 @@ def test_impact_counts_no_hit_for_a_free_swing(tiny_variants, tmp_path, monkeypa
     monkeypatch.setattr(impact_module, "HINGE_X", -10.0)
     exp = Experiment({"DreamWaQ-FT": tiny_variants["DreamWaQ-FT"]}, str(tmp_path), trials=1, time_scale=0.4)
     result = impact_module.impact(exp)
-    assert [row["hit_rate"] for row in result["table"]] == [0.0] * len(impact_module.WEIGHTS)
+    assert [row["weight_kg"] for row in result["table"]] == [0.0, *impact_module.WEIGHTS]
+    assert [row["hit_rate"] for row in result["table"]] == [0.0] * (len(impact_module.WEIGHTS) + 1)
+    assert all(row["struck_success_rate"] != row["struck_success_rate"] for row in result["table"])  # NaN: none struck
     rows = list(csv.DictReader(open(result["csv"][0])))
     for r in rows:
-        assert abs(float(r["swing_min_rad"]) + impact_module.HOLD_ANGLE) < 0.05
+        # the reference block's bob is never released, so its first swing never starts
+        expected = 0.0 if float(r["weight_kg"]) == 0.0 else -impact_module.HOLD_ANGLE
+        assert abs(float(r["swing_min_rad"]) - expected) < 0.05

@@ -63,6 +63,11 @@ def _jsonable(data):
     return json.loads(json.dumps(data, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
 
 
+def _relative_files(result: dict, out: str) -> dict:
+    """``result`` with its figure and CSV paths relative to ``out``, so that the folder can move."""
+    return {**result, **{k: [os.path.relpath(p, out) for p in result.get(k) or []] for k in ("figures", "csv")}}
+
+
 def _report_only(args: argparse.Namespace) -> int:
     """Join the saved scenario results in ``args.out`` (in the paper's order) into report.md."""
     from hfplp_newton.evaluation.common import Experiment
@@ -76,6 +81,8 @@ def _report_only(args: argparse.Namespace) -> int:
                 result = json.load(f)
             experiment = result.pop("experiment")
             described = described or experiment
+            for key in ("figures", "csv"):
+                result[key] = [os.path.join(args.out, p) for p in result.get(key) or []]
             results.append(result)
     if not results:
         raise FileNotFoundError(f"no <scenario>.result.json in {args.out!r}: run the scenarios first")
@@ -117,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[hfplp-eval] {name} ...", flush=True)
             result = table[name](exp)
             results.append(result)
-            atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable({**result, "experiment": dataclasses.asdict(exp)}))
+            saved = {**_relative_files(result, args.out), "experiment": dataclasses.asdict(exp)}
+            atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable(saved))
             print(f"[hfplp-eval] {name}: {len(result['table'])} rows, {len(result['figures'])} figures "
                   f"({time.monotonic() - t0:.0f} s)", flush=True)
         report = write_report(exp, results)

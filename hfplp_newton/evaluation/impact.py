@@ -8,6 +8,8 @@ so it strikes the robot's side near the bottom of its arc. The bob's mass is set
 A trial counts as a hit when the bob loses over a third of its swing energy in its first swing
 after release: a free swing reaches -60 degrees on the far side, a strike stops or throws it back
 (``HIT_ANGLE``). A robot that drifts off the path is not struck; SR over such trials says nothing.
+A reference block (weight 0 in the table) keeps the bob held for the whole trial: no strike, so its
+LD is the policy's own drift, which the LD under impact is to be read against.
 """
 
 from __future__ import annotations
@@ -63,7 +65,8 @@ def impact(exp: Experiment) -> dict:
     import matplotlib.pyplot as plt
 
     trials = 2 * exp.trials  # the paper's 10 trials at the default 5
-    n = trials * len(WEIGHTS)
+    blocks = (0.0, *WEIGHTS)  # 0: the reference, bob held throughout
+    n = trials * len(blocks)
     t_swing = swing_time(HOLD_ANGLE)
     extra = ['env.props.scenes=["impact_pendulum.usda"]', "env.terminations.base_contact=true"]
     table, rows = [], []
@@ -72,17 +75,18 @@ def impact(exp: Experiment) -> dict:
         ev = exp.load(name, n, extra=extra)
         sim = ev.base.sim
         hinge = sim.layout.coord_stride - 1
-        _set_bob_mass(sim, torch.tensor(WEIGHTS).repeat_interleave(trials))
+        _set_bob_mass(sim, torch.tensor([w or WEIGHTS[0] for w in blocks]).repeat_interleave(trials))
+        reference = (torch.arange(n) < trials).to(ev.base.device)
         spawn_x = ev.base.env_origins[:, 0].clone()
         # trigger a little later for each trial, so the strikes land at spread points of the gait cycle
-        jitter = torch.linspace(0.0, 0.1, trials).repeat(len(WEIGHTS)).to(ev.base.device)
+        jitter = torch.linspace(0.0, 0.1, trials).repeat(len(blocks)).to(ev.base.device)
         released_at = torch.full((n,), math.inf, device=ev.base.device)  # inf while the bob is held
         swing_min = torch.zeros(n, device=ev.base.device)
 
         def hold_then_release(e, t):
             # the bob starts held (raised at the first step), however close the robot spawns
             arrive = ((e.base.base_pos[:, 0] - spawn_x) >= HINGE_X - 1.0 * (t_swing - jitter)) & (t > 0.0)
-            released_at[torch.isinf(released_at) & arrive] = t
+            released_at[torch.isinf(released_at) & arrive & ~reference] = t
             held = torch.isinf(released_at)
             first_swing = (t >= released_at) & (t <= released_at + 2.5 * t_swing)
             swing_min.copy_(torch.where(first_swing, torch.minimum(swing_min, sim.joint_q[:, hinge]), swing_min))
@@ -98,19 +102,21 @@ def impact(exp: Experiment) -> dict:
         ld = lateral_displacement(tr.base_pos[..., :2], start, np.tile([1.0, 0.0], (n, 1)))
         hit = (torch.isfinite(released_at) & (swing_min > HIT_ANGLE)).cpu().numpy()  # a held bob strikes nothing
         srs = []
-        for i, w in enumerate(WEIGHTS):
+        for i, w in enumerate(blocks):
             sl = slice(i * trials, (i + 1) * trials)
             ok = ~tr.fell[sl]
             m_ate, s_ate = mean_std(ate[sl][ok])
             m_ld, s_ld = mean_std(ld[sl][ok])
             srs.append(success_rate(tr.fell[sl]))
-            table.append({"variant": name, "weight_kg": w, "hit_rate": float(hit[sl].mean()),
-                          "success_rate": srs[-1], "ate_mean_mps": round(m_ate, 3),
+            struck = hit[sl]
+            struck_sr = success_rate(tr.fell[sl][struck]) if struck.any() else float("nan")
+            table.append({"variant": name, "weight_kg": w, "hit_rate": float(struck.mean()),
+                          "success_rate": srs[-1], "struck_success_rate": struck_sr, "ate_mean_mps": round(m_ate, 3),
                           "ate_std_mps": round(s_ate, 3), "ld_mean_m": round(m_ld, 3), "ld_std_m": round(s_ld, 3)})
-        rows += [{"variant": name, "weight_kg": WEIGHTS[k // trials], "trial": k % trials, "hit": bool(hit[k]),
+        rows += [{"variant": name, "weight_kg": blocks[k // trials], "trial": k % trials, "hit": bool(hit[k]),
                   "swing_min_rad": float(swing_min[k]), "fell": bool(tr.fell[k]), "ate_mps": float(ate[k]), "ld_m": float(ld[k])} for k in range(n)]
-        ax.plot(WEIGHTS, srs, "o-", label=name)
-    ax.set_xlabel("pendulum weight [kg]")
+        ax.plot(blocks, srs, "o-", label=name)
+    ax.set_xlabel("pendulum weight [kg] (0: no strike)")
     ax.set_ylabel("success rate")
     ax.legend(fontsize=7)
     return {"title": "Impact disturbance: swinging weight (Table I)", "table": table,

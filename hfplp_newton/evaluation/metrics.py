@@ -5,7 +5,9 @@
 - SR (success rate): share of trials without a fall.
 - LD (lateral displacement): largest distance of the base from the commanded straight path [m].
 - Hit rate (impact): share of trials in which the pendulum's bob lost over a third of its swing
-  energy in its first swing, i.e. struck the robot (a robot off the path is not struck).
+  energy in its first swing, i.e. struck the robot (a robot off the path is not struck). The
+  impact table's weight-0 rows keep the bob held (no strike): their LD is the policy's own drift.
+  Struck SR: SR over the struck trials only.
 """
 
 from __future__ import annotations
