@@ -70,3 +70,18 @@ def test_bad_values_name_their_key():
     ):
         with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
             make_env(1, overrides=[override])
+
+
+@pytest.mark.parametrize("task", ["hfplp", "hfplp_ft", "dreamwaq", "dreamwaq_ft", "hfplp_daac", "dreamwaq_daac"])
+def test_every_task_gives_each_action_the_same_kl_and_action_rate_budget(task):
+    """A diagonal Gaussian's KL and the action-rate penalty both sum over the actions, so their
+    per-action budget must not depend on how many actions a task has (24 for HFPLP, 12 otherwise)."""
+    from hfplp_newton.actuator import ACTION_MODES
+
+    cfg = load_task(task)
+    env_actions = 12 * ACTION_MODES[cfg.env.actuator.mode]  # what the action-rate term sees (a DAAC's base)
+    policy_actions = 12 if cfg.train.actor.get("class_name", "").endswith("DAACActor") else env_actions
+    algorithm = cfg.train.algorithm
+    assert algorithm["desired_kl"] / policy_actions == pytest.approx(0.01 / 12)
+    assert algorithm["entropy_coef"] * policy_actions == pytest.approx(0.01 * 12)
+    assert cfg.env.rewards.weights["action_rate"] * env_actions == pytest.approx(-0.01 * 12)

@@ -39,7 +39,7 @@ hfplp-curves --group "$(group DreamWaQ-FT dreamwaq_ft)" --group "$(group DreamWa
   --group "$(group HFPLP-FT hfplp_ft)" --group "$(group 'HFPLP-DAAC w/o DO' hfplp_daac_wo_do)" \
   --group "$(group HFPLP-DAAC hfplp_daac)" --out "$OUT/learning_curves"
 first(){ ls -d "$LOGDIR/$1"/*seed"${SEEDS%% *}" | tail -1; }
-hfplp-eval --device "$DEVICE" --out "$OUT" --scenario all \
+hfplp-eval --device "$DEVICE" --out "$OUT" --scenario all --policy "DreamWaQ=$D" --policy "HFPLP=$H" \
   --policy "DreamWaQ-FT=$(first dreamwaq_ft)" --policy "DreamWaQ-DAAC=$(first dreamwaq_daac)" \
   --policy "HFPLP-FT=$(first hfplp_ft)" --policy "HFPLP-DAAC w/o DO=$(first hfplp_daac_wo_do)" \
   --policy "HFPLP-DAAC=$(first hfplp_daac)"
