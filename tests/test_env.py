@@ -216,8 +216,13 @@ def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
             self.ops: list[str] = []
 
         def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-            if func.__name__.split(".")[0] in ("lift_fresh", "_local_scalar_dense", "nonzero", "item"):
-                self.ops.append(func.__name__)
+            name = func.__name__.split(".")[0]
+            if name in ("lift_fresh", "_local_scalar_dense", "nonzero", "item", "masked_select", "_unique2"):
+                self.ops.append(name)
+            indices = args[1] if len(args) > 1 and isinstance(args[1], (list, tuple)) else ()
+            if any(isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in indices):
+                # boolean-mask indexing sizes its result on the host
+                self.ops.append(f"{name} with a boolean mask")
             return func(*args, **(kwargs or {}))
 
     small_grid = ["env.terrain.num_rows=2", "env.terrain.num_cols=2"] if terrain == "heightfield" else []
