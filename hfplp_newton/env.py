@@ -27,6 +27,15 @@ from .sim import Simulation
 __all__ = ["LocomotionEnv"]
 
 
+_EAGER_WARMUP_STEPS = 2
+"""Steps run eagerly before the env step is captured: kernels compile and lazy buffers are allocated."""
+
+
+def _cloned(tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Copies the caller may keep: the step graph overwrites its outputs in place on every replay."""
+    return {k: v.clone() for k, v in tensors.items()}
+
+
 def _resolve_terms(names, registry: dict, key: str) -> list:
     unknown = [n for n in names if n not in registry]
     if unknown:
@@ -250,7 +259,7 @@ class LocomotionEnv:
 
     def get_observations(self) -> dict[str, torch.Tensor]:
         if self._step_graph is not None:  # the graph overwrites self.obs in place
-            return {k: v.clone() for k, v in self.obs.items()}
+            return _cloned(self.obs)
         return self.obs
 
     # ------------------------------------------------------------------------------------------
@@ -269,14 +278,14 @@ class LocomotionEnv:
         self._steps += 1
         check_capacity = self._steps % self.cfg.sim.overflow_check_interval == 0
         judge_commands = self.cfg.commands.curriculum and self._steps % self.max_episode_length == 0
-        if self.cfg.sim.capture_env_step and not (check_capacity or judge_commands) and self._steps > 2:
+        if self.cfg.sim.capture_env_step and not (check_capacity or judge_commands) and self._steps > _EAGER_WARMUP_STEPS:
             return self._replay_step(actions)
         obs, rewards, dones, time_outs, log, count = self._step_body(actions, graphed=False)
         if check_capacity:
             self.sim.check_contact_capacity()
         if self._step_graph is not None:
             self._step_graph.pins.restore()  # the graph reads the pinned buffers
-            obs = {k: v.clone() for k, v in self.obs.items()}
+            obs = _cloned(self.obs)
         return obs, rewards, dones, {"time_outs": time_outs, "log": log}
 
     def _step_body(self, actions: torch.Tensor, graphed: bool):
@@ -332,8 +341,8 @@ class LocomotionEnv:
             self._step_graph_key = key
         obs, rewards, dones, time_outs, log, count = self._step_graph.replay(actions)
         ended = int(count)  # the one host synchronization: rsl-rl logs only finished episodes
-        extras = {"time_outs": time_outs.clone(), "log": {k: v.clone() for k, v in log.items()} if ended else {}}
-        return {k: v.clone() for k, v in obs.items()}, rewards.clone(), dones.clone(), extras
+        extras = {"time_outs": time_outs.clone(), "log": _cloned(log) if ended else {}}
+        return _cloned(obs), rewards.clone(), dones.clone(), extras
 
     def _check_terminations(self) -> torch.Tensor:
         tcfg = self.cfg.terminations
