@@ -81,6 +81,24 @@ def test_learning_curves_mean_and_std(tmp_path):
     assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2
 
 
+def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_rise():
+    from hfplp_newton.tools.curves import plateau_iteration
+
+    step = np.where(np.arange(100) < 30, 0.0, 10.0)
+    # a 10-iteration mean reaches 95 % of the step only once all ten samples are past it
+    assert plateau_iteration(step, window=10) == 39
+    assert plateau_iteration(step - 15.0, window=10) == 39  # measured from the start, sign-free
+    i = np.arange(400)
+    tau = 50.0
+    curve = 1.0 - np.exp(-i / tau)  # window 1: 1 - exp(-i/tau) >= 0.95 (1 - exp(-399/tau))
+    expected = int(np.ceil(-tau * np.log(1.0 - 0.95 * (1.0 - np.exp(-399 / tau)))))
+    assert plateau_iteration(curve, window=1) == expected
+    with pytest.raises(ValueError, match="never rises"):
+        plateau_iteration(np.ones(50), window=10)
+    with pytest.raises(ValueError, match="window=20"):
+        plateau_iteration(np.arange(5.0))
+
+
 def test_heading_hold_steers_back_the_short_way_and_saturates():
     import math
 

@@ -13,30 +13,54 @@ import sys
 
 import numpy as np
 
-__all__ = ["learning_curves", "main"]
+__all__ = ["learning_curves", "main", "plateau_iteration"]
 
 
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
-    """Per group: iterations and the mean and std of ``metric`` over its runs (up to the shortest run)."""
+    """Per group: iterations, the mean and std of ``metric`` and the mean wall time over its runs (up to the
+    shortest run)."""
     from hfplp_newton.rl.logging import PROGRESS_COLUMNS, read_progress
 
     if metric not in PROGRESS_COLUMNS:
         raise ValueError(f"unknown metric {metric!r}; progress.csv has {', '.join(PROGRESS_COLUMNS)}")
     out = {}
     for name, runs in groups.items():
-        series = []
+        series, walls = [], []
         for run in runs:
             path = os.path.join(run, "progress.csv")
             if not os.path.isfile(path):
                 raise FileNotFoundError(f"{name}: no progress.csv in {run!r}")
             rows = read_progress(path)
             series.append(np.array([r.get(metric, np.nan) for r in rows], dtype=float))
+            walls.append(np.array([r.get("wall_time_s", np.nan) for r in rows], dtype=float))
         length = min(len(s) for s in series)
         if length == 0:
             raise ValueError(f"{name}: a run has no progress rows yet")
         data = np.stack([s[:length] for s in series])
-        out[name] = {"iteration": np.arange(length), "mean": np.nanmean(data, 0), "std": np.nanstd(data, 0), "runs": len(runs)}
+        wall = np.nanmean(np.stack([w[:length] for w in walls]), 0)
+        out[name] = {"iteration": np.arange(length), "mean": np.nanmean(data, 0), "std": np.nanstd(data, 0),
+                     "wall_time_s": wall, "runs": len(runs)}
     return out
+
+
+def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95) -> int:
+    """First iteration at which the trailing ``window``-iteration mean of ``values`` (e.g. mean reward)
+    reaches ``fraction`` of its best value over the run, i.e. where the curve levels off.
+
+    Measured from the run's start value, so a curve that starts negative is handled too. Raises
+    ``ValueError`` when the run is shorter than ``window`` or never rises above its start.
+    """
+    values = np.asarray(values, dtype=float)
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    if window < 1 or len(values) < window:
+        raise ValueError(f"need at least window={window} iterations, got {len(values)}")
+    smooth = np.convolve(values, np.ones(window) / window, mode="valid")  # smooth[k] ends at iteration k + window - 1
+    rise = smooth - smooth[0]
+    if not np.nanmax(rise) > 0.0:
+        raise ValueError("the curve never rises above its start: no plateau to find")
+    first = int(np.argmax(rise >= fraction * np.nanmax(rise)))
+    return first + window - 1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--group", action="append", default=[], metavar="NAME=RUN[,RUN...]", help="a variant and its runs")
     p.add_argument("--metric", default="mean_reward")
     p.add_argument("--out", default="learning_curves", help="output path without extension (.png and .csv)")
+    p.add_argument("--plateau-window", type=int, default=20, help="iterations averaged when locating the plateau")
     args = p.parse_args(argv)
     try:
         groups = {}
@@ -73,6 +98,14 @@ def main(argv: list[str] | None = None) -> int:
         ax.fill_between(c["iteration"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
         rows += [{"variant": name, "iteration": int(i), "mean": float(m), "std": float(s)}
                  for i, m, s in zip(c["iteration"], c["mean"], c["std"], strict=True)]
+    for name, c in curves.items():
+        try:
+            it = plateau_iteration(c["mean"], args.plateau_window)
+            ax.axvline(it, color=ax.lines[list(curves).index(name)].get_color(), ls=":", lw=1)
+            print(f"[hfplp-curves] {name}: plateau (95 % of the rise of the {args.plateau_window}-iteration mean "
+                  f"{args.metric}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
+        except ValueError as err:
+            print(f"[hfplp-curves] {name}: no plateau: {err}")
     ax.set_xlabel("iteration")
     ax.set_ylabel(args.metric.replace("_", " "))
     ax.legend(fontsize=8)
