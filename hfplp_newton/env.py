@@ -399,6 +399,26 @@ class LocomotionEnv:
         self.obs = self._compute_observations(mask)
         return self.obs
 
+    def curriculum_state(self) -> dict[str, dict[str, torch.Tensor]]:
+        """Terrain levels and command ranges: the training progress a checkpoint keeps for ``--resume``."""
+        state = {"commands": self.commands_manager.state_dict()}
+        if self.curriculum is not None:
+            state["terrain"] = self.curriculum.state_dict()
+        return state
+
+    def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
+        """Restore :meth:`curriculum_state` and reset every env, so each starts on its restored level.
+
+        Raises:
+            ValueError: If the state does not fit this env (number of envs, terrain rows, missing terrain).
+        """
+        if "terrain" in state:
+            if self.curriculum is None:
+                raise ValueError("the checkpoint has terrain levels but this env has no terrain curriculum (plane?)")
+            self.curriculum.load_state_dict(state["terrain"])
+        self.commands_manager.load_state_dict(state["commands"])
+        self.reset()
+
     @torch.inference_mode()
     def reset_envs(self, env_ids: torch.Tensor) -> None:
         """Reset the given envs (indices or a boolean mask) and refresh the observations."""

@@ -48,6 +48,40 @@ def test_resume_continues_the_run(tmp_path):
     assert os.path.basename(resumed["checkpoint"]) == "model_2.pt"
 
 
+def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.runner import make_runner
+
+    grid = ["env.terrain.kind=heightfield", "env.terrain.num_rows=3", "env.terrain.num_cols=2", "env.terrain.size=4.0",
+            "env.terrain.border=1.0", "env.commands.curriculum=true"]  # fmt: skip
+
+    def runner_on(num_envs):
+        cfg = load_task("hfplp", grid)
+        cfg.env.num_envs = num_envs
+        return make_runner(cfg, LocomotionEnv(cfg.env, "cpu"), "cpu")
+
+    trained = runner_on(4)
+    env = trained.env.env
+    env.curriculum.levels.copy_(torch.tensor([2, 0, 1, 2]))
+    env.commands_manager._ranges[0] = torch.tensor([-1.5, 2.0])
+    ckpt = str(tmp_path / "model_7.pt")
+    trained.save(ckpt)
+
+    resumed = runner_on(4)
+    fresh = resumed.env.env
+    assert fresh.curriculum.levels.tolist() != [2, 0, 1, 2]  # drawn anew (seeded) at build
+    resumed.load(ckpt, map_location="cpu")
+    assert fresh.curriculum.levels.tolist() == [2, 0, 1, 2]
+    assert fresh.commands_manager.lin_vel_x_range == (-1.5, 2.0)
+    # every env was reset onto its restored level: spawned near that sub-terrain's centre
+    torch.testing.assert_close(fresh.env_origins, fresh.curriculum.origins())
+    offset = (fresh.base_pos[:, :2] - fresh.env_origins[:, :2]).abs().max()
+    assert offset <= fresh.cfg.robot.init_xy_offset + 1e-5
+
+    with pytest.raises(ValueError, match=r"model_7.pt: cannot restore the curricula: terrain levels saved for \(4,\) envs"):
+        runner_on(3).load(ckpt, map_location="cpu")
+
+
 def test_slim_checkpoint_acts_the_same_and_cannot_resume(tiny_hfplp_run, tmp_path, capsys):
     import json
     import shutil

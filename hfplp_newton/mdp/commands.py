@@ -68,6 +68,21 @@ class VelocityCommand:
         wider = torch.stack([(self._ranges[0, 0] - 0.5).clamp(-cap, 0.0), (self._ranges[0, 1] + 0.5).clamp(0.0, cap)])
         self._ranges[0] = torch.where(good, wider, self._ranges[0])  # tensor ops: no host synchronization
 
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The command curriculum's progress, for a checkpoint: the (v_x, v_y, yaw) ranges drawn from now."""
+        return {"ranges": self._ranges.cpu().clone()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        """Restore :meth:`state_dict` in place.
+
+        Raises:
+            ValueError: If the ranges are not three [min, max] pairs.
+        """
+        ranges = torch.as_tensor(state["ranges"], dtype=self._ranges.dtype)
+        if ranges.shape != self._ranges.shape or bool((ranges[:, 0] > ranges[:, 1]).any()):
+            raise ValueError(f"command ranges must be three [min, max] pairs, got {ranges.tolist()}")
+        self._ranges.copy_(ranges.to(self._ranges.device))
+
     @property
     def lin_vel_x_bounds(self) -> torch.Tensor:
         """(2,) the v_x range commands are drawn from now [m/s] (widened by the curriculum), on the device."""

@@ -44,3 +44,20 @@ class TerrainCurriculum:
 
     def mean_level(self) -> torch.Tensor:
         return self.levels.float().mean()
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The curriculum's progress, for a checkpoint: every env's level (row)."""
+        return {"levels": self.levels.cpu().clone()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        """Restore :meth:`state_dict` (in place, so a recorded env-step graph keeps reading it).
+
+        Raises:
+            ValueError: If the levels are for another number of envs or beyond the terrain's rows.
+        """
+        levels = torch.as_tensor(state["levels"]).to(self.levels.device, torch.long)
+        if levels.shape != self.levels.shape:
+            raise ValueError(f"terrain levels saved for {tuple(levels.shape)} envs, this env has {tuple(self.levels.shape)}")
+        if levels.numel() and (int(levels.min()) < 0 or int(levels.max()) >= self.num_rows):
+            raise ValueError(f"terrain levels {int(levels.min())}..{int(levels.max())} outside this terrain's 0..{self.num_rows - 1}")
+        self.levels.copy_(levels)

@@ -115,9 +115,26 @@ class AtomicCheckpointRunner(OnPolicyRunner):
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
-        saved["infos"] = infos
+        # the curricula's progress goes with the weights: a resumed run restarting at the initial
+        # terrain levels meets terrain its policy has outgrown (or not reached) and falls for a while
+        saved["infos"] = {**(infos or {}), "env_state": self.env.curriculum_state()}
         atomic_torch_save(saved, path)
         self.logger.save_model(path, self.current_learning_iteration)
+
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None) -> dict:
+        """rsl-rl's load (models, optimizer, iteration), then the env's curricula where the checkpoint has them.
+
+        Raises:
+            ValueError: If the saved curricula do not fit this env (another number of envs or terrain).
+        """
+        infos = super().load(path, load_cfg, strict, map_location)
+        state = (infos or {}).get("env_state")
+        if state is not None:
+            try:
+                self.env.load_curriculum_state(state)
+            except ValueError as err:
+                raise ValueError(f"{path}: cannot restore the curricula: {err}") from err
+        return infos
 
 
 _CKPT = re.compile(r"model_(\d+)\.pt$")

@@ -45,3 +45,9 @@ class RslRlVecEnv(VecEnv):
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         obs, rewards, dones, extras = self.env.step(actions)
         return self._wrap(obs), rewards, dones.long(), extras
+
+    def curriculum_state(self) -> dict:
+        return self.env.curriculum_state()
+
+    def load_curriculum_state(self, state: dict) -> None:
+        self.env.load_curriculum_state(state)
