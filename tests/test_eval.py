@@ -95,6 +95,8 @@ def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_rise():
     assert plateau_iteration(curve, window=1) == expected
     with pytest.raises(ValueError, match="never rises"):
         plateau_iteration(np.ones(50), window=10)
+    with pytest.raises(ValueError, match="still rising"):
+        plateau_iteration(np.arange(100.0), window=10)  # a ramp has no plateau
     with pytest.raises(ValueError, match="window=20"):
         plateau_iteration(np.arange(5.0))
 

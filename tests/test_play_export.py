@@ -57,6 +57,26 @@ def test_export_matches_policy(run_dir, tmp_path):
         torch.testing.assert_close(jit(obs["policy"]), expected)
 
 
+def test_a_gpu_run_with_the_env_step_graph_plays_on_cpu(run_dir, tmp_path, capsys):
+    import json
+    import shutil
+
+    from hfplp_newton.rl.policy import load_run_config
+
+    gpu_run = tmp_path / "gpu_run"
+    shutil.copytree(run_dir, gpu_run)
+    saved = json.loads((gpu_run / "config.json").read_text())
+    saved["env"]["sim"]["capture_env_step"] = True  # as trained on a GPU
+    (gpu_run / "config.json").write_text(json.dumps(saved))
+
+    cfg, _ = load_run_config(str(gpu_run), [], "cpu")
+    assert cfg.env.sim.capture_env_step is False and "CUDA only" in capsys.readouterr().out
+    assert load_run_config(str(gpu_run), [], "cuda:0")[0].env.sim.capture_env_step is True
+    # asked for explicitly, it stays on, and the env then refuses the CPU with its own message
+    assert load_run_config(str(gpu_run), ["env.sim.capture_env_step=true"], "cpu")[0].env.sim.capture_env_step is True
+    assert play_main([str(gpu_run), "--device", "cpu", "--num-envs", "2", "--seconds", "0.1"]) == 0
+
+
 def test_play_missing_checkpoint(capsys):
     assert play_main(["does/not/exist", "--device", "cpu"]) == 2
     assert "checkpoint not found" in capsys.readouterr().err

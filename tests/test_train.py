@@ -78,8 +78,13 @@ def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):
     offset = (fresh.base_pos[:, :2] - fresh.env_origins[:, :2]).abs().max()
     assert offset <= fresh.cfg.robot.init_xy_offset + 1e-5
 
+    small = runner_on(3)
     with pytest.raises(ValueError, match=r"model_7.pt: cannot restore the curricula: terrain levels saved for \(4,\) envs"):
-        runner_on(3).load(ckpt, map_location="cpu")
+        small.load(ckpt, map_location="cpu")
+    # playing or evaluating loads the actor only: the env keeps its own size and curricula
+    levels = small.env.env.curriculum.levels.clone()
+    small.load(ckpt, load_cfg={"actor": True}, map_location="cpu")
+    assert torch.equal(small.env.env.curriculum.levels, levels)
 
 
 def test_slim_checkpoint_acts_the_same_and_cannot_resume(tiny_hfplp_run, tmp_path, capsys):

@@ -47,8 +47,12 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     """First iteration at which the trailing ``window``-iteration mean of ``values`` (e.g. mean reward)
     reaches ``fraction`` of its best value over the run, i.e. where the curve levels off.
 
-    Measured from the run's start value, so a curve that starts negative is handled too. Raises
-    ``ValueError`` when the run is shorter than ``window`` or never rises above its start.
+    Measured from the run's start value, so a curve that starts negative is handled too. For curves
+    where higher is better (reward, terrain level).
+
+    Raises:
+        ValueError: If the run is shorter than ``window``, never rises above its start, or reaches the
+            level only in its last ``window`` iterations (still rising: no plateau yet).
     """
     values = np.asarray(values, dtype=float)
     if not 0.0 < fraction <= 1.0:
@@ -60,6 +64,8 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     if not np.nanmax(rise) > 0.0:
         raise ValueError("the curve never rises above its start: no plateau to find")
     first = int(np.argmax(rise >= fraction * np.nanmax(rise)))
+    if first >= len(smooth) - window:
+        raise ValueError(f"still rising: it reaches {fraction:.0%} of its rise only in the last {window} iterations")
     return first + window - 1
 
 
@@ -68,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--group", action="append", default=[], metavar="NAME=RUN[,RUN...]", help="a variant and its runs")
     p.add_argument("--metric", default="mean_reward")
     p.add_argument("--out", default="learning_curves", help="output path without extension (.png and .csv)")
+    p.add_argument("--plateau", action="store_true", help="locate and mark each curve's plateau (higher-is-better metrics)")
     p.add_argument("--plateau-window", type=int, default=20, help="iterations averaged when locating the plateau")
     args = p.parse_args(argv)
     try:
@@ -98,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.fill_between(c["iteration"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
         rows += [{"variant": name, "iteration": int(i), "mean": float(m), "std": float(s)}
                  for i, m, s in zip(c["iteration"], c["mean"], c["std"], strict=True)]
-    for name, c in curves.items():
+    for name, c in curves.items() if args.plateau else ():
         try:
             it = plateau_iteration(c["mean"], args.plateau_window)
             ax.axvline(it, color=ax.lines[list(curves).index(name)].get_color(), ls=":", lw=1)

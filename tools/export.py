@@ -21,7 +21,7 @@ def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
 
-    cfg, ckpt = load_run_config(checkpoint, ["env.terrain.kind=plane"])
+    cfg, ckpt = load_run_config(checkpoint, ["env.terrain.kind=plane"], "cpu")
     cfg.env.num_envs = 1
     env = make_env(cfg, "cpu")
     _, runner = load_policy(cfg, ckpt, env, "cpu")

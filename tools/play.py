@@ -93,13 +93,13 @@ def play(args: argparse.Namespace) -> dict:
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
 
-    cfg, ckpt = load_run_config(args.checkpoint, args.overrides)
-    cfg.env.num_envs = args.num_envs
-    if args.seed is not None:
-        cfg.env.seed = args.seed
     if args.num_envs < 1 or args.seconds <= 0:
         raise ValueError(f"--num-envs and --seconds must be positive, got {args.num_envs} and {args.seconds}")
     device = resolve_device(args.device)
+    cfg, ckpt = load_run_config(args.checkpoint, args.overrides, device)
+    cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        cfg.env.seed = args.seed
     env = make_env(cfg, device)  # a DAAC run plays on its frozen base policy
     policy, _ = load_policy(cfg, ckpt, env, device)
     if args.command is not None:
@@ -171,8 +171,8 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     if not 0.0 <= args.settle < args.seconds:
         raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
     found = list_checkpoints(run_dir)
-    cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides])
     device = resolve_device(args.device)
+    cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides], device)
     env = make_env(cfg, device)
     env.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
     wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}

@@ -22,11 +22,8 @@ import time
 from hfplp_newton.config import (
     ConfigError,
     available_tasks,
-    config_from_dict,
     config_to_dict,
-    deep_update,
     load_task,
-    parse_override,
 )
 
 __all__ = ["main", "parse_args", "train"]
@@ -57,7 +54,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _resolve_config(args: argparse.Namespace):
     """The task config with CLI values applied; a resumed run reuses its saved config."""
-    import json
 
     from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
 
@@ -66,18 +62,10 @@ def _resolve_config(args: argparse.Namespace):
         ckpt = find_checkpoint(args.resume)
         if "optimizer_state_dict" not in load_checkpoint(ckpt, "cpu"):
             raise ValueError(f"cannot resume from {ckpt!r}: a slim checkpoint (no optimizer state); use --fine-tune")
-        run_dir = os.path.dirname(os.path.abspath(ckpt))
-        path = os.path.join(run_dir, "config.json")
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"cannot resume: {path!r} (the run's resolved config) is missing")
-        with open(path) as f:
-            data = json.load(f)
-        for text in overrides:
-            data = deep_update(data, parse_override(text))
-        cfg = config_from_dict(data)
-        from hfplp_newton.rl.policy import resolve_base_checkpoint
+        from hfplp_newton.rl.policy import load_run_config
 
-        resolve_base_checkpoint(cfg, run_dir)
+        cfg, _ = load_run_config(ckpt, overrides)
+        run_dir = os.path.dirname(os.path.abspath(ckpt))
     else:
         ckpt, run_dir = None, None
         cfg = load_task(args.task, overrides)

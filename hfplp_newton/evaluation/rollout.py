@@ -55,7 +55,7 @@ def load_eval_policy(name: str, checkpoint: str, device: str, overrides: list[st
     from ..rl.policy import load_policy, load_run_config
     from ..tasks import make_env
 
-    cfg, ckpt = load_run_config(checkpoint, overrides)
+    cfg, ckpt = load_run_config(checkpoint, overrides, device)
     env = make_env(cfg, device)
     policy, _ = load_policy(cfg, ckpt, env, device)
     return EvalPolicy(name, cfg, env, policy)

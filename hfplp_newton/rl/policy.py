@@ -18,8 +18,11 @@ def resolve_base_checkpoint(cfg: TaskCfg, run_dir: str) -> None:
         cfg.daac.base_checkpoint = os.path.join(os.path.abspath(run_dir), base)
 
 
-def load_run_config(checkpoint: str, overrides: list[str] | None = None) -> tuple[TaskCfg, str]:
+def load_run_config(checkpoint: str, overrides: list[str] | None = None, device: str | None = None) -> tuple[TaskCfg, str]:
     """The resolved config saved beside ``checkpoint`` (a file or run directory), with overrides applied.
+
+    A run trained with the CUDA-only env-step graph (``env.sim.capture_env_step``) is played elsewhere
+    without it when ``device`` is not CUDA, unless an override sets it (a note says so).
 
     Returns:
         The config and the checkpoint file path.
@@ -37,6 +40,11 @@ def load_run_config(checkpoint: str, overrides: list[str] | None = None) -> tupl
         data = deep_update(data, parse_override(text))
     cfg = config_from_dict(data)
     resolve_base_checkpoint(cfg, os.path.dirname(path))
+    set_by_user = any(o.split("=", 1)[0].strip() == "env.sim.capture_env_step" for o in overrides or [])
+    if device is not None and not device.startswith("cuda") and cfg.env.sim.capture_env_step and not set_by_user:
+        # a speed setting of the machine it trained on, not part of the task
+        cfg.env.sim.capture_env_step = False
+        print(f"[hfplp] note: {ckpt} trained with env.sim.capture_env_step (CUDA only); off on {device}", flush=True)
     return cfg, ckpt
 
 

@@ -122,14 +122,15 @@ class AtomicCheckpointRunner(OnPolicyRunner):
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None) -> dict:
-        """rsl-rl's load (models, optimizer, iteration), then the env's curricula where the checkpoint has them.
+        """rsl-rl's load; when it loads everything (``load_cfg`` None: resuming a run), also the env's
+        curricula where the checkpoint has them. Loading only the actor (play, eval) leaves the env as built.
 
         Raises:
             ValueError: If the saved curricula do not fit this env (another number of envs or terrain).
         """
         infos = super().load(path, load_cfg, strict, map_location)
         state = (infos or {}).get("env_state")
-        if state is not None:
+        if state is not None and load_cfg is None:
             try:
                 self.env.load_curriculum_state(state)
             except ValueError as err:
