@@ -1,7 +1,9 @@
 """Benchmark env-steps/s of the full env step against the raw Newton physics step of the same model.
 
 "Raw physics" replays only the solver's substeps (no actuator, disturbance, sensors, terms or
-resets); the ratio full / raw is the share of the policy step's time spent in physics. Graph
+resets) from the state the env steps left, put back every few steps: without resets the robots
+would fall and pile up contacts, a slower floor than the physics inside the env step. The ratio
+full / raw is the share of the policy step's time spent in physics. Graph
 settings: "off" (eager), "on" (the substeps as a Warp graph), "env" (the whole env step as one
 CUDA graph, ``env.sim.capture_env_step``; CUDA only).
 
@@ -17,7 +19,10 @@ import argparse
 import sys
 import time
 
-__all__ = ["bench_one", "main"]
+__all__ = ["bench_one", "main", "timed_from_state"]
+
+RESTORE_EVERY = 10
+"""Raw-physics steps between restores of the starting state."""
 
 
 def _timed(fn, steps: int, sync) -> float:
@@ -27,6 +32,29 @@ def _timed(fn, steps: int, sync) -> float:
         fn()
     sync()
     return time.perf_counter() - t0
+
+
+def timed_from_state(arrays, fn, steps: int, sync, every: int = RESTORE_EVERY) -> float:
+    """Seconds for ``steps`` calls of ``fn``, timed in chunks of ``every``; the Warp ``arrays`` (the
+    state ``fn`` advances) are put back to their values at the call before each chunk (untimed) and
+    at the end."""
+    import warp as wp
+
+    saved = [wp.clone(a) for a in arrays]
+
+    def restore():
+        for dst, src in zip(arrays, saved, strict=True):
+            wp.copy(dst, src)
+
+    total, done = 0.0, 0
+    while done < steps:
+        restore()
+        chunk = min(every, steps - done)
+        total += _timed(fn, chunk, sync)
+        done += chunk
+    restore()
+    sync()
+    return total
 
 
 def bench_one(num_envs: int, terrain: str, captures: list[str], steps: int, device: str, contacts: str, task: str):
@@ -79,7 +107,8 @@ def bench_one(num_envs: int, terrain: str, captures: list[str], steps: int, devi
             env_step()
         env_s = _timed(env_step, steps, sync)
         raw = (lambda: wp.capture_launch(raw_graph)) if capture != "off" else raw_substeps
-        raw_s = _timed(raw, steps, sync)
+        state = sim.state
+        raw_s = timed_from_state([state.joint_q, state.joint_qd, state.body_q, state.body_qd], raw, steps, sync)
         full, physics = num_envs * steps / env_s, num_envs * steps / raw_s
         results.append(
             {
