@@ -33,4 +33,6 @@ def test_bench_rows_per_capture_setting():
     assert [r["capture"] for r in rows] == ["off", "on"]
     for r in rows:
         assert r["env_steps_per_s"] > 0 and r["physics_steps_per_s"] > 0
-        assert abs(r["ratio"] - r["env_steps_per_s"] / r["physics_steps_per_s"]) < 0.01
+        env, physics = r["env_steps_per_s"], r["physics_steps_per_s"]
+        rounding = 0.5 / physics + 0.5 * env / physics**2 + 0.0005  # both rates are rounded to integers
+        assert abs(r["ratio"] - env / physics) <= rounding
