@@ -166,6 +166,10 @@ class DisturbanceCfg:
     """Constant force on every env [N] (evaluation pulls)."""
     payload_mass: float = 0.0
     """Mass added to the base [kg]; its weight is part of F_ext."""
+    curriculum_steps: int = 0
+    """Training only: policy steps (24 per PPO iteration by default) over which the random force range
+    grows linearly from zero to [force_min, force_max] (the paper's curriculum on task difficulty);
+    0 applies the full range from the start. Play and evaluation always use the full range."""
 
 
 @dataclass

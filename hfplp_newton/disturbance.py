@@ -7,7 +7,7 @@ import torch
 import warp as wp
 
 from .config import ConfigError, DisturbanceCfg
-from .kernels import advance_disturbance_schedule, apply_base_force, reset_disturbance_schedule
+from .kernels import advance_disturbance_schedule, advance_force_curriculum, apply_base_force, reset_disturbance_schedule
 
 __all__ = ["DisturbanceGenerator"]
 
@@ -39,6 +39,8 @@ class DisturbanceGenerator:
             raise ConfigError(f"{key}impulse_interval_s must be non-negative, got {cfg.impulse_interval_s}")
         if len(cfg.pull) != 3 or len(cfg.impulse_max) != 3:
             raise ConfigError(f"{key}pull and {key}impulse_max must have 3 entries")
+        if not isinstance(cfg.curriculum_steps, int) or cfg.curriculum_steps < 0:
+            raise ConfigError(f"{key}curriculum_steps must be a non-negative integer, got {cfg.curriculum_steps!r}")
         self.cfg = cfg
         self.num_envs = num_envs
         self.device = device
@@ -56,12 +58,15 @@ class DisturbanceGenerator:
         self.wp_reset_mask = wp.zeros(n, dtype=wp.bool, device=device)
         self.wp_base_body = base_body
         """Base body index of each env in the model."""
+        self.wp_force_scale = wp.ones(1, dtype=wp.float32, device=device)
+        """Share of the random force range in use (the curriculum's progress, 1 = full)."""
 
         self.disturbed = wp.to_torch(self.wp_disturbed)
         self.pull = wp.to_torch(self.wp_pull)
         self.force_ext = wp.to_torch(self.wp_force_ext)
         self.impulse = wp.to_torch(self.wp_impulse)
         self._reset_mask = wp.to_torch(self.wp_reset_mask)
+        self.force_scale = wp.to_torch(self.wp_force_scale)
         self._active = cfg.enabled
 
     @property
@@ -72,6 +77,26 @@ class DisturbanceGenerator:
     def set_active(self, active: bool) -> None:
         """Switch the random schedule on or off; takes effect at each env's next reset."""
         self._active = bool(active)
+
+    def start_curriculum(self) -> None:
+        """Start the force curriculum (``curriculum_steps``) from zero force: a fresh training run."""
+        if self.cfg.curriculum_steps > 0:
+            self.force_scale.fill_(0.0)
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The force curriculum's progress, for a checkpoint."""
+        return {"force_scale": self.force_scale.cpu().clone()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        """Restore :meth:`state_dict` in place.
+
+        Raises:
+            ValueError: If the saved share is not a single value in [0, 1].
+        """
+        scale = torch.as_tensor(state["force_scale"], dtype=torch.float32).flatten()
+        if scale.numel() != 1 or not 0.0 <= float(scale[0]) <= 1.0:
+            raise ValueError(f"disturbance force_scale must be one value in [0, 1], got {scale.tolist()}")
+        self.force_scale.copy_(scale.to(self.force_scale.device))
 
     def reset(self, env_mask: torch.Tensor) -> None:
         """Start a new episode's schedule for the envs in the boolean ``env_mask``."""
@@ -91,8 +116,11 @@ class DisturbanceGenerator:
         )
 
     def advance(self, dt: float) -> None:
-        """Advance the schedules by one policy step of ``dt`` [s]."""
+        """Advance the schedules (and the force curriculum) by one policy step of ``dt`` [s]."""
         cfg = self.cfg
+        if cfg.curriculum_steps > 0:
+            wp.launch(advance_force_curriculum, dim=1, inputs=[1.0 / cfg.curriculum_steps],
+                      outputs=[self.wp_force_scale], device=self.device)
         wp.launch(
             advance_disturbance_schedule,
             dim=self.num_envs,
@@ -100,6 +128,7 @@ class DisturbanceGenerator:
                 dt,
                 wp.vec3(*cfg.force_min),
                 wp.vec3(*cfg.force_max),
+                self.wp_force_scale,
                 wp.vec2(*cfg.duration_s),
                 cfg.impulse_interval_s,
                 wp.vec3(*cfg.impulse_max),

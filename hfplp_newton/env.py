@@ -385,6 +385,8 @@ class LocomotionEnv:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
         if self.cfg.commands.curriculum:
             log["Curriculum/max_command_x"] = self.commands_manager.lin_vel_x_bounds[1]
+        if self.cfg.disturbance.curriculum_steps > 0:
+            log["Curriculum/disturbance_scale"] = self.sim.disturbance.force_scale[0]
         return log
 
     # ------------------------------------------------------------------------------------------
@@ -400,8 +402,9 @@ class LocomotionEnv:
         return self.obs
 
     def curriculum_state(self) -> dict[str, dict[str, torch.Tensor]]:
-        """Terrain levels and command ranges: the training progress a checkpoint keeps for ``--resume``."""
-        state = {"commands": self.commands_manager.state_dict()}
+        """Terrain levels, command ranges and the force curriculum: the training progress a checkpoint
+        keeps for ``--resume``."""
+        state = {"commands": self.commands_manager.state_dict(), "disturbance": self.sim.disturbance.state_dict()}
         if self.curriculum is not None:
             state["terrain"] = self.curriculum.state_dict()
         return state
@@ -417,6 +420,8 @@ class LocomotionEnv:
                 raise ValueError("the checkpoint has terrain levels but this env has no terrain curriculum (plane?)")
             self.curriculum.load_state_dict(state["terrain"])
         self.commands_manager.load_state_dict(state["commands"])
+        if "disturbance" in state:  # checkpoints from before the force curriculum lack it
+            self.sim.disturbance.load_state_dict(state["disturbance"])
         self.reset()
 
     @torch.inference_mode()

@@ -6,7 +6,7 @@ physics substep. Forces are world-frame and act at the base COM, the disturbance
 
 import warp as wp
 
-__all__ = ["advance_disturbance_schedule", "apply_base_force", "reset_disturbance_schedule"]
+__all__ = ["advance_disturbance_schedule", "advance_force_curriculum", "apply_base_force", "reset_disturbance_schedule"]
 
 
 # The RNG state is advanced in place by wp.randf, so it is drawn here in the kernels: a wp.func
@@ -45,10 +45,17 @@ def reset_disturbance_schedule(
 
 
 @wp.kernel
+def advance_force_curriculum(rate: float, force_scale: wp.array(dtype=wp.float32)):
+    """Grow the share of the force range in use by ``rate`` per policy step, up to 1 (one thread)."""
+    force_scale[0] = wp.min(force_scale[0] + rate, 1.0)
+
+
+@wp.kernel
 def advance_disturbance_schedule(
     dt: float,
     force_lo: wp.vec3,
     force_hi: wp.vec3,
+    force_scale: wp.array(dtype=wp.float32),
     duration_range: wp.vec2,
     impulse_interval: float,
     impulse_max: wp.vec3,
@@ -63,7 +70,7 @@ def advance_disturbance_schedule(
 ):
     """Advance every env's schedule by one policy step of ``dt`` [s].
 
-    A disturbed env holds a force drawn uniformly from ``[force_lo, force_hi]`` [N] for a duration
+    A disturbed env holds a force drawn uniformly from ``force_scale[0] * [force_lo, force_hi]`` [N] for a duration
     drawn from ``duration_range`` [s], then draws the next one. An impulse of up to ``impulse_max``
     [N·s] per axis fires every ``impulse_interval`` [s] (0 disables). ``force_ext`` receives the
     force in effect: the scheduled force plus the constant ``pull`` [N].
@@ -78,7 +85,7 @@ def advance_disturbance_schedule(
             fx = wp.randf(s, force_lo[0], force_hi[0])
             fy = wp.randf(s, force_lo[1], force_hi[1])
             fz = wp.randf(s, force_lo[2], force_hi[2])
-            f = wp.vec3(fx, fy, fz)
+            f = force_scale[0] * wp.vec3(fx, fy, fz)
             t = wp.randf(s, duration_range[0], duration_range[1])
         time_left[i] = t
     force[i] = f

@@ -1,9 +1,10 @@
 """Body-force disturbances: the schedule's statistics, and Newton's response to a known force."""
 
+import pytest
 import torch
 import warp as wp
 
-from hfplp_newton.config import DisturbanceCfg
+from hfplp_newton.config import ConfigError, DisturbanceCfg
 from hfplp_newton.disturbance import DisturbanceGenerator
 
 from .conftest import make_env
@@ -34,6 +35,32 @@ def test_schedule_statistics():
         steps = torch.nonzero(changes[:, env]).flatten()
         if len(steps) > 1:
             assert (steps[1:] - steps[:-1]).min().item() >= 1.0 / 0.02 - 1
+
+
+def test_force_curriculum_scales_the_range_and_only_training_starts_it():
+    n, ramp = 2000, 50
+    cfg = DisturbanceCfg(enabled=True, duration_s=[0.02, 0.02], curriculum_steps=ramp)  # a new force every step
+    gen = DisturbanceGenerator(cfg, n, wp.zeros(n, dtype=wp.int32), seed=1, device="cpu")
+    assert float(gen.force_scale[0]) == 1.0  # as built (play, evaluation): the full range
+    gen.start_curriculum()
+    gen.reset(torch.ones(n, dtype=torch.bool))
+    lo, hi = torch.tensor(cfg.force_min), torch.tensor(cfg.force_max)
+    for k in range(1, 2 * ramp):
+        gen.advance(0.02)
+        scale = min(k / ramp, 1.0)
+        assert abs(float(gen.force_scale[0]) - scale) < 1e-5
+        f = gen.force_ext[gen.disturbed == 1]
+        assert torch.all(f >= scale * lo - 1e-3) and torch.all(f <= scale * hi + 1e-3)
+        if k in (ramp // 5, ramp):  # the range in use is reached, not just bounded
+            assert f[:, 2].min() < 0.9 * scale * lo[2] and f[:, 0].max() > 0.9 * scale * hi[0]
+    saved = gen.state_dict()
+    gen.start_curriculum()
+    gen.load_state_dict(saved)
+    assert float(gen.force_scale[0]) == 1.0
+    with pytest.raises(ValueError, match="force_scale must be one value in"):
+        gen.load_state_dict({"force_scale": torch.tensor([1.5])})
+    with pytest.raises(ConfigError, match="curriculum_steps must be a non-negative integer, got -1"):
+        DisturbanceGenerator(DisturbanceCfg(curriculum_steps=-1), 2, wp.zeros(2, dtype=wp.int32), seed=0, device="cpu")
 
 
 def test_reset_disables_schedule_when_inactive():

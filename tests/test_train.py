@@ -87,6 +87,24 @@ def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):
     assert torch.equal(small.env.env.curriculum.levels, levels)
 
 
+def test_force_curriculum_advances_with_training_and_resumes(tmp_path):
+    from hfplp_newton.rl.logging import read_progress
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
+
+    ramp = ["--set", "env.disturbance.enabled=true", "--set", "env.disturbance.curriculum_steps=100"]
+    summary, runner = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, *ramp]))
+    steps = 2 * 8  # iterations x train.num_steps_per_env
+    scale = runner.env.env.sim.disturbance.force_scale
+    assert float(scale[0]) == pytest.approx(steps / 100, abs=1e-5)
+    saved = load_checkpoint(find_checkpoint(summary["run_dir"]), "cpu")["infos"]["env_state"]["disturbance"]
+    assert float(saved["force_scale"][0]) == pytest.approx(steps / 100, abs=1e-5)
+    # logged with the other episode statistics, on the steps where episodes end (none may in 16 steps)
+    assert "disturbance_scale" in read_progress(os.path.join(summary["run_dir"], "progress.csv"))[0]
+
+    resumed, runner = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
+    assert float(runner.env.env.sim.disturbance.force_scale[0]) == pytest.approx((steps + 8) / 100, abs=1e-5)
+
+
 def test_slim_checkpoint_acts_the_same_and_cannot_resume(tiny_hfplp_run, tmp_path, capsys):
     import json
     import shutil

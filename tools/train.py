@@ -141,6 +141,8 @@ def train(args: argparse.Namespace):
     env = make_env(cfg, device)
     total = cfg.train.max_iterations
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
+    if not resume_ckpt:
+        env.sim.disturbance.start_curriculum()  # a fresh run starts the force curriculum (if any) at zero
     if resume_ckpt:
         runner.load(resume_ckpt, map_location=device)
         runner.current_learning_iteration += 1  # the saved iteration is complete

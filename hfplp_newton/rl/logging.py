@@ -30,6 +30,7 @@ PROGRESS_COLUMNS = {
     "fall_rate": "Metrics/fall_rate",
     "learning_rate": "Loss/learning_rate",
     "action_std": "Policy/mean_std",
+    "disturbance_scale": "Curriculum/disturbance_scale",
 }
 
 
@@ -133,6 +134,7 @@ class ProgressLogWriter(LogWriter):
         add("terrain_level", "terrain {:4.2f}")
         add("vel_tracking_error", "vel err {:5.3f} m/s")
         add("fall_rate", "falls {:5.1%}")
+        add("disturbance_scale", "forces {:4.0%}")
         parts.append(f"{_fmt_time(row['wall_time_s'])} (ETA {_fmt_time(eta)})")
         return " | ".join(parts)
 
