@@ -54,7 +54,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _resolve_config(args: argparse.Namespace):
     """The task config with CLI values applied; a resumed run reuses its saved config."""
-
     from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
 
     overrides = list(args.overrides)
@@ -141,12 +140,12 @@ def train(args: argparse.Namespace):
     env = make_env(cfg, device)
     total = cfg.train.max_iterations
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
-    if not resume_ckpt:
-        env.sim.disturbance.start_curriculum()  # a fresh run starts the force curriculum (if any) at zero
     if resume_ckpt:
-        runner.load(resume_ckpt, map_location=device)
+        runner.load(resume_ckpt, map_location=device)  # also the curricula's progress
         runner.current_learning_iteration += 1  # the saved iteration is complete
         print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
+    else:
+        env.sim.disturbance.start_curriculum()  # a fresh run starts the force curriculum (if any) at zero
     if fine_tune is not None:
         runner.alg.load(fine_tune, {"actor": True, "critic": True}, strict=True)
         print(f"[hfplp-train] fine-tuning from {args.fine_tune}", flush=True)
