@@ -101,18 +101,19 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for name, c in curves.items():
         seeds = f"{c['runs']} seed{'s' if c['runs'] != 1 else ''}"
-        ax.plot(c["iteration"], c["mean"], label=f"{name} ({seeds})")
+        (line,) = ax.plot(c["iteration"], c["mean"], label=f"{name} ({seeds})")
         ax.fill_between(c["iteration"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
         rows += [{"variant": name, "iteration": int(i), "mean": float(m), "std": float(s)}
                  for i, m, s in zip(c["iteration"], c["mean"], c["std"], strict=True)]
-    for name, c in curves.items() if args.plateau else ():
-        try:
-            it = plateau_iteration(c["mean"], args.plateau_window)
-            ax.axvline(it, color=ax.lines[list(curves).index(name)].get_color(), ls=":", lw=1)
+        if args.plateau:
+            try:
+                it = plateau_iteration(c["mean"], args.plateau_window)
+            except ValueError as err:
+                print(f"[hfplp-curves] {name}: no plateau: {err}")
+                continue
+            ax.axvline(it, color=line.get_color(), ls=":", lw=1)
             print(f"[hfplp-curves] {name}: plateau (95 % of the rise of the {args.plateau_window}-iteration mean "
                   f"{args.metric}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
-        except ValueError as err:
-            print(f"[hfplp-curves] {name}: no plateau: {err}")
     ax.set_xlabel("iteration")
     ax.set_ylabel(args.metric.replace("_", " "))
     ax.legend(fontsize=8)
