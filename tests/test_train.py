@@ -42,10 +42,13 @@ def test_two_iterations_checkpoint_and_reload(task, tmp_path):
 
 def test_resume_continues_the_run(tmp_path):
     summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY]))
-    resumed, _ = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
+    resumed, runner = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
     assert resumed["run_dir"] == summary["run_dir"]
     assert resumed["iterations"] == 3 and resumed["iterations_this_call"] == 1
     assert os.path.basename(resumed["checkpoint"]) == "model_2.pt"
+    # the resumed episodes end spread out, as in a fresh run, not all together (only falls end early)
+    env = runner.env.env
+    assert int(env.episode_length_buf.max()) > 8 and len(set(env.episode_length_buf.tolist())) > 1
 
 
 def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):

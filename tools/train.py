@@ -164,7 +164,9 @@ def train(args: argparse.Namespace):
             todo = min((current // chunk + 1) * chunk - current + 1, total - current)
             quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
             with quiet:
-                runner.learn(todo, init_at_random_ep_len=current == start and not resume_ckpt)
+                # spread the episodes' ends on a resume too: the env starts every episode at once, and for an
+                # episode's length only falls could finish, which the logged fall rate and reward showed as a dip
+                runner.learn(todo, init_at_random_ep_len=current == start)
             runner.current_learning_iteration += 1
             if deadline is not None and time.monotonic() > deadline:
                 print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
