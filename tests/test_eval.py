@@ -81,7 +81,7 @@ def test_learning_curves_mean_and_std(tmp_path):
     assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2
 
 
-def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_rise():
+def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_final_level():
     from hfplp_newton.tools.curves import plateau_iteration
 
     step = np.where(np.arange(100) < 30, 0.0, 10.0)
@@ -93,12 +93,26 @@ def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_rise():
     curve = 1.0 - np.exp(-i / tau)  # window 1: 1 - exp(-i/tau) >= 0.95 (1 - exp(-399/tau))
     expected = int(np.ceil(-tau * np.log(1.0 - 0.95 * (1.0 - np.exp(-399 / tau)))))
     assert plateau_iteration(curve, window=1) == expected
-    with pytest.raises(ValueError, match="never rises"):
+    with pytest.raises(ValueError, match="no higher than it starts"):
         plateau_iteration(np.ones(50), window=10)
     with pytest.raises(ValueError, match="still rising"):
         plateau_iteration(np.arange(100.0), window=10)  # a ramp has no plateau
     with pytest.raises(ValueError, match="window=20"):
         plateau_iteration(np.arange(5.0))
+
+
+def test_plateau_refuses_a_slow_climb_and_a_decline_after_an_early_peak():
+    from hfplp_newton.tools.curves import plateau_iteration
+
+    i = np.arange(400)
+    # tau = 150: the last quarter still adds exp(-2) - exp(-399/150) = 6.5 % of the rise (1 - exp(-399/150))
+    with pytest.raises(ValueError, match=r"still rising: its last 100 iterations changed it by \+7% of its rise"):
+        plateau_iteration(1.0 - np.exp(-i / 150.0), window=1)
+    looser = int(np.ceil(-150.0 * np.log(1.0 - 0.9 * (1.0 - np.exp(-399 / 150.0)))))  # 10 % allowed: accepted
+    assert plateau_iteration(1.0 - np.exp(-i / 150.0), window=1, fraction=0.9) == looser
+    peak = np.minimum(i / 30.0, 1.0) - np.clip((i - 30) / 400.0, 0.0, None)  # up to 1 at 30, then down
+    with pytest.raises(ValueError, match="falling"):
+        plateau_iteration(peak, window=1)
 
 
 def test_heading_hold_steers_back_the_short_way_and_saturates():

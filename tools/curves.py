@@ -43,30 +43,37 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
     return out
 
 
-def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95) -> int:
+def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95, tail: float = 0.25) -> int:
     """First iteration at which the trailing ``window``-iteration mean of ``values`` (e.g. mean reward)
-    reaches ``fraction`` of its best value over the run, i.e. where the curve levels off.
+    reaches ``fraction`` of the run's final level, where the curve has levelled off.
 
-    Measured from the run's start value, so a curve that starts negative is handled too. For curves
+    Levels are measured from the run's start value, so a curve that starts negative is handled too. The
+    curve must be level at the end: its last ``tail`` of the run may change it by at most ``1 - fraction``
+    of its rise, so a slow climb or a decline after an early peak is not taken for a plateau. For curves
     where higher is better (reward, terrain level).
 
     Raises:
-        ValueError: If the run is shorter than ``window``, never rises above its start, or reaches the
-            level only in its last ``window`` iterations (still rising: no plateau yet).
+        ValueError: If the run is shorter than ``window``, ends no higher than its start, or still rises
+            (or falls) by more than ``1 - fraction`` of its rise over its last ``tail``.
     """
     values = np.asarray(values, dtype=float)
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    if not 0.0 < tail < 1.0:
+        raise ValueError(f"tail must be in (0, 1), got {tail}")
     if window < 1 or len(values) < window:
         raise ValueError(f"need at least window={window} iterations, got {len(values)}")
     smooth = np.convolve(values, np.ones(window) / window, mode="valid")  # smooth[k] ends at iteration k + window - 1
-    rise = smooth - smooth[0]
-    if not np.nanmax(rise) > 0.0:
-        raise ValueError("the curve never rises above its start: no plateau to find")
-    first = int(np.argmax(rise >= fraction * np.nanmax(rise)))
-    if first >= len(smooth) - window:
-        raise ValueError(f"still rising: it reaches {fraction:.0%} of its rise only in the last {window} iterations")
-    return first + window - 1
+    rise = smooth[-1] - smooth[0]
+    if not rise > 0.0:
+        raise ValueError("the curve ends no higher than it starts: no plateau to find")
+    last = min(max(int(round(tail * len(values))), 1), len(smooth) - 1)
+    change = (smooth[-1] - smooth[-1 - last]) / rise
+    if abs(change) > 1.0 - fraction:
+        trend = "still rising" if change > 0 else "falling"
+        raise ValueError(f"{trend}: its last {last} iterations changed it by {change:+.0%} of its rise "
+                         f"(a plateau allows {1.0 - fraction:.0%})")
+    return int(np.argmax(smooth - smooth[0] >= fraction * rise)) + window - 1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -112,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"[hfplp-curves] {name}: no plateau: {err}")
                 continue
             ax.axvline(it, color=line.get_color(), ls=":", lw=1)
-            print(f"[hfplp-curves] {name}: plateau (95 % of the rise of the {args.plateau_window}-iteration mean "
+            print(f"[hfplp-curves] {name}: plateau (95 % of the final level of the {args.plateau_window}-iteration mean "
                   f"{args.metric}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
     ax.set_xlabel("iteration")
     ax.set_ylabel(args.metric.replace("_", " "))
