@@ -74,6 +74,7 @@ def test_a_gpu_run_with_the_env_step_graph_plays_on_cpu(run_dir, tmp_path, capsy
     assert load_run_config(str(gpu_run), [], "cuda:0")[0].env.sim.capture_env_step is True
     # asked for explicitly, it stays on, and the env then refuses the CPU with its own message
     assert load_run_config(str(gpu_run), ["env.sim.capture_env_step=true"], "cpu")[0].env.sim.capture_env_step is True
+    assert load_run_config(str(gpu_run), ["env.sim={capture_env_step=true}"], "cpu")[0].env.sim.capture_env_step is True
     assert play_main([str(gpu_run), "--device", "cpu", "--num-envs", "2", "--seconds", "0.1"]) == 0
 
 

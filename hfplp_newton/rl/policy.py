@@ -36,11 +36,12 @@ def load_run_config(checkpoint: str, overrides: list[str] | None = None, device:
         raise FileNotFoundError(f"{path!r} (the run's resolved config) is missing beside checkpoint {ckpt!r}")
     with open(path) as f:
         data = json.load(f)
+    user: dict = {}
     for text in overrides or []:
-        data = deep_update(data, parse_override(text))
-    cfg = config_from_dict(data)
+        user = deep_update(user, parse_override(text))
+    cfg = config_from_dict(deep_update(data, user))
     resolve_base_checkpoint(cfg, os.path.dirname(path))
-    set_by_user = any(o.split("=", 1)[0].strip() == "env.sim.capture_env_step" for o in overrides or [])
+    set_by_user = "capture_env_step" in user.get("env", {}).get("sim", {})  # in any override form
     if device is not None and not device.startswith("cuda") and cfg.env.sim.capture_env_step and not set_by_user:
         # a speed setting of the machine it trained on, not part of the task
         cfg.env.sim.capture_env_step = False
