@@ -67,12 +67,6 @@ class CompensationEnv:
         self._refresh_base_action()
         return self.get_observations()
 
-    def load_curriculum_state(self, state: dict) -> None:
-        """The wrapped env's :meth:`LocomotionEnv.load_curriculum_state` (it resets every env)."""
-        self.env.load_curriculum_state(state)
-        self.delta_tau.zero_()
-        self._refresh_base_action()
-
     @torch.inference_mode()
     def step(self, actions: torch.Tensor):
         """Apply DAAC's ``actions`` (envs, 12) on top of the base policy's action for one policy step."""

@@ -410,7 +410,8 @@ class LocomotionEnv:
         return state
 
     def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
-        """Restore :meth:`curriculum_state` and reset every env, so each starts on its restored level.
+        """Restore :meth:`curriculum_state`; each env moves to its restored level at its next reset
+        (:meth:`reset` moves them all at once).
 
         Raises:
             ValueError: If the state does not fit this env (number of envs, terrain rows, missing terrain).
@@ -422,7 +423,6 @@ class LocomotionEnv:
         self.commands_manager.load_state_dict(state["commands"])
         if "disturbance" in state:  # checkpoints from before the force curriculum lack it
             self.sim.disturbance.load_state_dict(state["disturbance"])
-        self.reset()
 
     @torch.inference_mode()
     def reset_envs(self, env_ids: torch.Tensor) -> None:

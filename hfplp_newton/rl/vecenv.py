@@ -50,4 +50,7 @@ class RslRlVecEnv(VecEnv):
         return self.env.curriculum_state()
 
     def load_curriculum_state(self, state: dict) -> None:
+        """Restore the env's curricula and reset every env (through the outermost wrapper's reset), so
+        each starts on its restored level."""
         self.env.load_curriculum_state(state)
+        self.env.reset()
