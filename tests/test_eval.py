@@ -101,6 +101,33 @@ def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_final_level():
         plateau_iteration(np.arange(5.0))
 
 
+def test_plateau_skips_iterations_left_out():
+    from hfplp_newton.tools.curves import plateau_iteration
+
+    step = np.where(np.arange(200) < 30, 0.0, 10.0)
+    gapped = step.copy()
+    gapped[100:150] = np.nan  # longer than the window: those windows hold the level before the gap
+    assert plateau_iteration(gapped, window=10) == plateau_iteration(step, window=10) == 39
+    dipped = step.copy()
+    dipped[100:150] = 0.0  # the same gap as logged values would be a fall, found as one
+    with pytest.raises(ValueError):
+        plateau_iteration(dipped[:160], window=10)
+    with pytest.raises(ValueError, match="no values"):
+        plateau_iteration(np.full(30, np.nan), window=10)
+
+
+def test_learning_curves_leave_out_episodes_cut_by_a_resume(tmp_path):
+    from hfplp_newton.io import atomic_write_text
+    from hfplp_newton.tools.curves import learning_curves
+
+    header = "iteration,wall_time_s,mean_reward,fall_rate,partial_episodes\n"
+    rows = [(0, 5.0, 0.1, 0), (1, 0.2, 0.2, 1), (2, 5.5, 0.3, 0)]
+    atomic_write_text(tmp_path / "progress.csv", header + "".join(f"{i},0,{r},{f},{p}\n" for i, r, f, p in rows))
+    reward = learning_curves({"A": [str(tmp_path)]})["A"]["mean"]
+    np.testing.assert_array_equal(np.isnan(reward), [False, True, False])
+    np.testing.assert_allclose(learning_curves({"A": [str(tmp_path)]}, "fall_rate")["A"]["mean"], [0.1, 0.2, 0.3])
+
+
 def test_plateau_refuses_a_slow_climb_and_a_decline_after_an_early_peak():
     from hfplp_newton.tools.curves import plateau_iteration
 

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from hfplp_newton.config import load_task
+from hfplp_newton.rl.logging import read_progress
 from hfplp_newton.tools.train import main as train_main
 from hfplp_newton.tools.train import parse_args, train
 
@@ -49,6 +50,9 @@ def test_resume_continues_the_run(tmp_path):
     # the resumed episodes end spread out, as in a fresh run, not all together (only falls end early)
     env = runner.env.env
     assert int(env.episode_length_buf.max()) > 8 and len(set(env.episode_length_buf.tolist())) > 1
+    # whose finished episodes are then tails for one episode length: those rows are marked
+    rows = read_progress(os.path.join(summary["run_dir"], "progress.csv"))
+    assert [r["partial_episodes"] for r in rows] == [0.0, 0.0, 1.0]
 
 
 def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):

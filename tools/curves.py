@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -19,7 +20,7 @@ __all__ = ["learning_curves", "main", "plateau_iteration"]
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
     """Per group: iterations, the mean and std of ``metric`` and the mean wall time over its runs (up to the
     shortest run)."""
-    from hfplp_newton.rl.logging import PROGRESS_COLUMNS, read_progress
+    from hfplp_newton.rl.logging import EPISODE_COLUMNS, PROGRESS_COLUMNS, read_progress
 
     if metric not in PROGRESS_COLUMNS:
         raise ValueError(f"unknown metric {metric!r}; progress.csv has {', '.join(PROGRESS_COLUMNS)}")
@@ -31,15 +32,20 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
             if not os.path.isfile(path):
                 raise FileNotFoundError(f"{name}: no progress.csv in {run!r}")
             rows = read_progress(path)
-            series.append(np.array([r.get(metric, np.nan) for r in rows], dtype=float))
+            values = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
+            if metric in EPISODE_COLUMNS:  # averages of episodes a resume cut short are left out
+                values[np.array([r.get("partial_episodes", 0.0) == 1.0 for r in rows], dtype=bool)] = np.nan
+            series.append(values)
             walls.append(np.array([r.get("wall_time_s", np.nan) for r in rows], dtype=float))
         length = min(len(s) for s in series)
         if length == 0:
             raise ValueError(f"{name}: a run has no progress rows yet")
         data = np.stack([s[:length] for s in series])
-        wall = np.nanmean(np.stack([w[:length] for w in walls]), 0)
-        out[name] = {"iteration": np.arange(length), "mean": np.nanmean(data, 0), "std": np.nanstd(data, 0),
-                     "wall_time_s": wall, "runs": len(runs)}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # iterations left out in every run stay NaN
+            wall = np.nanmean(np.stack([w[:length] for w in walls]), 0)
+            mean, std = np.nanmean(data, 0), np.nanstd(data, 0)
+        out[name] = {"iteration": np.arange(length), "mean": mean, "std": std, "wall_time_s": wall, "runs": len(runs)}
     return out
 
 
@@ -50,7 +56,8 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     Levels are measured from the run's start value, so a curve that starts negative is handled too. The
     curve must be level at the end: its last ``tail`` of the run may change it by at most ``1 - fraction``
     of its rise, so a slow climb or a decline after an early peak is not taken for a plateau. For curves
-    where higher is better (reward, terrain level).
+    where higher is better (reward, terrain level). NaN values (iterations left out, e.g. after a resume)
+    are skipped; a window of NaN only holds the level before it.
 
     Raises:
         ValueError: If the run is shorter than ``window``, ends no higher than its start, or still rises
@@ -63,7 +70,7 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
         raise ValueError(f"tail must be in (0, 1), got {tail}")
     if window < 1 or len(values) < window:
         raise ValueError(f"need at least window={window} iterations, got {len(values)}")
-    smooth = np.convolve(values, np.ones(window) / window, mode="valid")  # smooth[k] ends at iteration k + window - 1
+    smooth = _trailing_mean(values, window)  # smooth[k] ends at iteration k + window - 1
     rise = smooth[-1] - smooth[0]
     if not rise > 0.0:
         raise ValueError("the curve ends no higher than it starts: no plateau to find")
@@ -74,6 +81,20 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
         raise ValueError(f"{trend}: its last {last} iterations changed it by {change:+.0%} of its rise "
                          f"(a plateau allows {1.0 - fraction:.0%})")
     return int(np.argmax(smooth - smooth[0] >= fraction * rise)) + window - 1
+
+
+def _trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Mean of each ``window`` consecutive values, NaN skipped; all-NaN windows take the previous (or next) mean."""
+    valid = ~np.isnan(values)
+    kernel = np.ones(window)
+    sums = np.convolve(np.where(valid, values, 0.0), kernel, mode="valid")
+    counts = np.convolve(valid.astype(float), kernel, mode="valid")
+    if not counts.any():
+        raise ValueError("the curve has no values")
+    filled = np.flatnonzero(counts)
+    # index of the nearest earlier window with values (the first one for windows before it)
+    nearest = filled[np.maximum(np.searchsorted(filled, np.arange(len(counts)), side="right") - 1, 0)]
+    return sums[nearest] / counts[nearest]
 
 
 def main(argv: list[str] | None = None) -> int:

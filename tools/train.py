@@ -144,6 +144,9 @@ def train(args: argparse.Namespace):
         runner.load(resume_ckpt, map_location=device)  # also the curricula's progress
         runner.current_learning_iteration += 1  # the saved iteration is complete
         print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
+        # for one episode length the finished episodes are tails of ones cut by the resume: mark those rows
+        warmup = math.ceil(runner.env.max_episode_length / cfg.train.num_steps_per_env)
+        runner.cfg["logger"]["partial_episodes_until"] = runner.current_learning_iteration + warmup
     else:
         env.sim.disturbance.start_curriculum()  # a fresh run starts the force curriculum (if any) at zero
     if fine_tune is not None:

@@ -17,7 +17,7 @@ from rsl_rl.utils.log_writer import LogWriter
 
 from ..io import atomic_write_text
 
-__all__ = ["PROGRESS_COLUMNS", "ProgressLogWriter", "read_progress"]
+__all__ = ["EPISODE_COLUMNS", "PROGRESS_COLUMNS", "ProgressLogWriter", "read_progress"]
 
 PROGRESS_COLUMNS = {
     "iteration": None,
@@ -31,7 +31,13 @@ PROGRESS_COLUMNS = {
     "learning_rate": "Loss/learning_rate",
     "action_std": "Policy/mean_std",
     "disturbance_scale": "Curriculum/disturbance_scale",
+    "partial_episodes": None,
 }
+"""Columns of ``progress.csv`` and the rsl-rl scalar each is taken from. ``partial_episodes`` is 1 on the
+iterations right after a resume, whose finished episodes were cut short (see ``ProgressLogWriter``)."""
+
+EPISODE_COLUMNS = ("mean_reward", "mean_episode_length")
+"""Columns averaged over finished episodes: not comparable on rows with ``partial_episodes`` = 1."""
 
 
 def read_progress(path: str) -> list[dict[str, float]]:
@@ -57,11 +63,18 @@ class ProgressLogWriter(LogWriter):
         total_iterations: Last iteration of the run, for the ETA.
         tensorboard: Also write TensorBoard event files.
         stream: Where the one-line report goes (default: the process's real stdout).
+        partial_episodes_until: Rows of iterations before this one get ``partial_episodes`` = 1. A resumed
+            run starts its episodes at random points of their length (as a fresh run does), and rsl-rl
+            counts each env's reward and length from the resume on, so for one episode length the
+            finished episodes it averages are only their tails: the logged mean reward and episode
+            length dip to near zero, although the policy is unchanged.
     """
 
-    def __init__(self, log_dir: str, total_iterations: int = 0, tensorboard: bool = True, stream: TextIO | None = None):
+    def __init__(self, log_dir: str, total_iterations: int = 0, tensorboard: bool = True, stream: TextIO | None = None,
+                 partial_episodes_until: int = -1):
         self.log_dir = log_dir
         self.total_iterations = total_iterations
+        self.partial_episodes_until = partial_episodes_until
         self.stream = stream or sys.__stdout__
         self.path = os.path.join(log_dir, "progress.csv")
         self.rows: list[dict[str, float]] = read_progress(self.path) if os.path.isfile(self.path) else []
@@ -91,7 +104,8 @@ class ProgressLogWriter(LogWriter):
         if self._pending is not None and self._pending["iteration"] != global_step:
             self._emit()
         if self._pending is None:
-            self._pending = {"iteration": float(global_step)}
+            self._pending = {"iteration": float(global_step),
+                             "partial_episodes": float(global_step < self.partial_episodes_until)}
             if self._first_iteration is None:
                 self._first_iteration = global_step
         for column, source in PROGRESS_COLUMNS.items():
@@ -135,6 +149,8 @@ class ProgressLogWriter(LogWriter):
         add("vel_tracking_error", "vel err {:5.3f} m/s")
         add("fall_rate", "falls {:5.1%}")
         add("disturbance_scale", "forces {:4.0%}")
+        if row.get("partial_episodes"):
+            parts.append("episodes cut by the resume")
         parts.append(f"{_fmt_time(row['wall_time_s'])} (ETA {_fmt_time(eta)})")
         return " | ".join(parts)
 
