@@ -164,6 +164,9 @@ class LocomotionEnv:
         self.last_lin_vel_w = zeros(n, 3)
         self.last_ang_vel_w = zeros(n, 3)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        # steps since each env's reset: rsl-rl starts episode_length_buf at random offsets
+        # (init_at_random_ep_len), so an episode can time out after fewer steps than its length
+        self.episode_steps = torch.zeros(n, dtype=torch.long, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_sums = {name: zeros(n) for name, *_ in self._reward_terms}
@@ -302,6 +305,7 @@ class LocomotionEnv:
 
         self.sim.step(use_graph=not graphed)  # a Warp graph cannot nest in the torch graph: record its launches
         self.episode_length_buf += 1
+        self.episode_steps += 1
         self._refresh_state()
         self.foot_air_time, self.foot_touchdown, self.foot_swing_time = advance_air_time(
             self.foot_air_time, self._last_foot_contact, self.foot_contact, self.dt
@@ -378,7 +382,7 @@ class LocomotionEnv:
         duration = self.cfg.terminations.episode_length_s
         for name, sums in self.episode_sums.items():
             log[f"Episode_Reward/{name}"] = (sums * w).sum() / duration
-        steps = self.episode_length_buf.clamp(min=1).float()
+        steps = self.episode_steps.clamp(min=1).float()
         log["Metrics/vel_tracking_error"] = (self._episode_vel_error / steps * w).sum()
         log["Metrics/fall_rate"] = ((self.terminated & ~self.time_out_buf).float() * w).sum()
         if self.curriculum is not None:
@@ -437,7 +441,9 @@ class LocomotionEnv:
         if self.curriculum is not None:
             if not first:
                 distance = (self.base_pos[:, :2] - self.env_origins[:, :2]).norm(dim=1)
-                commanded = self.commands[:, :2].norm(dim=1) * self.cfg.terminations.episode_length_s
+                # an episode cut short by a random start is judged on the time it ran (a fall on the full length)
+                ran = torch.where(self.time_out_buf, self.episode_steps.float() * self.dt, self.cfg.terminations.episode_length_s)
+                commanded = self.commands[:, :2].norm(dim=1) * ran.clamp(max=self.cfg.terminations.episode_length_s)
                 self.curriculum.update(mask, distance, commanded)
             self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
         self._reset_robot_state(mask)
@@ -454,6 +460,7 @@ class LocomotionEnv:
         for buf in (self.actions, self.last_actions, self.last_last_actions):
             buf.masked_fill_(rows, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
+        self.episode_steps.masked_fill_(mask, 0)
         for sums in self.episode_sums.values():
             sums.masked_fill_(mask, 0.0)
         self._episode_vel_error.masked_fill_(mask, 0.0)

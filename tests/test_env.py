@@ -176,6 +176,25 @@ def test_command_curriculum_widens_after_a_well_tracked_episode():
     assert float(extras["log"]["Curriculum/max_command_x"]) == 0.5
 
 
+def test_terrain_curriculum_judges_an_episode_cut_by_a_random_start_on_the_time_it_ran():
+    env = make_env(2, overrides=[
+        "env.terrain.kind=heightfield", "env.terrain.num_rows=2", "env.terrain.num_cols=2",
+        "env.terrain.curriculum=true", "env.terminations.episode_length_s=0.1",
+        "env.commands.lin_vel_x=[1.0, 1.0]", "env.commands.lin_vel_y=[0.0, 0.0]",
+    ])  # fmt: skip
+    judged = []
+    env.curriculum.update = lambda mask, distance, commanded: judged.append((mask.clone(), commanded.clone()))
+    env.episode_length_buf[:] = torch.tensor([0, env.max_episode_length - 2])  # as rsl-rl's init_at_random_ep_len
+    speed = env.commands[:, :2].norm(dim=1).clone()
+    for _ in range(env.max_episode_length):
+        _, _, done, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
+    (cut, cut_commanded), (full, full_commanded) = judged
+    assert cut.tolist() == [False, True] and full.tolist() == [True, False]
+    # 2 steps into its episode env 1 timed out: half its commanded distance over those 2 steps, not 0.1 s
+    assert float(cut_commanded[1]) == pytest.approx(float(speed[1]) * 2 * env.dt)
+    assert float(full_commanded[0]) == pytest.approx(float(speed[0]) * 0.1)
+
+
 def test_state_pins_copy_rebound_tensors_back_into_their_buffers():
     from types import SimpleNamespace
 

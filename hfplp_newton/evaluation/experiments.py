@@ -77,7 +77,7 @@ def gm_external_force(gm: GeneralizedMomentumObserver, ev) -> torch.Tensor:
     joint_f = torch.zeros(base.num_envs, gm.dofs, device=base.device)
     lay = sim.layout
     joint_f[:, lay.dof_offset : lay.dof_offset + sim.num_joints] = sim.actuator.tau_applied
-    gm.reset(base.episode_length_buf == 0)  # a reset teleports the robot: restart the filter
+    gm.reset(base.episode_steps == 0)  # a reset teleports the robot: restart the filter
     tau_d = gm.update(sim.state, joint_f)
     force_w = tau_d[:, :3] - sim.contact_force.sum(dim=1)
     return quat_rotate_inv(base.base_quat, force_w)
