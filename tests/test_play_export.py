@@ -37,6 +37,17 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     # an untrained policy standing still at a 1 m/s command is about 1 m/s off
     assert float(rows[0]["vel_tracking_error_mps"]) > 0.5
     assert "no checkpoint walks yet" in capsys.readouterr().out
+    # again, with a row of a pruned checkpoint in the table: it stays, the tested ones are replaced
+    with out.open("a") as f:
+        f.write("7,9.5,0.1,0,1\n")
+    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.2", "--settle", "0.1",
+                      "--walk-test", str(out)]) == 0
+    again = list(csv.DictReader(out.open()))
+    assert [int(r["iteration"]) for r in again] == [0, 1, 7]
+    assert "walks from iteration 7 at 10 s" in capsys.readouterr().out
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    assert play_main([run_dir, "--walk-test", str(tmp_path / "other.csv")]) == 2
+    assert "not a walk-test table" in capsys.readouterr().err
 
 
 def test_export_matches_policy(run_dir, tmp_path):

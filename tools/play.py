@@ -189,22 +189,50 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     return rows
 
 
-def _report_walk_test(args: argparse.Namespace, rows: list[dict]) -> int:
+WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks")
+
+
+def _read_walk_table(path: str) -> list[dict]:
+    """The rows of an earlier ``--walk-test`` table at ``path`` (none if there is no file).
+
+    Raises:
+        ValueError: If the file is not a walk-test table.
+    """
+    import csv
+
+    if not os.path.isfile(path):
+        return []
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+        if tuple(reader.fieldnames or ()) != WALK_COLUMNS:
+            raise ValueError(f"--walk-test {path!r} exists with columns {reader.fieldnames}, not a walk-test table "
+                             f"({', '.join(WALK_COLUMNS)}); give another path")
+    return rows
+
+
+def _report_walk_test(args: argparse.Namespace, rows: list[dict], earlier: list[dict]) -> int:
     import csv
     import io
 
     from hfplp_newton.io import atomic_write_text
 
+    tested = {r["iteration"] for r in rows}
+    # rows of checkpoints no longer in the run (pruned, moved) stay: the table is the run's history
+    kept = [r for r in earlier if int(r["iteration"]) not in tested]
+    rows = sorted(kept + rows, key=lambda r: int(r["iteration"]))
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer = csv.DictWriter(buf, fieldnames=WALK_COLUMNS)
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(args.walk_test, buf.getvalue())
-    first = next((r for r in rows if r["walks"]), None)
+    if kept:
+        print(f"[hfplp-play] kept {len(kept)} earlier rows of {args.walk_test} (checkpoints no longer in the run)")
+    first = next((r for r in rows if int(r["walks"])), None)
     if first is None:
         print(f"[hfplp-play] no checkpoint walks yet (error < {args.walk_threshold} m/s, no falls); wrote {args.walk_test}")
     else:
-        print(f"[hfplp-play] walks from iteration {first['iteration']} at {first['wall_time_s']:.0f} s of training; "
+        print(f"[hfplp-play] walks from iteration {first['iteration']} at {float(first['wall_time_s']):.0f} s of training; "
               f"wrote {args.walk_test}")
     return 0
 
@@ -215,7 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         if args.walk_test:
-            return _report_walk_test(args, walk_test(args))
+            earlier = _read_walk_table(args.walk_test)  # before the rollouts: a wrong path fails at once
+            return _report_walk_test(args, walk_test(args), earlier)
         result = play(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as err:
         print(f"hfplp-play: error: {err}", file=sys.stderr)
