@@ -212,20 +212,13 @@ def _read_walk_table(path: str) -> list[dict]:
 
 
 def _report_walk_test(args: argparse.Namespace, rows: list[dict], earlier: list[dict]) -> int:
-    import csv
-    import io
-
-    from hfplp_newton.io import atomic_write_text
+    from hfplp_newton.evaluation.common import save_csv
 
     tested = {r["iteration"] for r in rows}
     # rows of checkpoints no longer in the run (pruned, moved) stay: the table is the run's history
     kept = [r for r in earlier if int(r["iteration"]) not in tested]
     rows = sorted(kept + rows, key=lambda r: int(r["iteration"]))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=WALK_COLUMNS)
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write_text(args.walk_test, buf.getvalue())
+    save_csv(args.walk_test, rows)  # columns in WALK_COLUMNS order: walk_test's rows and the file's header
     if kept:
         print(f"[hfplp-play] kept {len(kept)} earlier rows of {args.walk_test} (checkpoints no longer in the run)")
     first = next((r for r in rows if int(r["walks"])), None)
