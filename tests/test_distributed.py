@@ -13,7 +13,8 @@ def test_two_processes_stay_in_sync(tmp_path):
            "-m", "hfplp_newton.tools.train", "--task", "dreamwaq", "--logdir", str(tmp_path), *TINY_TRAIN]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert out.returncode == 0, out.stderr[-3000:]
-    sums = dict(re.findall(r"rank (\d): policy checksum (\S+)", out.stdout))
+    # the two processes share stdout, so another line may follow a checksum before its newline does
+    sums = dict(re.findall(r"rank (\d): policy checksum ([-+]?\d\.\d+e[-+]\d+)", out.stdout))
     assert set(sums) == {"0", "1"}
     # gradients (PPO's and the CENet's) were averaged and parameters broadcast: identical policies
     assert sums["0"] == sums["1"]
