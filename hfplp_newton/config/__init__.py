@@ -2,8 +2,9 @@
 
 A task file (``configs/<task>.toml``) may name a parent with ``extends = "<task>"``; a table (such as
 ``env.rewards.weights``) extends the default table key by key. Every key is
-checked against the dataclasses below, so a typo fails with the key's full name and the keys that
+checked against the dataclasses, so a typo fails with the key's full name and the keys that
 would have been valid. The resolved configuration is saved with each run (``config.json``).
+The dataclasses are in :mod:`.schema`, the loading in :mod:`.loading`; this package is their public API.
 """
 
 from hfplp_newton.config.loading import (

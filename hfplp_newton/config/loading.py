@@ -18,15 +18,6 @@ from typing import Any
 
 from hfplp_newton.config.schema import ConfigError, TaskCfg
 
-__all__ = [
-    "available_tasks",
-    "config_from_dict",
-    "config_to_dict",
-    "deep_update",
-    "load_task",
-    "parse_override",
-]
-
 
 # ----------------------------------------------------------------------------------------------
 # dict <-> dataclass

@@ -9,25 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = [
-    "ActuatorCfg",
-    "CommandCfg",
-    "ConfigError",
-    "DAACCfg",
-    "DisturbanceCfg",
-    "DomainRandCfg",
-    "EnvCfg",
-    "ObsCfg",
-    "PropsCfg",
-    "RewardCfg",
-    "RobotCfg",
-    "SimCfg",
-    "TaskCfg",
-    "TerminationCfg",
-    "TerrainCfg",
-    "TrainCfg",
-]
-
 
 class ConfigError(ValueError):
     """A configuration value or key is invalid; the message names it."""
