@@ -52,8 +52,13 @@ def _check_reset_ranges(cfg: EnvCfg) -> None:
     for key in ("init_base_vel", "init_xy_offset"):
         if getattr(r, key) < 0.0:
             raise ConfigError(f"env.robot.{key} must be non-negative, got {getattr(r, key)}")
-    if cfg.terminations.episode_length_s <= 0.0:
-        raise ConfigError(f"env.terminations.episode_length_s must be positive, got {cfg.terminations.episode_length_s}")
+    t = cfg.terminations
+    if t.episode_length_s <= 0.0:
+        raise ConfigError(f"env.terminations.episode_length_s must be positive, got {t.episode_length_s}")
+    if t.min_base_height < 0.0 or t.min_base_height_s < 0.0:
+        raise ConfigError(
+            f"env.terminations.min_base_height and min_base_height_s must be non-negative, got {t.min_base_height}, {t.min_base_height_s}"
+        )
 
 
 class LocomotionEnv:
@@ -75,6 +80,8 @@ class LocomotionEnv:
         self.num_envs = n = cfg.num_envs
         self.dt = self.sim.dt
         self.max_episode_length = int(math.ceil(cfg.terminations.episode_length_s / self.dt))
+        self._low_base_limit = max(1, math.ceil(cfg.terminations.min_base_height_s / self.dt - 1e-6))
+        """Steps a base may stay below ``min_base_height`` before it counts as fallen."""
         self.num_actions = self.sim.actuator.num_actions
         self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed)
         lay, dev = self.sim.layout, self.device
@@ -167,6 +174,8 @@ class LocomotionEnv:
         # steps since each env's reset: rsl-rl starts episode_length_buf at random offsets
         # (init_at_random_ep_len), so an episode can time out after fewer steps than its length
         self.episode_steps = torch.zeros(n, dtype=torch.long, device=dev)
+        self.low_base_steps = torch.zeros(n, dtype=torch.long, device=dev)
+        """Consecutive steps the base has been below ``env.terminations.min_base_height``."""
         self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_sums = {name: zeros(n) for name, *_ in self._reward_terms}
@@ -213,6 +222,11 @@ class LocomotionEnv:
         force_w = sim.disturbance.force_ext + sim.payload_weight
         self.external_force_world = force_w
         self.external_force_base = quat_rotate_inv(self.base_quat, force_w)
+
+    @property
+    def base_height(self) -> torch.Tensor:
+        """Base height above the mean terrain height under the scan [m], shape (envs,)."""
+        return self.base_pos[:, 2] - self.height_scan_values.mean(dim=1)
 
     def soft_joint_limits(self, fraction: float) -> tuple[torch.Tensor, torch.Tensor]:
         mid = self.joint_limits.mean(dim=1)
@@ -353,7 +367,11 @@ class LocomotionEnv:
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
         terminated = self.projected_gravity[:, 2] > -math.cos(tcfg.max_tilt)
         if tcfg.base_contact:
-            terminated |= (self.sim.termination_contact_force.norm(dim=-1) > 1.0).any(dim=1)
+            terminated |= (self.sim.termination_terrain_force.norm(dim=-1) > 1.0).any(dim=1)
+        if tcfg.min_base_height > 0.0:
+            low = self.base_height < tcfg.min_base_height
+            self.low_base_steps.copy_(torch.where(low, self.low_base_steps + 1, 0))
+            terminated |= self.low_base_steps >= self._low_base_limit
         terminated |= ~torch.isfinite(self.base_pos).all(dim=1)
         return terminated
 
@@ -461,6 +479,7 @@ class LocomotionEnv:
             buf.masked_fill_(rows, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
         self.episode_steps.masked_fill_(mask, 0)
+        self.low_base_steps.masked_fill_(mask, 0)
         for sums in self.episode_sums.values():
             sums.masked_fill_(mask, 0.0)
         self._episode_vel_error.masked_fill_(mask, 0.0)

@@ -55,6 +55,9 @@ class SceneModel:
     terrain: TerrainMap | None
     spawn_origins: np.ndarray
     """Initial xy position of every env [m], shape (envs, 2)."""
+    terrain_shapes: list[int]
+    """Model indices of the ground's shapes (plane or heightfield, shared by every world): the only
+    counterparts whose contact with a termination shape is a fall."""
 
 
 def resolve_scene_path(scene: str) -> str:
@@ -219,11 +222,13 @@ def build_scene(cfg: EnvCfg, device: str) -> SceneModel:
     newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
     xforms = [wp.transform(wp.vec3(float(x), float(y), 0.0), wp.quat_identity()) for x, y in origins]
     builder.replicate(robot, cfg.num_envs, xforms=xforms)
+    first_ground_shape = builder.shape_count
     if terrain is None:
         ground = builder.default_shape_cfg.copy()
         ground.mu = cfg.terrain.friction
         builder.add_ground_plane(cfg=ground)
     else:
         add_terrain_shape(builder, terrain, cfg.terrain)
+    terrain_shapes = list(range(first_ground_shape, builder.shape_count))
     model = builder.finalize(device=device)
-    return SceneModel(model=model, layout=layout, terrain=terrain, spawn_origins=origins)
+    return SceneModel(model=model, layout=layout, terrain=terrain, spawn_origins=origins, terrain_shapes=terrain_shapes)

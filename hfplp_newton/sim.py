@@ -104,6 +104,15 @@ class Simulation:
             sensing_shapes=_world_indices(n, lay.shape_stride, self.contact_shapes),
             request_contact_attributes=False,
         )
+        # The termination shapes against the ground alone: a fall is the robot touching the terrain,
+        # not a prop, a payload or a pendulum pressing on it.
+        self.terrain_contact_sensor = SensorContact(
+            self.model,
+            sensing_shapes=_world_indices(n, lay.shape_stride, lay.termination_shapes),
+            counterpart_shapes=scene.terrain_shapes,
+            measure_total=False,
+            request_contact_attributes=False,
+        )
 
         self.state = self.model.state()
         self._next_state = self.model.state()
@@ -144,6 +153,9 @@ class Simulation:
         self.foot_contact_force = forces[:, :nf]
         self.penalized_contact_force = forces[:, nf : nf + npen]
         self.termination_contact_force = forces[:, nf + npen :]
+        """Total contact force on each termination shape [N], from any counterpart (terrain or prop)."""
+        ground = wp.to_torch(self.terrain_contact_sensor.force_matrix)
+        self._termination_ground_force = ground.view(n, len(lay.termination_shapes), -1, 3)
         self.body_mass = wp.to_torch(self.model.body_mass).view(n, lay.body_stride)
         self.body_inv_mass = wp.to_torch(self.model.body_inv_mass).view(n, lay.body_stride)
         self.overflow = wp.to_torch(self.observables.overflow)
@@ -154,6 +166,11 @@ class Simulation:
         """World-frame weight of the payload [N], shape (envs, 3)."""
         self._fk_mask = wp.zeros(self.model.articulation_count, dtype=wp.bool, device=self.device)
         self._fk_mask_t = wp.to_torch(self._fk_mask).view(n, lay.articulation_stride)
+
+    @property
+    def termination_terrain_force(self) -> torch.Tensor:
+        """Contact force of the terrain on each termination shape [N], shape (envs, shapes, 3)."""
+        return self._termination_ground_force.sum(dim=2)
 
     # ------------------------------------------------------------------------------------------
     # stepping
@@ -180,6 +197,7 @@ class Simulation:
             else:
                 self.state, self._next_state = self._next_state, self.state
         self.contact_sensor.update(None, self.contacts, observables=self.observables)
+        self.terrain_contact_sensor.update(None, self.contacts, observables=self.observables)
 
     def capture(self) -> None:
         """(Re-)record :meth:`step` as a Warp graph; call again after reallocating any array it uses."""

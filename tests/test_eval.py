@@ -10,6 +10,8 @@ from hfplp_newton.evaluation.impact import swing_time
 from hfplp_newton.tools.eval import SCENARIOS
 from hfplp_newton.tools.eval import main as eval_main
 
+CHECKPOINTS = os.path.join(os.path.dirname(__file__), "..", "checkpoints")
+
 
 def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     argv = ["--device", "cpu", "--trials", "1", "--time-scale", "0.03", "--out", str(tmp_path)]
@@ -175,3 +177,17 @@ def test_impact_counts_no_hit_for_a_free_swing(tiny_variants, tmp_path, monkeypa
         # the reference block's bob is never released, so its first swing never starts
         expected = 0.0 if float(r["weight_kg"]) == 0.0 else -impact_module.HOLD_ANGLE
         assert abs(float(r["swing_min_rad"]) - expected) < 0.05
+
+
+def test_impact_a_struck_robot_that_keeps_walking_succeeds(tmp_path, monkeypatch):
+    """The committed rough-terrain HFPLP walks through a 5 kg strike on its side: every trial is struck
+    and none is a fall, although the bob touches the robot (a strike is a disturbance, not a fall)."""
+    from hfplp_newton.evaluation import impact as impact_module
+    from hfplp_newton.evaluation.common import Experiment
+
+    monkeypatch.setattr(impact_module, "WEIGHTS", (5.0,))
+    exp = Experiment({"HFPLP": os.path.join(CHECKPOINTS, "hfplp_rough_dist")}, str(tmp_path), trials=1)
+    reference, struck = impact_module.impact(exp)["table"]
+    assert struck["hit_rate"] == 1.0
+    assert struck["struck_success_rate"] == 1.0 and struck["success_rate"] == 1.0
+    assert struck["ld_minus_drift_m"] == round(struck["ld_mean_m"] - reference["ld_mean_m"], 3)

@@ -288,10 +288,21 @@ class RewardCfg:
 
 @dataclass
 class TerminationCfg:
+    """When an episode ends by a fall: any one of the three rules below (or a non-finite state).
+
+    Contact counts only against the terrain (plane or heightfield): a prop, payload or pendulum
+    pressing on the robot is a disturbance, not a fall.
+    """
+
     episode_length_s: float = 20.0
     base_contact: bool = True
+    """Terminate when a termination shape (``env.robot.termination_contact_shapes``) touches the terrain."""
     max_tilt: float = 1.0
     """Terminate when the base's up axis leans more than this from vertical [rad] (upside down included)."""
+    min_base_height: float = 0.12
+    """Terminate when the base stays lower than this above the terrain under it [m] ... (0 disables)."""
+    min_base_height_s: float = 1.0
+    """... for at least this long [s]."""
 
 
 @dataclass

@@ -78,10 +78,16 @@ def tsne_actions(exp: Experiment) -> dict:
         seconds = exp.seconds(8.0)
         cmds = torch.cat([speed * dirs, torch.zeros(len(dirs), 1)], 1)  # each env walks its own direction
         tr = run_trial(ev, seconds, lambda t: cmds, record={"dtau": lambda e: e.base.sim.actuator.delta_tau})
-        dtau = tr.extra["dtau"][int(0.25 * len(tr.time)) :]  # after the transient
-        take = np.linspace(0, len(dtau) - 1, min(len(dtau), 150)).astype(int)
-        x = np.concatenate([dtau[take, k] for k in range(len(DIRECTIONS))])
-        labels = np.repeat(np.arange(len(DIRECTIONS)), len(take))
+        start = int(0.25 * len(tr.time))  # after the transient
+        dtau, alive = tr.extra["dtau"][start:], tr.alive[start:]
+        # up to 150 points per direction, before any fall (a fallen robot's torques are not a response to the pull)
+        takes = [np.flatnonzero(alive[:, k]) for k in range(len(DIRECTIONS))]
+        takes = [t[np.linspace(0, len(t) - 1, min(len(t), 150)).astype(int)] if len(t) else t for t in takes]
+        x = np.concatenate([dtau[t, k] for k, t in enumerate(takes)])
+        labels = np.concatenate([np.full(len(t), k) for k, t in enumerate(takes)])
+        if len(x) < 10:
+            table.append({"variant": name, "points": len(x), "knn5_accuracy": float("nan"), "chance": 0.25})
+            continue
         emb = tsne(x, perplexity=min(30.0, max(len(x) / 5, 2.0)), seed=exp.seed)
         acc = knn_accuracy(emb, labels)
         table.append({"variant": name, "points": len(x), "knn5_accuracy": round(acc, 3), "chance": 0.25})
@@ -98,8 +104,16 @@ def tsne_actions(exp: Experiment) -> dict:
             "csv": [save_csv(exp.path("tsne.csv"), rows)]}
 
 
+TRAVERSE_FRACTION = 0.5
+"""A trial traverses its terrain when it covers this share of the commanded distance without falling."""
+
+
 def terrain_traversal(exp: Experiment) -> dict:
-    """Fig. 11: success rate and ATE per terrain type at medium difficulty, carrying 5 kg."""
+    """Fig. 11: traversal rate, success rate and ATE per terrain type at medium difficulty, carrying 5 kg.
+
+    SR alone would count a robot that stands still in front of a step as a success; the traversal
+    rate asks for progress too: no fall and ``TRAVERSE_FRACTION`` of the commanded distance covered.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,14 +137,20 @@ def terrain_traversal(exp: Experiment) -> dict:
         cur.levels[:] = 1  # the middle of three rows: difficulty 0.5
         cur.types[:] = torch.arange(n, device=cur.types.device) // exp.trials
         ev.base.sim.set_payload(torch.full((n,), 5.0))
-        tr = run_trial(ev, exp.seconds(8.0), lambda t: (0.6, 0.0, 0.0))
+        speed, seconds = 0.6, exp.seconds(8.0)
+        tr = run_trial(ev, seconds, lambda t: (speed, 0.0, 0.0))
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
-        block = [{"variant": name, "terrain": kind, **block_stats(ate, tr.fell, k, exp.trials)}
-                 for k, kind in enumerate(ev.base.sim.terrain.col_types)]
+        progress = np.linalg.norm(tr.base_pos[-1, :, :2] - tr.base_pos[0, :, :2], axis=-1)
+        crossed = ~tr.fell & (progress >= TRAVERSE_FRACTION * speed * seconds)
+        block = []
+        for k, kind in enumerate(ev.base.sim.terrain.col_types):
+            sl = slice(k * exp.trials, (k + 1) * exp.trials)
+            block.append({"variant": name, "terrain": kind, "traversal_rate": float(crossed[sl].mean()),
+                          "progress_m": round(float(progress[sl].mean()), 2), **block_stats(ate, tr.fell, k, exp.trials)})
         table += block
-        ax.bar(np.arange(len(block)) + i * width, [r["success_rate"] for r in block], width, label=name)
+        ax.bar(np.arange(len(block)) + i * width, [r["traversal_rate"] for r in block], width, label=name)
     ax.set_xticks(np.arange(len(types)) + 0.4 - width / 2, types, rotation=20)
-    ax.set_ylabel("success rate (5 kg payload)")
+    ax.set_ylabel(f"traversal rate (5 kg; no fall, >= {TRAVERSE_FRACTION:.0%} of the distance)")
     ax.legend(fontsize=7)
     return {"title": "Terrain traversal with a 5 kg payload (Fig. 11)", "table": table,
             "figures": [save_figure(fig, exp.path("terrain_traversal.png"))],

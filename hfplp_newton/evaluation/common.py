@@ -133,11 +133,15 @@ def _rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
 
 
 def block_stats(ate: np.ndarray, fell: np.ndarray, index: int, trials: int) -> dict[str, float]:
-    """Success rate and ATE mean/std of the ``index``-th block of ``trials`` envs (one sweep condition)."""
+    """Success rate and ATE mean/std of the ``index``-th block of ``trials`` envs (one sweep condition).
+
+    The ATE is over the trials that did not fall (NaN when all fell, the paper's "-"): a fallen
+    trial's error before its fall measures a different, shorter walk.
+    """
     from .metrics import success_rate
 
     sl = slice(index * trials, (index + 1) * trials)
-    m, s = mean_std(ate[sl])
+    m, s = mean_std(np.asarray(ate)[sl][~np.asarray(fell, dtype=bool)[sl]])
     return {"success_rate": success_rate(fell[sl]), "ate_mean_mps": round(m, 3), "ate_std_mps": round(s, 3)}
 
 

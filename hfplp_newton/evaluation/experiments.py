@@ -13,8 +13,8 @@ import torch
 
 from ..gm_observer import GeneralizedMomentumObserver
 from ..math import quat_rotate_inv
-from .common import Experiment, block_stats, disturbance_estimate, foot_forces, mean_std, save_csv, save_figure
-from .metrics import absolute_tracking_error, rmse, success_rate
+from .common import Experiment, block_stats, disturbance_estimate, foot_forces, save_csv, save_figure
+from .metrics import absolute_tracking_error, rmse
 from .rollout import run_trial
 
 __all__ = ["actuator_mismatch", "ablation_ate", "disturbance_adaptation", "joint_tracking", "payload"]
@@ -44,10 +44,10 @@ def joint_tracking(exp: Experiment) -> dict:
                        record={"q_ref": lambda e: e.base.sim.actuator.q_ref[:, FR_LEG],
                                "q": lambda e: e.base.joint_pos[:, FR_LEG]})
         q_ref, q = tr.extra["q_ref"][:, 0], tr.extra["q"][:, 0]
-        keep = tr.time >= tr.time[-1] - 2.0
+        keep = (tr.time >= tr.time[-1] - 2.0) & tr.alive[:, 0]  # the last 2 s, before any fall
         for j, joint in enumerate(act.layout.joint_names[FR_LEG]):
-            err = rmse(q_ref[keep, j], q[keep, j])
-            table.append({"variant": name, "joint": joint, "rmse_rad": round(float(err), 4)})
+            err = rmse(q_ref[keep, j], q[keep, j]) if keep.any() else float("nan")
+            table.append({"variant": name, "joint": joint, "rmse_rad": round(float(err), 4), "fell": bool(tr.fell[0])})
             axes[j].plot(tr.time[keep], q[keep, j], label=f"{name} q")
             axes[j].plot(tr.time[keep], q_ref[keep, j], "--", label=f"{name} q_ref")
             axes[j].set_ylabel(f"{joint} [rad]")
@@ -110,12 +110,13 @@ def disturbance_adaptation(exp: Experiment) -> dict:
         }
         tr = run_trial(ev, exp.seconds(20.0), lambda t: (1.0, 0.0, 0.0), on_step=push, record=record)
         applied, estimate, gm_est, foot = (tr.extra[k][:, 0] for k in ("applied", "estimate", "gm", "foot_force"))
-        err = rmse(estimate[:, :2], applied[:, :2], axis=0)
-        gm_err = rmse(gm_est[:, :2], applied[:, :2], axis=0)
+        up = tr.alive[:, 0]  # before any fall: a fallen robot's estimate says nothing about walking under a push
+        err = rmse(estimate[up, :2], applied[up, :2], axis=0)
+        gm_err = rmse(gm_est[up, :2], applied[up, :2], axis=0)
         table.append({"variant": name, "do_rmse_x_N": round(float(err[0]), 2), "do_rmse_y_N": round(float(err[1]), 2),
                       "gm_rmse_x_N": round(float(gm_err[0]), 2), "gm_rmse_y_N": round(float(gm_err[1]), 2),
-                      "ate_mps": round(float(absolute_tracking_error(tr.command, tr.base_lin_vel)[0]), 3),
-                      "fell": bool(tr.fell[0])})
+                      "ate_mps": round(float(absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)[0]), 3),
+                      "fell": bool(tr.fell[0]), "seconds_before_fall": round(float(up.sum() * ev.base.dt), 2)})
         fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         for k, axis in enumerate("XY"):
             axes[k].plot(tr.time, applied[:, k], label="applied F_ext")
@@ -158,9 +159,8 @@ def ablation_ate(exp: Experiment) -> dict:
             ev.base.sim.set_payload(torch.full((exp.trials,), payload))
             ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -pull, 0.0])
             tr = run_trial(ev, seconds, _two_phase_command(seconds))
-            m, s = mean_std(absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive))
-            table.append({"variant": name, "condition": cond, "ate_mean_mps": round(m, 3), "ate_std_mps": round(s, 3),
-                          "success_rate": success_rate(tr.fell)})
+            ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
+            table.append({"variant": name, "condition": cond, **block_stats(ate, tr.fell, 0, exp.trials)})
         ev.base.sim.set_payload(torch.zeros(exp.trials))
     fig, ax = plt.subplots(figsize=(8, 4))
     names = exp.available()

@@ -9,7 +9,10 @@ A trial counts as a hit when the bob loses over a third of its swing energy in i
 after release: a free swing reaches -60 degrees on the far side, a strike stops or throws it back
 (``HIT_ANGLE``). A robot that drifts off the path is not struck; SR over such trials says nothing.
 A reference block (weight 0 in the table) keeps the bob held for the whole trial: no strike, so its
-LD is the policy's own drift, which the LD under impact is to be read against.
+LD is the policy's own drift, which the LD under impact is to be read against (``ld_minus_drift_m``).
+
+A fall is the env's own rule: a termination shape touching the terrain, the tilt limit or a low
+base (``env.terminations``). The bob's strike on the base is the disturbance, not a fall.
 """
 
 from __future__ import annotations
@@ -68,7 +71,7 @@ def impact(exp: Experiment) -> dict:
     blocks = (0.0, *WEIGHTS)  # 0: the reference, bob held throughout
     n = trials * len(blocks)
     t_swing = swing_time(HOLD_ANGLE)
-    extra = ['env.props.scenes=["impact_pendulum.usda"]', "env.terminations.base_contact=true"]
+    extra = ['env.props.scenes=["impact_pendulum.usda"]']  # a fall: the env's rule (terrain contact, tilt, low base)
     table, rows = [], []
     fig, ax = plt.subplots(figsize=(6, 4))
     for name in exp.available():
@@ -101,18 +104,21 @@ def impact(exp: Experiment) -> dict:
         start = tr.base_pos[0, :, :2]
         ld = lateral_displacement(tr.base_pos[..., :2], start, np.tile([1.0, 0.0], (n, 1)))
         hit = (torch.isfinite(released_at) & (swing_min > HIT_ANGLE)).cpu().numpy()  # a held bob strikes nothing
-        srs = []
+        srs, drift = [], float("nan")
         for i, w in enumerate(blocks):
             sl = slice(i * trials, (i + 1) * trials)
             ok = ~tr.fell[sl]
             m_ate, s_ate = mean_std(ate[sl][ok])
             m_ld, s_ld = mean_std(ld[sl][ok])
+            if w == 0.0:
+                drift = m_ld  # the policy's own drift, with the bob held
             srs.append(success_rate(tr.fell[sl]))
             struck = hit[sl]
             struck_sr = success_rate(tr.fell[sl][struck]) if struck.any() else float("nan")
             table.append({"variant": name, "weight_kg": w, "hit_rate": float(struck.mean()),
                           "success_rate": srs[-1], "struck_success_rate": struck_sr, "ate_mean_mps": round(m_ate, 3),
-                          "ate_std_mps": round(s_ate, 3), "ld_mean_m": round(m_ld, 3), "ld_std_m": round(s_ld, 3)})
+                          "ate_std_mps": round(s_ate, 3), "ld_mean_m": round(m_ld, 3), "ld_std_m": round(s_ld, 3),
+                          "ld_minus_drift_m": round(m_ld - drift, 3)})
         rows += [{"variant": name, "weight_kg": blocks[k // trials], "trial": k % trials, "hit": bool(hit[k]),
                   "swing_min_rad": float(swing_min[k]), "fell": bool(tr.fell[k]), "ate_mps": float(ate[k]), "ld_m": float(ld[k])} for k in range(n)]
         ax.plot(blocks, srs, "o-", label=name)

@@ -1,13 +1,20 @@
 """Metrics of the paper's experiments, defined on recorded trajectories (numpy arrays, SI units).
 
+- Fall: the env's termination rule (``env.terminations``): a termination shape (the base) touching
+  the terrain, the base tilted past ``max_tilt``, or the base lower than ``min_base_height`` above
+  the terrain for ``min_base_height_s``. Contact with a prop, a payload or the pendulum is not a fall.
 - ATE (absolute tracking error): mean over the trial of |v_cmd - v|, the norm of the planar
-  velocity error [m/s].
+  velocity error [m/s], over the steps before any fall; a condition's ATE is the mean over its
+  trials that did not fall (NaN, the paper's "-", when all fell).
 - SR (success rate): share of trials without a fall.
 - LD (lateral displacement): largest distance of the base from the commanded straight path [m].
 - Hit rate (impact): share of trials in which the pendulum's bob lost over a third of its swing
   energy in its first swing, i.e. struck the robot (a robot off the path is not struck). The
-  impact table's weight-0 rows keep the bob held (no strike): their LD is the policy's own drift.
+  impact table's weight-0 rows keep the bob held (no strike): their LD is the policy's own drift,
+  and ``ld_minus_drift_m`` is the LD under impact less that drift.
   Struck SR: SR over the struck trials only.
+- Traversal rate (terrain): share of trials that did not fall and covered at least half of the
+  commanded distance.
 """
 
 from __future__ import annotations

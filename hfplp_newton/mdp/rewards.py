@@ -65,8 +65,7 @@ def dof_acc(env) -> torch.Tensor:
 
 def base_height(env, base_height_target: float) -> torch.Tensor:
     """(h* - h)^2 with h the base height above the mean terrain height under the scan."""
-    height = env.base_pos[:, 2] - env.height_scan_values.mean(dim=1)
-    return (base_height_target - height).square()
+    return (base_height_target - env.base_height).square()
 
 
 def collision(env) -> torch.Tensor:
