@@ -15,6 +15,8 @@ __all__ = ["ACTION_MODES", "HybridActuator"]
 ACTION_MODES = {"hybrid": 2, "position": 1}
 """Action mode -> actions per joint: (q_ref, tau_ff) for HFPLP, q_ref alone for DreamWaQ."""
 
+FEEDFORWARD_OFFSETS = ("none", "stance")
+
 
 class HybridActuator:
     """Per-env PD gains, motor strength, targets and compensation torque of every actuated joint.
@@ -26,6 +28,10 @@ class HybridActuator:
     def __init__(self, cfg: ActuatorCfg, layout: RobotLayout, num_envs: int, device: str):
         if cfg.mode not in ACTION_MODES:
             raise ConfigError(f"env.actuator.mode must be one of {sorted(ACTION_MODES)}, got {cfg.mode!r}")
+        if cfg.feedforward_offset not in FEEDFORWARD_OFFSETS:
+            raise ConfigError(f"env.actuator.feedforward_offset must be one of {list(FEEDFORWARD_OFFSETS)}, got {cfg.feedforward_offset!r}")
+        if cfg.feedforward_offset != "none" and cfg.mode != "hybrid":
+            raise ConfigError(f"env.actuator.feedforward_offset={cfg.feedforward_offset!r} needs mode 'hybrid' (tau_ff actions), got {cfg.mode!r}")
         for name in ("kp", "kd", "position_scale", "clip_actions"):
             if getattr(cfg, name) < 0.0:
                 raise ConfigError(f"env.actuator.{name} must be non-negative, got {getattr(cfg, name)}")
@@ -58,17 +64,19 @@ class HybridActuator:
         self.tau_max = wp.to_torch(self.wp_tau_max)
         self.tau_applied = wp.to_torch(self.wp_tau_applied)
         self.default_joint_pos = torch.as_tensor(layout.default_joint_pos, device=self.q_ref.device)
+        self.tau_offset = torch.zeros(self.num_joints, device=self.q_ref.device)
+        """The zero of tau_ff per joint [N·m] (``env.actuator.feedforward_offset``); set by the env."""
         self.kp_nominal = self.kp.clone()
         self.kd_nominal = self.kd.clone()
         """Per-env nominal gains; domain randomization scales them at each reset (a Kp sweep sets them)."""
 
     def apply_actions(self, actions: torch.Tensor) -> None:
-        """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = s_tau a_tau."""
+        """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = tau_offset + s_tau a_tau."""
         a = actions.clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
         n = self.num_joints
         self.q_ref.copy_(self.default_joint_pos + self.cfg.position_scale * a[:, :n])
         if self.cfg.mode == "hybrid":
-            self.tau_ff.copy_(self.cfg.torque_scale * a[:, n : 2 * n])
+            self.tau_ff.copy_(self.tau_offset + self.cfg.torque_scale * a[:, n : 2 * n])
 
     def launch(self, joint_q: wp.array, joint_qd: wp.array, joint_f: wp.array) -> None:
         """Evaluate Eq. 6/9 for every env and joint, writing ``joint_f`` (one substep)."""

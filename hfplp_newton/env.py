@@ -124,6 +124,8 @@ class LocomotionEnv:
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
 
+        if cfg.actuator.feedforward_offset == "stance":
+            self.sim.actuator.tau_offset.copy_(torch.as_tensor(self._stance_torques(), device=dev))
         self._init_height_scan()
         self._init_buffers()
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
@@ -140,6 +142,8 @@ class LocomotionEnv:
 
     def _bind_rewards(self):
         rcfg = self.cfg.rewards
+        if rcfg.joint_tracking_target not in ("sampled", "mean"):
+            raise ConfigError(f"env.rewards.joint_tracking_target must be 'sampled' or 'mean', got {rcfg.joint_tracking_target!r}")
         terms = []
         for name, weight in rcfg.weights.items():
             if name not in REWARD_TERMS:
@@ -150,6 +154,14 @@ class LocomotionEnv:
             params = {p: getattr(rcfg, p) for p in list(inspect.signature(fn).parameters)[1:]}
             terms.append((name, fn, float(weight), params))
         return terms
+
+    def _stance_torques(self) -> np.ndarray:
+        """Joint torques that hold the default pose on four feet, from the compiled MuJoCo model (one world)."""
+        from .stance import stance_torques
+
+        # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order
+        feet = [(body + 1, self._foot_offset[k].cpu().numpy()) for k, body in enumerate(self.sim.layout.foot_bodies)]
+        return stance_torques(self.sim.solver.mj_model, self.sim.layout.default_joint_pos, feet, self.cfg.rewards.base_height_target)
 
     def _init_height_scan(self) -> None:
         t = self.cfg.terrain
@@ -165,6 +177,8 @@ class LocomotionEnv:
         self._gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=dev).expand(n, 3)
         zeros = lambda *shape: torch.zeros(*shape, device=dev)  # noqa: E731
         self.actions = zeros(n, self.num_actions)
+        self.action_mean = zeros(n, self.num_actions)
+        """The policy's mean action of this step (the applied action when none was given)."""
         self.last_actions = zeros(n, self.num_actions)
         self.last_last_actions = zeros(n, self.num_actions)
         self.last_joint_vel = zeros(n, j)
@@ -283,8 +297,13 @@ class LocomotionEnv:
     # stepping
 
     @torch.inference_mode()
-    def step(self, actions: torch.Tensor):
+    def step(self, actions: torch.Tensor, action_mean: torch.Tensor | None = None):
         """Apply ``actions`` (envs, num_actions) for one policy step.
+
+        Args:
+            actions: The sampled (applied) actions.
+            action_mean: The policy's mean action, for terms that must not charge the exploration
+                noise (``env.rewards.joint_tracking_target = "mean"``); default: ``actions``.
 
         Returns:
             ``(obs, rewards, dones, extras)``: observation groups, reward (envs,), done flags (envs,)
@@ -292,6 +311,9 @@ class LocomotionEnv:
         """
         if actions.shape != (self.num_envs, self.num_actions):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
+        if action_mean is not None and action_mean.shape != actions.shape:
+            raise ValueError(f"action_mean must have the shape of actions {tuple(actions.shape)}, got {tuple(action_mean.shape)}")
+        self.action_mean.copy_(actions if action_mean is None else action_mean)  # read inside the (graphed) step
         self._steps += 1
         check_capacity = self._steps % self.cfg.sim.overflow_check_interval == 0
         judge_commands = self.cfg.commands.curriculum and self._steps % self.max_episode_length == 0

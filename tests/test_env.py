@@ -251,3 +251,40 @@ def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
     with torch.inference_mode(), HostTraffic() as traffic:
         env._step_body(actions, graphed=True)
     assert traffic.ops == []
+
+
+def test_joint_tracking_on_the_mean_action_leaves_out_the_exploration_noise():
+    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
+                                               "orientation", "dof_acc", "collision", "action_rate", "joint_power",
+                                               "feet_air_time", "dof_pos_limits", "termination")) + ", joint_tracking = -1.0}"
+    rewards = {}
+    for target in ("sampled", "mean"):
+        env = make_env(1, overrides=[f"env.rewards.weights={only}", "env.rewards.only_positive=false",
+                                     f'env.rewards.joint_tracking_target="{target}"'])
+        mean = torch.zeros(1, env.num_actions)
+        noisy = mean.clone()
+        noisy[0, :12] = 0.8  # the sampled q_ref: 0.2 rad off the mean on every joint
+        _, reward, _, _ = env.step(noisy, action_mean=mean)
+        act = env.sim.actuator
+        q_mean = act.default_joint_pos
+        expected = {"sampled": (act.q_ref - env.joint_pos), "mean": (q_mean - env.joint_pos)}[target]
+        torch.testing.assert_close(reward, -expected.square().sum(dim=1) * env.dt)
+        rewards[target] = float(reward[0])
+    assert rewards["mean"] != rewards["sampled"]
+
+
+def test_a_runner_passes_the_policy_mean_to_the_env():
+    from hfplp_newton.rl.runner import make_runner
+
+    from .conftest import small_env_cfg
+
+    cfg = small_env_cfg(2, overrides=['env.rewards.joint_tracking_target="mean"', "train.num_steps_per_env=4"])
+    from hfplp_newton.env import LocomotionEnv
+
+    env = LocomotionEnv(cfg.env, "cpu")
+    runner = make_runner(cfg, env, "cpu", tensorboard=False, verbose=False)
+    obs = runner.env.get_observations()
+    sampled = runner.alg.act(obs)
+    runner.env.step(sampled)
+    torch.testing.assert_close(env.action_mean, runner.alg.actor.output_mean)
+    assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only

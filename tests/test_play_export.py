@@ -117,3 +117,24 @@ def test_export_with_estimator_or_observer(variant, tiny_variants, tmp_path):
 def test_play_a_daac_run_on_its_frozen_base(tiny_variants, capsys):
     code = play_main([tiny_variants["HFPLP-DAAC"], "--device", "cpu", "--num-envs", "2", "--seconds", "0.2"])
     assert code == 0 and "velocity tracking error" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("variant", ["HFPLP-FT", "DreamWaQ-FT"])
+def test_joint_report_writes_a_row_per_leg_and_phase(variant, tiny_variants, tmp_path, capsys):
+    import csv
+
+    from hfplp_newton.evaluation.joint_report import JOINT_REPORT_COLUMNS
+
+    out = tmp_path / "joints.csv"
+    assert play_main([tiny_variants[variant], "--device", "cpu", "--num-envs", "2", "--seconds", "0.6", "--settle", "0.2",
+                      "--joint-report", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert tuple(rows[0]) == JOINT_REPORT_COLUMNS
+    assert [(r["leg"], r["phase"]) for r in rows] == [(leg, p) for leg in ("FL", "FR", "RL", "RR", "all") for p in ("stance", "swing")]
+    shares = [float(r["tau_ff_share"]) for r in rows if int(r["samples"])]
+    if variant == "DreamWaQ-FT":
+        assert shares and all(s == 0.0 for s in shares)  # position actions: the PD term is all
+    else:
+        assert any(s > 0.0 for s in shares)
+    assert "tau_ff share" in capsys.readouterr().out
+    assert play_main([tiny_variants[variant], "--joint-report", str(out), "--settle", "5", "--seconds", "1"]) == 2

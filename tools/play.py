@@ -4,6 +4,7 @@ Examples:
     hfplp-play logs/hfplp/<run> --num-envs 16 --seconds 20
     hfplp-play logs/hfplp/<run>/model_1499.pt --command 1.0 0.0 0.0 --usd walk.usda
     hfplp-play logs/hfplp/<run> --set env.terrain.kind=plane --mp4 walk.mp4
+    hfplp-play logs/hfplp/<run> --joint-report joints.csv     # who carries the stance: tau_ff or the PD error
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="evaluate every checkpoint of the run on flat ground at --command (default 1 0 0) "
                         "and write the time-to-walk table")
     p.add_argument("--walk-threshold", type=float, default=0.2, help="tracking error that counts as walking [m/s]")
-    p.add_argument("--settle", type=float, default=1.0, help="walk test: seconds of start-up left out of the error")
+    p.add_argument("--settle", type=float, default=1.0, help="walk and joint tests: seconds of start-up left out")
+    p.add_argument("--joint-report", metavar="CSV", default=None,
+                   help="walk on flat ground at --command (default 1 0 0) and report, per leg and for stance and swing, "
+                        "rms(q_ref - q) and the share of the joint torque from tau_ff vs the PD term")
     return p.parse_args(argv)
 
 
@@ -189,6 +193,53 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     return rows
 
 
+def joint_report(args: argparse.Namespace) -> list[dict]:
+    """:func:`hfplp_newton.evaluation.joint_report.joint_report` of a walk at ``--command`` on flat ground,
+    without disturbances, over the steps after ``--settle`` and before any fall. For a DAAC run the
+    feed-forward torque includes DAAC's compensation (Eq. 9)."""
+    import numpy as np
+    import torch
+    from tensordict import TensorDict
+
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.evaluation.joint_report import joint_report as report, leg_of_joints
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
+
+    if not 0.0 <= args.settle < args.seconds:
+        raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
+    device = resolve_device(args.device)
+    cfg, ckpt = load_run_config(args.checkpoint, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides], device)
+    env = make_env(cfg, device)
+    policy, _ = load_policy(cfg, ckpt, env, device)
+    base = getattr(env, "env", env)
+    act = base.sim.actuator
+    base.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
+    keys = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance")
+    rec = {k: [] for k in keys}
+    up = torch.ones(base.num_envs, dtype=torch.bool, device=base.device)
+    obs = env.reset()
+    with torch.inference_mode():
+        for k in range(int(round(args.seconds / base.dt))):
+            obs, _, done, extras = env.step(policy(TensorDict(dict(obs), batch_size=[env.num_envs])))
+            up &= ~(done & ~extras["time_outs"])
+            if k * base.dt < args.settle:
+                continue
+            values = (act.q_ref, base.joint_pos, base.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, base.foot_contact)
+            for key, value in zip(keys, values, strict=True):
+                rec[key].append(value[up].cpu().numpy().copy())
+    data = {k: np.concatenate(v) for k, v in rec.items()}
+    legs = [name.rsplit("/", 1)[-1] for name in cfg.env.robot.foot_shapes]
+    rows = report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, legs), leg_names=legs)
+    print(f"[hfplp-play] joint report of {ckpt} ({len(data['q'])} samples, {int((~up).sum())} of {base.num_envs} envs fell)")
+    print(f"  {'leg':5s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s}")
+    for r in rows:
+        print(f"  {r['leg']:5s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
+              f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%}")
+    return rows
+
+
 WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks")
 
 
@@ -238,6 +289,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.walk_test:
             earlier = _read_walk_table(args.walk_test)  # before the rollouts: a wrong path fails at once
             return _report_walk_test(args, walk_test(args), earlier)
+        if args.joint_report:
+            from hfplp_newton.evaluation.common import save_csv
+
+            save_csv(args.joint_report, joint_report(args))
+            print(f"[hfplp-play] wrote {args.joint_report}")
+            return 0
         result = play(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as err:
         print(f"hfplp-play: error: {err}", file=sys.stderr)

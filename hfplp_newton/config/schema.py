@@ -111,7 +111,10 @@ class ActuatorCfg:
     position_scale: float = 0.25
     """q_ref = default pose + position_scale * a [rad]."""
     torque_scale: float = 5.0
-    """tau_ff = torque_scale * a [N·m]."""
+    """tau_ff = feed-forward offset + torque_scale * a [N·m]."""
+    feedforward_offset: str = "none"
+    """The zero of tau_ff: "none" (0 N·m) or "stance" (the torques that hold the default stance,
+    :func:`hfplp_newton.stance.stance_torques`), as the default pose is the zero of q_ref."""
     clip_actions: float = 100.0
 
 
@@ -277,6 +280,9 @@ class RewardCfg:
         }
     )
     tracking_sigma: float = 0.25
+    joint_tracking_target: str = "sampled"
+    """Which q_ref joint_tracking charges: "sampled" (the applied action, exploration noise
+    included) or "mean" (the policy's mean action while training; the applied one otherwise)."""
     base_height_target: float = 0.30
     foot_clearance_target: float = 0.08
     air_time_target: float = 0.5

@@ -118,9 +118,19 @@ def termination(env) -> torch.Tensor:
     return (env.terminated & ~env.time_out_buf).float()
 
 
-def joint_tracking(env) -> torch.Tensor:
-    """HFPLP's (q_ref - q)^2: feed-forward torque, not a position error, should carry the load."""
-    return (env.sim.actuator.q_ref - env.joint_pos).square().sum(dim=1)
+def joint_tracking(env, joint_tracking_target: str) -> torch.Tensor:
+    """HFPLP's (q_ref - q)^2: feed-forward torque, not a position error, should carry the load.
+
+    With ``joint_tracking_target = "mean"`` q_ref is that of the policy's mean action
+    (:meth:`~hfplp_newton.env.LocomotionEnv.step`'s ``action_mean``), so the term does not charge
+    the exploration noise: E[(q_ref - q)^2] over the noise adds s_q^2 sigma^2 per joint.
+    """
+    q_ref = env.sim.actuator.q_ref
+    if joint_tracking_target == "mean":
+        act = env.sim.actuator
+        a = env.action_mean[:, : act.num_joints].clamp(-act.cfg.clip_actions, act.cfg.clip_actions)
+        q_ref = act.default_joint_pos + act.cfg.position_scale * a
+    return (q_ref - env.joint_pos).square().sum(dim=1)
 
 
 REWARD_TERMS = {

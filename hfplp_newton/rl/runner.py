@@ -196,12 +196,17 @@ def make_runner(
     import io
 
     from ..config import config_to_dict
+    from ..env import LocomotionEnv
     from .vecenv import RslRlVecEnv
 
     validate_train_config(cfg)
     vec_env = RslRlVecEnv(env, cfg=config_to_dict(cfg.env))
     quiet = contextlib.nullcontext() if verbose else contextlib.redirect_stdout(io.StringIO())
     with quiet:
-        return AtomicCheckpointRunner(
+        runner = AtomicCheckpointRunner(
             vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
         )
+    if cfg.env.rewards.joint_tracking_target == "mean" and isinstance(env, LocomotionEnv):
+        # rsl-rl samples from the actor's distribution in alg.act(); its mean is that of the step's observations
+        vec_env.action_mean_source = lambda: runner.alg.actor.output_mean.detach()
+    return runner

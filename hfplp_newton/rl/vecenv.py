@@ -33,6 +33,9 @@ class RslRlVecEnv(VecEnv):
         self.max_episode_length = env.max_episode_length
         self.device = env.device
         self.cfg = cfg if cfg is not None else {}
+        self.action_mean_source = None
+        """``() -> Tensor``: the policy's mean action of the step being taken (set by the runner when
+        a reward term must not charge the exploration noise); passed on to a :class:`LocomotionEnv`."""
 
     episode_length_buf = episode_length_of("env")
 
@@ -43,7 +46,10 @@ class RslRlVecEnv(VecEnv):
         return self._wrap(self.env.get_observations())
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        obs, rewards, dones, extras = self.env.step(actions)
+        if self.action_mean_source is not None:
+            obs, rewards, dones, extras = self.env.step(actions, action_mean=self.action_mean_source())
+        else:
+            obs, rewards, dones, extras = self.env.step(actions)
         return self._wrap(obs), rewards, dones.long(), extras
 
     def curriculum_state(self) -> dict:
