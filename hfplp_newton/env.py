@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 
 import numpy as np
 import torch
@@ -129,9 +130,17 @@ class LocomotionEnv:
         self._init_height_scan()
         self._init_buffers()
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
+        self.non_finite = torch.zeros(n, dtype=torch.bool, device=self.device)
+        """Worlds whose state turned non-finite in the last step (they are terminated and reset)."""
         self._steps = 0
+        self.contact_overflows = 0
+        """Capacity checks that found dropped contacts (``env.sim.on_contact_overflow = "count"``)."""
+        self.on_first_contact_overflow = None
+        """Called once, at the first dropped contacts (training saves a checkpoint there)."""
         self._step_graph = None
         self._step_graph_key = None
+        if cfg.sim.on_contact_overflow not in ("count", "raise"):
+            raise ConfigError(f"env.sim.on_contact_overflow must be 'count' or 'raise', got {cfg.sim.on_contact_overflow!r}")
         if cfg.sim.capture_env_step and self.device.type != "cuda":
             raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
         self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
@@ -321,7 +330,7 @@ class LocomotionEnv:
             return self._replay_step(actions)
         obs, rewards, dones, time_outs, log, count = self._step_body(actions, graphed=False)
         if check_capacity:
-            self.sim.check_contact_capacity()
+            log = self._check_contact_capacity(log)
         if self._step_graph is not None:
             self._step_graph.pins.restore()  # the graph reads the pinned buffers
             obs = _cloned(self.obs)
@@ -364,6 +373,21 @@ class LocomotionEnv:
         self.obs = self._compute_observations(self.reset_buf)
         return self.obs, rewards, self.reset_buf.clone(), self.time_out_buf.clone(), log, count
 
+    def _check_contact_capacity(self, log: dict) -> dict:
+        """Count (or raise on) dropped contacts; the count goes into this step's log."""
+        message = self.sim.contact_overflow_message()
+        if message:
+            if self.cfg.sim.on_contact_overflow == "raise":
+                from .sim import ContactCapacityError
+
+                raise ContactCapacityError(message)
+            self.contact_overflows += 1
+            if self.contact_overflows == 1:
+                print(f"[hfplp] warning: {message} (counted in Metrics/contact_overflows; training goes on)", file=sys.stderr, flush=True)
+                if self.on_first_contact_overflow is not None:
+                    self.on_first_contact_overflow()
+        return {**log, "Metrics/contact_overflows": torch.tensor(float(self.contact_overflows), device=self.device)}
+
     def _replay_step(self, actions: torch.Tensor):
         """:meth:`step` as one CUDA graph (``env.sim.capture_env_step``), recorded again when a
         host-side switch the step branches on has changed."""
@@ -394,8 +418,11 @@ class LocomotionEnv:
             low = self.base_height < tcfg.min_base_height
             self.low_base_steps.copy_(torch.where(low, self.low_base_steps + 1, 0))
             terminated |= self.low_base_steps >= self._low_base_limit
-        terminated |= ~torch.isfinite(self.base_pos).all(dim=1)
-        return terminated
+        # a world whose state turned non-finite ends and is reset alone (MuJoCo-Warp keeps worlds apart)
+        self.non_finite = ~(
+            torch.isfinite(self.base_pos).all(dim=1) & torch.isfinite(self.joint_pos).all(dim=1) & torch.isfinite(self.joint_vel).all(dim=1)
+        )
+        return terminated | self.non_finite
 
     def _compute_rewards(self) -> torch.Tensor:
         total = torch.zeros(self.num_envs, device=self.device)
@@ -425,6 +452,7 @@ class LocomotionEnv:
         steps = self.episode_steps.clamp(min=1).float()
         log["Metrics/vel_tracking_error"] = (self._episode_vel_error / steps * w).sum()
         log["Metrics/fall_rate"] = ((self.terminated & ~self.time_out_buf).float() * w).sum()
+        log["Episode_Termination/non_finite"] = (self.non_finite.float() * w).sum()
         if self.curriculum is not None:
             log["Curriculum/terrain_level"] = self.curriculum.mean_level()
         if self.cfg.commands.curriculum:

@@ -218,17 +218,18 @@ class Simulation:
         else:
             self._simulate()
 
-    def check_contact_capacity(self) -> None:
-        """Raise :class:`ContactCapacityError` if the last step dropped contacts (synchronizes)."""
+    def contact_overflow_message(self) -> str | None:
+        """Why the last step dropped contacts, or None if it dropped none (synchronizes)."""
         flags = 0
         for value in self.overflow.unique().tolist():
             flags |= int(value)
         flags &= self._capacity_bits
-        if flags:
-            raise ContactCapacityError(
-                f"MuJoCo-Warp overflowed its contact or constraint buffers (flags {flags:#x}) and dropped contacts; "
-                f"raise env.sim.nconmax (now {self.cfg.sim.nconmax}) or env.sim.njmax (now {self.cfg.sim.njmax})"
-            )
+        if not flags:
+            return None
+        return (
+            f"MuJoCo-Warp overflowed its contact or constraint buffers (flags {flags:#x}) and dropped contacts; "
+            f"raise env.sim.nconmax (now {self.cfg.sim.nconmax}) or env.sim.njmax (now {self.cfg.sim.njmax})"
+        )
 
     # ------------------------------------------------------------------------------------------
     # state edits

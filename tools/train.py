@@ -159,28 +159,40 @@ def train(args: argparse.Namespace):
     chunk = max(cfg.train.save_interval, 1)
     t_learn = time.monotonic()
     finished = _count_updates(runner, start - 1)
-    try:
-        while runner.current_learning_iteration < total:
-            # end each chunk on a multiple of save_interval, where rsl-rl's periodic save and its
-            # end-of-learn save write the same file (other ends left a second checkpoint per chunk)
-            current = runner.current_learning_iteration
-            todo = min((current // chunk + 1) * chunk - current + 1, total - current)
-            quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
-            with quiet:
-                # spread the episodes' ends on a resume too: the env starts every episode at once, and for an
-                # episode's length only falls could finish, which the logged fall rate and reward showed as a dip
-                runner.learn(todo, init_at_random_ep_len=current == start)
-            runner.current_learning_iteration += 1
-            if deadline is not None and time.monotonic() > deadline:
-                print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
-                break
-    except KeyboardInterrupt:
-        # Ctrl-C (or `timeout -s INT`) keeps the work since the last periodic checkpoint: the weights
-        # are those of the last finished update, saved under that iteration's number.
+
+    def save_finished() -> int:
+        """Checkpoint the last finished iteration (its weights are the runner's now); returns its number."""
         done = finished[0]
         if lead and done >= start:
+            now = runner.current_learning_iteration
             runner.current_learning_iteration = done
             runner.save(os.path.join(run_dir, f"model_{done}.pt"))
+            runner.current_learning_iteration = now
+        return done
+
+    # dropped contacts are counted and training goes on, from a checkpoint written first
+    getattr(env, "env", env).on_first_contact_overflow = save_finished
+    try:
+        with _sigterm_as_interrupt():
+            while runner.current_learning_iteration < total:
+                # end each chunk on a multiple of save_interval, where rsl-rl's periodic save and its
+                # end-of-learn save write the same file (other ends left a second checkpoint per chunk)
+                current = runner.current_learning_iteration
+                todo = min((current // chunk + 1) * chunk - current + 1, total - current)
+                quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
+                with quiet:
+                    # spread the episodes' ends on a resume too: the env starts every episode at once, and for an
+                    # episode's length only falls could finish, which the logged fall rate and reward showed as a dip
+                    runner.learn(todo, init_at_random_ep_len=current == start)
+                runner.current_learning_iteration += 1
+                if deadline is not None and time.monotonic() > deadline:
+                    print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
+                    break
+    except KeyboardInterrupt:
+        # Ctrl-C, SIGTERM (`timeout`, a machine's shutdown) or SIGINT keep the work since the last periodic checkpoint: the weights
+        # are those of the last finished update, saved under that iteration's number.
+        done = save_finished()
+        if lead and done >= start:
             runner.current_learning_iteration = done + 1
         print(f"[hfplp-train] interrupted after iteration {done}; resume with --resume {run_dir}", flush=True)
     learn_time = time.monotonic() - t_learn
@@ -189,6 +201,26 @@ def train(args: argparse.Namespace):
     if not lead:
         return {"run_dir": run_dir, "rank": rank}, runner
     return _summary(runner, run_dir, start, learn_time), runner
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Turn SIGTERM into the KeyboardInterrupt that Ctrl-C raises, so both end with a checkpoint."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _count_updates(runner, last: int) -> list[int]:

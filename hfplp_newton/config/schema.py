@@ -25,7 +25,7 @@ class SimCfg:
     use_mujoco_contacts: bool = True
     """MuJoCo's collision detection; False uses Newton's collision pipeline."""
     nconmax: int = 48
-    """Contact capacity per world (MuJoCo-Warp pools it over worlds); overflow raises an error naming this key."""
+    """Contact capacity per world (MuJoCo-Warp pools it over worlds); see ``on_contact_overflow``."""
     njmax: int = 96
     """Constraint-row capacity per world. Falling Go2s with random actions and forces used at most 36
     rows on a plane and on rough terrain; the solver's cost grows with this capacity (CPU: -17 % at 192)."""
@@ -39,6 +39,10 @@ class SimCfg:
     steps that synchronize (contact-capacity check, command curriculum) still run eagerly."""
     overflow_check_interval: int = 100
     """Policy steps between contact-capacity checks (each check synchronizes the device)."""
+    on_contact_overflow: str = "count"
+    """What a check that finds dropped contacts does: "count" (count it, log it as
+    ``Metrics/contact_overflows``, warn once and go on; training writes a checkpoint at the first)
+    or "raise" (:class:`~hfplp_newton.sim.ContactCapacityError`, naming the keys to raise)."""
 
 
 @dataclass

@@ -31,6 +31,10 @@ PROGRESS_COLUMNS = {
     "learning_rate": "Loss/learning_rate",
     "action_std": "Policy/mean_std",
     "disturbance_scale": "Curriculum/disturbance_scale",
+    "non_finite_rate": "Episode_Termination/non_finite",
+    "contact_overflows": "Metrics/contact_overflows",
+    "collection_time_s": "Perf/collection_time",
+    "learning_time_s": "Perf/learning_time",
     "partial_episodes": None,
 }
 """Columns of ``progress.csv`` and the rsl-rl scalar each is taken from. ``partial_episodes`` is 1 on the
