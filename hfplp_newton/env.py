@@ -567,3 +567,4 @@ class LocomotionEnv:
         qd[:, 0:6] = uniform(-rcfg.init_base_vel, rcfg.init_base_vel, n, 6)
         self.sim.write_state(mask, q, qd)
         self.sim.contact_force.masked_fill_(mask.view(-1, 1, 1), 0.0)  # the last episode's contacts are gone
+        self.sim.actuator.tau_applied.masked_fill_(mask.view(-1, 1), 0.0)  # and so is its torque (observed as joint_torque)

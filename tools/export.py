@@ -17,7 +17,8 @@ __all__ = ["export", "main"]
 
 
 def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
-    """Write ``policy.pt`` and/or ``policy.onnx`` for ``checkpoint`` into ``out_dir``; returns the paths."""
+    """Write ``policy.pt`` and/or ``policy.onnx`` for ``checkpoint`` into ``out_dir``, with ``deploy.json``
+    (:class:`~hfplp_newton.deploy.DeploySpec`: what a deploy loop needs); returns the paths."""
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
 
@@ -25,6 +26,12 @@ def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
     cfg.env.num_envs = 1
     env = make_env(cfg, "cpu")
     _, runner = load_policy(cfg, ckpt, env, "cpu")
+    from hfplp_newton.deploy import spec_from_config
+
+    base = getattr(env, "env", env)
+    lay = base.sim.layout
+    os.makedirs(out_dir, exist_ok=True)
+    spec = spec_from_config(cfg, lay.joint_names, lay.default_joint_pos, lay.torque_limits, base.sim.actuator.tau_offset.cpu().numpy())
     written = []
     if "jit" in formats:
         runner.export_policy_to_jit(out_dir, "policy.pt")
@@ -32,6 +39,7 @@ def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
     if "onnx" in formats:
         runner.export_policy_to_onnx(out_dir, "policy.onnx")
         written.append(os.path.join(out_dir, "policy.onnx"))
+    written.append(spec.save(os.path.join(out_dir, "deploy.json")))
     return written
 
 

@@ -9,11 +9,13 @@
 #   stance   feed-forward offset = the stance torques    (one change against control)
 #   mean     stance + the term on the policy's mean action (one change against stance)
 #
-# Usage: tools/experiments/stance_sweep.sh OUT_DIR   (env: ITER=250 ENVS=2048 SEEDS="1 2" MINUTES=7 TRAIN="hfplp-train")
+# Usage: tools/experiments/stance_sweep.sh OUT_DIR
+#   (env: ITER=200 ENVS=2048 SEEDS="1 2" MINUTES=7 CANDIDATES="control scale5 stance mean" TRAIN="hfplp-train",
+#    EXTRA="more hfplp-train arguments", e.g. "--device cpu --set env.sim.capture_env_step=false" for a CPU smoke run)
 set -euo pipefail
 OUT=${1:?usage: stance_sweep.sh OUT_DIR}
 ITER=${ITER:-200}; ENVS=${ENVS:-2048}; SEEDS=${SEEDS:-"1 2"}; MINUTES=${MINUTES:-7}
-TRAIN=${TRAIN:-hfplp-train}; PLAY=${PLAY:-hfplp-play}
+EXTRA=${EXTRA:-}; TRAIN=${TRAIN:-hfplp-train}; PLAY=${PLAY:-hfplp-play}; CANDIDATES=${CANDIDATES:-"control scale5 stance mean"}
 mkdir -p "$OUT"
 declare -A CAND=(
   [control]=""
@@ -24,10 +26,10 @@ declare -A CAND=(
 common="--task hfplp --num-envs $ENVS --max-iterations $ITER --max-minutes $MINUTES --logdir $OUT/logs --no-tensorboard
         --set env.terrain.kind=plane --set env.rewards.weights.joint_tracking=-0.2
         --set env.sim.capture_env_step=true --set train.save_interval=100"
-for name in control scale5 stance mean; do
+for name in $CANDIDATES; do
   for seed in $SEEDS; do
     # shellcheck disable=SC2086
-    $TRAIN $common ${CAND[$name]} --seed "$seed" --run-name "${name}_s${seed}" > "$OUT/${name}_s${seed}.log" 2>&1 &
+    $TRAIN $common ${CAND[$name]} $EXTRA --seed "$seed" --run-name "${name}_s${seed}" > "$OUT/${name}_s${seed}.log" 2>&1 &
   done
 done
 wait

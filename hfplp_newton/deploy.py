@@ -1,0 +1,213 @@
+"""The deploy loop of a trained policy: observation history, policy call and hybrid actuator law.
+
+Everything here is numpy (and the exported policy): no Newton, no Warp, no torch training code, so
+it can be carried to a robot or to another simulator (``hfplp-sim2sim``). One policy step:
+
+1. :meth:`DeployController.observe` builds o_t from the IMU (base angular velocity, gravity in the
+   base frame), the command, the joint state, the torque applied in the last substep and the last
+   action, scaled and clipped as in training, and pushes it into the H-step history;
+2. :meth:`DeployController.act` runs the policy on the history and maps the action to
+   q_ref = q_default + s_q a_q and tau_ff = tau_offset + s_tau a_tau (Eq. 5);
+3. :meth:`DeployController.torque`, every physics substep (or motor-control tick), evaluates Eq. 6,
+   tau = clamp(tau_ff + Kp (q_ref - q) - Kd qd, -tau_max, tau_max).
+
+:class:`DeploySpec` holds every number the loop needs; ``hfplp-export`` writes it as ``deploy.json``
+beside the exported policy.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+__all__ = ["DEPLOY_OBS_TERMS", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy", "spec_from_config"]
+
+DEPLOY_OBS_TERMS = ("base_ang_vel", "projected_gravity", "velocity_command", "joint_pos", "joint_vel", "joint_torque", "last_action")
+"""The proprioceptive terms a deploy loop can measure, in any order a policy was trained with."""
+
+
+@dataclass
+class DeploySpec:
+    """What a deploy loop needs to know of a trained policy (SI units)."""
+
+    joint_names: list[str]
+    default_joint_pos: list[float]
+    """[rad], in ``joint_names`` order (the policy's action and observation order)."""
+    torque_limits: list[float]
+    """[N·m] per joint."""
+    mode: str
+    """"hybrid" (actions q_ref and tau_ff, 24 for the Go2) or "position" (q_ref, 12)."""
+    kp: float
+    kd: float
+    position_scale: float
+    torque_scale: float
+    tau_offset: list[float]
+    """tau_ff's zero per joint [N·m] (the stance torques, or zeros)."""
+    clip_actions: float
+    obs_terms: list[str]
+    obs_scales: dict[str, float]
+    obs_clip: float
+    history_length: int
+    policy_dt: float
+    """Seconds between policy steps."""
+    physics_dt: float
+    """Seconds between torque updates (the training substep)."""
+    extra_inputs: list[str] = field(default_factory=list)
+    """Inputs beyond the history (e.g. a DAAC policy's base action); empty for stage-1 policies."""
+
+    def save(self, path: str) -> str:
+        from .io import atomic_write_text
+
+        atomic_write_text(path, json.dumps(asdict(self), indent=1))
+        return path
+
+    @classmethod
+    def load(cls, path: str) -> DeploySpec:
+        with open(path) as f:
+            data = json.load(f)
+        spec = cls(**data)
+        unknown = [t for t in spec.obs_terms if t not in DEPLOY_OBS_TERMS]
+        if unknown:
+            raise ValueError(f"{path}: observation terms {unknown} cannot be measured by a deploy loop")
+        return spec
+
+    @property
+    def num_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def decimation(self) -> int:
+        return int(round(self.policy_dt / self.physics_dt))
+
+
+def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limits, tau_offset) -> DeploySpec:
+    """The :class:`DeploySpec` of a task config (``TaskCfg``) and its robot's joints."""
+    a, o, s = cfg.env.actuator, cfg.env.observations, cfg.env.sim
+    return DeploySpec(
+        joint_names=list(joint_names),
+        default_joint_pos=[float(x) for x in default_joint_pos],
+        torque_limits=[float(x) for x in torque_limits],
+        mode=a.mode,
+        kp=float(a.kp),
+        kd=float(a.kd),
+        position_scale=float(a.position_scale),
+        torque_scale=float(a.torque_scale),
+        tau_offset=[float(x) for x in tau_offset],
+        clip_actions=float(a.clip_actions),
+        obs_terms=list(o.policy),
+        obs_scales={t: float(o.scales.get(t, 1.0)) for t in o.policy},
+        obs_clip=float(o.clip),
+        history_length=int(o.history_length),
+        policy_dt=float(s.dt * s.decimation),
+        physics_dt=float(s.dt),
+        extra_inputs=["base_action"] if cfg.daac.base_checkpoint else [],
+    )
+
+
+def gravity_in_base(quat_wxyz: np.ndarray) -> np.ndarray:
+    """The unit gravity direction (0, 0, -1) in the frame of a body with orientation ``quat_wxyz``."""
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
+    # third row of R (world <- body), negated: R^T (0, 0, -1)
+    return -np.array([2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)])
+
+
+class DeployController:
+    """Observation history, policy and hybrid actuator law of one robot.
+
+    Args:
+        spec: The policy's :class:`DeploySpec`.
+        policy: ``(1, inputs) float32 array -> (1, actions) array``: the exported policy
+            (:func:`load_exported_policy`).
+    """
+
+    def __init__(self, spec: DeploySpec, policy: Callable[[np.ndarray], np.ndarray]):
+        if spec.mode not in ("hybrid", "position"):
+            raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
+        if spec.extra_inputs:
+            raise ValueError(f"deploy loop: policies with extra inputs {spec.extra_inputs} (DAAC) are not supported yet")
+        self.spec = spec
+        self.policy = policy
+        n = spec.num_joints
+        self.default_joint_pos = np.asarray(spec.default_joint_pos, dtype=float)
+        self.tau_max = np.asarray(spec.torque_limits, dtype=float)
+        self.tau_offset = np.asarray(spec.tau_offset, dtype=float)
+        self.num_actions = 2 * n if spec.mode == "hybrid" else n
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history; the next observation fills it (a fresh episode has no past)."""
+        n = self.spec.num_joints
+        self.last_action = np.zeros(self.num_actions)
+        self.last_torque = np.zeros(n)
+        self.q_ref = self.default_joint_pos.copy()
+        self.tau_ff = self.tau_offset.copy() if self.spec.mode == "hybrid" else np.zeros(n)
+        self.history: np.ndarray | None = None
+
+    def observation(self, ang_vel_b, gravity_b, command, q, qd) -> np.ndarray:
+        """o_t, scaled and clipped as in training (uses the last action and the last substep's torque)."""
+        values = {
+            "base_ang_vel": np.asarray(ang_vel_b, dtype=float),
+            "projected_gravity": np.asarray(gravity_b, dtype=float),
+            "velocity_command": np.asarray(command, dtype=float),
+            "joint_pos": np.asarray(q, dtype=float) - self.default_joint_pos,
+            "joint_vel": np.asarray(qd, dtype=float),
+            "joint_torque": self.last_torque,
+            "last_action": self.last_action,
+        }
+        parts = [values[t] * self.spec.obs_scales.get(t, 1.0) for t in self.spec.obs_terms]
+        return np.clip(np.concatenate(parts), -self.spec.obs_clip, self.spec.obs_clip)
+
+    def observe(self, ang_vel_b, gravity_b, command, q, qd) -> np.ndarray:
+        """Push o_t into the history; returns the flat history (oldest first), the policy's input."""
+        obs = self.observation(ang_vel_b, gravity_b, command, q, qd)
+        if self.history is None:
+            self.history = np.tile(obs, (self.spec.history_length, 1))
+        else:
+            self.history = np.concatenate([self.history[1:], obs[None]], axis=0)
+        return self.history.reshape(-1)
+
+    def act(self) -> np.ndarray:
+        """Run the policy on the history and set the targets; returns the (clipped) action."""
+        if self.history is None:
+            raise RuntimeError("DeployController.act before observe: there is no observation yet")
+        out = np.asarray(self.policy(self.history.reshape(1, -1).astype(np.float32)), dtype=float).reshape(-1)
+        a = np.clip(out, -self.spec.clip_actions, self.spec.clip_actions)
+        n = self.spec.num_joints
+        self.q_ref = self.default_joint_pos + self.spec.position_scale * a[:n]
+        if self.spec.mode == "hybrid":
+            self.tau_ff = self.tau_offset + self.spec.torque_scale * a[n : 2 * n]
+        self.last_action = a
+        return a
+
+    def torque(self, q, qd) -> np.ndarray:
+        """Eq. 6 for one substep, clamped to the motor limits [N·m]; remembered for the next observation."""
+        tau = self.tau_ff + self.spec.kp * (self.q_ref - np.asarray(q, dtype=float)) - self.spec.kd * np.asarray(qd, dtype=float)
+        self.last_torque = np.clip(tau, -self.tau_max, self.tau_max)
+        return self.last_torque
+
+
+def load_exported_policy(path: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The policy of ``hfplp-export``: ``policy.pt`` (TorchScript) or ``policy.onnx`` (needs onnxruntime)."""
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"exported policy {path!r} not found (run hfplp-export first)")
+    if path.endswith(".onnx"):
+        try:
+            import onnxruntime as ort
+        except ImportError as err:
+            raise RuntimeError(f"{path}: running an ONNX policy needs onnxruntime (pip install onnxruntime), or use policy.pt") from err
+        session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+        name = session.get_inputs()[0].name
+        return lambda x: session.run(None, {name: x})[0]
+    import torch
+
+    module = torch.jit.load(path, map_location="cpu").eval()
+
+    def run(x: np.ndarray) -> np.ndarray:
+        with torch.inference_mode():
+            return module(torch.from_numpy(x)).numpy()
+
+    return run

@@ -1,0 +1,193 @@
+"""Sim-to-sim: a :class:`~hfplp_newton.deploy.DeployController` driving a robot in CPU MuJoCo.
+
+The MuJoCo side of ``hfplp-sim2sim``: an MJCF (default: the Menagerie Go2 as shipped, with a ground
+plane added), the robot's joints found by name, torques through its motors (or generalized forces
+where a joint has none), and rollouts with the measurements a deploy check reports. Imports
+MuJoCo and numpy only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .deploy import DeployController, gravity_in_base
+
+__all__ = ["FALL_HEIGHT", "MujocoRobot", "Rollout", "load_mjcf_with_ground", "rollout"]
+
+FALL_HEIGHT = 0.12
+"""A base below this height [m] for ``FALL_SECONDS`` is a fall (the training rule, on flat ground)."""
+FALL_SECONDS = 1.0
+MAX_TILT = 1.0
+"""A base tilted more than this [rad] is a fall."""
+
+
+def load_mjcf_with_ground(path: str, friction: float | None = None):
+    """The MJCF at ``path`` with a ground plane added when it has none; returns an ``MjModel``."""
+    import mujoco
+
+    spec = mujoco.MjSpec.from_file(path)
+    has_plane = any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
+    if not has_plane:
+        ground = spec.worldbody.add_geom()
+        ground.name = "sim2sim_ground"
+        ground.type = mujoco.mjtGeom.mjGEOM_PLANE
+        ground.size = [0.0, 0.0, 0.05]
+        if friction is not None:
+            ground.friction = [friction, 0.005, 0.0001]
+    return spec.compile()
+
+
+class MujocoRobot:
+    """The floating-base robot of an ``MjModel``, with its joints in a deploy spec's order.
+
+    Args:
+        model: The ``MjModel``; its first free joint is the robot's base.
+        joint_names: The policy's joints; each matches the one MuJoCo joint whose name ends with it.
+    """
+
+    def __init__(self, model, joint_names: list[str]):
+        import mujoco
+
+        self.model = model
+        free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if not free:
+            raise ValueError("the MJCF has no free joint: the robot must have a floating base")
+        self.base_joint = free[0]
+        self.base_body = int(model.jnt_bodyid[self.base_joint])
+        self.base_qadr = int(model.jnt_qposadr[self.base_joint])
+        self.base_dadr = int(model.jnt_dofadr[self.base_joint])
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or "" for j in range(model.njnt)]
+        joints = []
+        for name in joint_names:
+            hits = [j for j, n in enumerate(names) if n == name or n.endswith("_" + name) or n.endswith("/" + name)]
+            if len(hits) != 1:
+                raise ValueError(f"joint {name!r}: {len(hits)} MuJoCo joints match (the MJCF's joints: {', '.join(n for n in names if n)})")
+            joints.append(hits[0])
+        self.qadr = np.array([model.jnt_qposadr[j] for j in joints])
+        self.dadr = np.array([model.jnt_dofadr[j] for j in joints])
+        # a motor (gear 1, joint transmission) per joint drives it through ctrl; else qfrc_applied
+        motor = {}
+        for a in range(model.nu):
+            if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_gainprm[a, 0] == 1.0 and model.actuator_biastype[a] == 0:
+                motor[int(model.actuator_trnid[a, 0])] = a
+        self.actuators = np.array([motor.get(j, -1) for j in joints])
+        if model.nu and (self.actuators < 0).any():
+            raise ValueError("the MJCF has actuators, but not a plain motor on every policy joint")
+
+    def set_state(self, data, base_pos, base_quat_wxyz, q, qd=None) -> None:
+        import mujoco
+
+        data.qpos[self.base_qadr : self.base_qadr + 3] = base_pos
+        data.qpos[self.base_qadr + 3 : self.base_qadr + 7] = base_quat_wxyz
+        data.qpos[self.qadr] = q
+        data.qvel[:] = 0.0
+        if qd is not None:
+            data.qvel[self.dadr] = qd
+        mujoco.mj_forward(self.model, data)
+
+    def imu(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """Base angular velocity in the base frame [rad/s] and gravity direction in the base frame."""
+        quat = data.qpos[self.base_qadr + 3 : self.base_qadr + 7]
+        return data.qvel[self.base_dadr + 3 : self.base_dadr + 6].copy(), gravity_in_base(quat)
+
+    def joints(self, data) -> tuple[np.ndarray, np.ndarray]:
+        return data.qpos[self.qadr].copy(), data.qvel[self.dadr].copy()
+
+    def base_velocity(self, data) -> np.ndarray:
+        """Base linear velocity in the base frame [m/s] (MuJoCo's free joint: world-frame linear velocity)."""
+        quat = data.qpos[self.base_qadr + 3 : self.base_qadr + 7]
+        rot = np.zeros(9)
+        import mujoco
+
+        mujoco.mju_quat2Mat(rot, quat)
+        return rot.reshape(3, 3).T @ data.qvel[self.base_dadr : self.base_dadr + 3]
+
+    def apply(self, data, tau: np.ndarray) -> None:
+        if self.model.nu:
+            data.ctrl[self.actuators] = tau
+        else:
+            data.qfrc_applied[self.dadr] = tau
+
+
+@dataclass
+class Rollout:
+    """What a sim2sim rollout measured, per policy step."""
+
+    time: np.ndarray
+    base_pos: np.ndarray
+    base_lin_vel: np.ndarray
+    """Base frame [m/s]."""
+    command: np.ndarray
+    observations: np.ndarray
+    """The policy's o_t at each step (after the step), scaled as in training."""
+    torque_limit_share: float
+    """Share of joint-substeps whose torque reached 99 % of its limit."""
+    fell: bool
+    fell_at: float
+    extra: dict = field(default_factory=dict)
+
+
+def rollout(
+    model,
+    data,
+    robot: MujocoRobot,
+    controller: DeployController,
+    seconds: float,
+    command: Callable[[float], tuple[float, float, float]],
+    on_step: Callable[[object, float], None] | None = None,
+) -> Rollout:
+    """Run ``controller`` from ``data``'s state for ``seconds``: observe, act, then ``decimation`` physics
+    substeps with the hybrid law evaluated at each, as the training env steps."""
+    import mujoco
+
+    spec = controller.spec
+    model.opt.timestep = spec.physics_dt
+    controller.reset()
+    steps = int(round(seconds / spec.policy_dt))
+    t_log, pos, vel, cmd_log, obs_log = [], [], [], [], []
+    at_limit, total = 0, 0
+    low_steps, fell_at = 0, float("nan")
+    limit_steps = max(1, int(np.ceil(FALL_SECONDS / spec.policy_dt - 1e-6)))
+
+    def observe(t: float) -> np.ndarray:
+        ang, grav = robot.imu(data)
+        q, qd = robot.joints(data)
+        return controller.observe(ang, grav, command(t), q, qd)
+
+    observe(0.0)
+    for k in range(steps):
+        t = k * spec.policy_dt
+        if on_step is not None:
+            on_step(data, t)
+        controller.act()
+        for _ in range(spec.decimation):
+            q, qd = robot.joints(data)
+            tau = controller.torque(q, qd)
+            at_limit += int((np.abs(tau) >= 0.99 * controller.tau_max).sum())
+            total += tau.size
+            robot.apply(data, tau)
+            mujoco.mj_step(model, data)
+        observe(t + spec.policy_dt)
+        base = data.qpos[robot.base_qadr : robot.base_qadr + 3].copy()
+        _, grav = robot.imu(data)
+        low_steps = low_steps + 1 if base[2] < FALL_HEIGHT else 0
+        if np.isnan(fell_at) and (low_steps >= limit_steps or grav[2] > -np.cos(MAX_TILT) or not np.isfinite(base).all()):
+            fell_at = t + spec.policy_dt
+        t_log.append(t + spec.policy_dt)
+        pos.append(base)
+        vel.append(robot.base_velocity(data))
+        cmd_log.append(np.asarray(command(t), dtype=float))
+        obs_log.append(controller.history[-1].copy())
+    return Rollout(
+        time=np.asarray(t_log),
+        base_pos=np.asarray(pos),
+        base_lin_vel=np.asarray(vel),
+        command=np.asarray(cmd_log),
+        observations=np.asarray(obs_log),
+        torque_limit_share=at_limit / max(total, 1),
+        fell=not np.isnan(fell_at),
+        fell_at=fell_at,
+    )

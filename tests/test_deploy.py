@@ -1,0 +1,134 @@
+"""The deploy loop (numpy, no Newton) against the training env, and its pieces on their own."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+import torch
+
+CHECKPOINTS = os.path.join(os.path.dirname(__file__), "..", "checkpoints")
+NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joint_pos=0.0, joint_vel=0.0, joint_torque=0.0}"
+
+
+@pytest.mark.parametrize("name, position_tol, obs_tol", [("hfplp_rough_dist", 1e-5, 1e-3), ("dreamwaq_rough_dist", 1e-5, 1e-3)])
+def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, position_tol, obs_tol, tmp_path):
+    """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
+    (noise-free observations, nominal robot) for 2 s at v_x = 1 m/s: the same observations and path."""
+    import mujoco
+    from tensordict import TensorDict
+
+    from hfplp_newton.deploy import DeployController, DeploySpec, load_exported_policy
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.sim2sim import MujocoRobot, rollout
+    from hfplp_newton.tasks import make_env
+    from hfplp_newton.tools.export import export
+
+    checkpoint = os.path.join(CHECKPOINTS, name)
+    export(checkpoint, str(tmp_path), ["jit"])
+    spec = DeploySpec.load(str(tmp_path / "deploy.json"))
+    controller = DeployController(spec, load_exported_policy(str(tmp_path / "policy.pt")))
+
+    overrides = [*nominal_overrides(1, 0), NO_NOISE, "env.robot.init_yaw=[0.0, 0.0]", "env.robot.init_base_vel=0.0",
+                 "env.robot.init_joint_pos_scale=[1.0, 1.0]"]
+    cfg, path = load_run_config(checkpoint, overrides, "cpu")
+    env = make_env(cfg, "cpu")
+    policy, _ = load_policy(cfg, path, env, "cpu")
+    env.commands_manager.set_fixed(torch.tensor([1.0, 0.0, 0.0]))
+    obs = env.reset()
+    steps = 100
+    env_obs, env_pos = [], []
+    with torch.inference_mode():
+        for _ in range(steps):
+            obs, _, _, _ = env.step(policy(TensorDict(dict(obs), batch_size=[1])))
+            env_obs.append(obs["proprio"][0].numpy().copy())
+            env_pos.append(env.base_pos[0].numpy().copy())
+
+    model = env.sim.solver.mj_model
+    data = mujoco.MjData(model)
+    robot = MujocoRobot(model, spec.joint_names)
+    env.reset()  # the state the env's rollout started from (a nominal reset is deterministic)
+    q0 = env.sim.joint_q[0].numpy()
+    robot.set_state(data, q0[:3], [q0[6], q0[3], q0[4], q0[5]], env.joint_pos[0].numpy())  # Newton's quaternion is xyzw
+    trace = rollout(model, data, robot, controller, steps * spec.policy_dt, lambda t: (1.0, 0.0, 0.0))
+
+    assert not trace.fell
+    assert trace.base_pos[-1, 0] > 1.0  # it walks
+    np.testing.assert_allclose(trace.base_pos, np.asarray(env_pos), rtol=0.0, atol=position_tol)
+    np.testing.assert_allclose(trace.observations, np.asarray(env_obs), rtol=0.0, atol=obs_tol)
+
+
+def _spec(**changes):
+    from hfplp_newton.deploy import DeploySpec
+
+    data = dict(joint_names=["a", "b"], default_joint_pos=[0.1, -0.2], torque_limits=[5.0, 10.0], mode="hybrid",
+                kp=20.0, kd=0.5, position_scale=0.25, torque_scale=2.0, tau_offset=[1.0, -1.0], clip_actions=100.0,
+                obs_terms=["projected_gravity", "joint_pos", "joint_torque", "last_action"],
+                obs_scales={"joint_torque": 0.05}, obs_clip=100.0, history_length=3, policy_dt=0.02, physics_dt=0.005)
+    data.update(changes)
+    return DeploySpec(**data)
+
+
+def test_controller_maps_actions_and_evaluates_the_hybrid_law():
+    from hfplp_newton.deploy import DeployController
+
+    spec = _spec()
+    seen = []
+    controller = DeployController(spec, lambda x: (seen.append(x.copy()), np.array([[1.0, -2.0, 0.5, 4.0]]))[1])
+    flat = controller.observe([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [0.1, -0.2], [0.0, 0.0])
+    assert flat.shape == (3 * (3 + 2 + 2 + 4),) and np.allclose(flat.reshape(3, -1), flat[:11])  # a fresh history repeats o_0
+    a = controller.act()
+    assert seen[0].dtype == np.float32 and seen[0].shape == (1, 33)
+    np.testing.assert_allclose(controller.q_ref, [0.1 + 0.25, -0.2 - 0.5])
+    np.testing.assert_allclose(controller.tau_ff, [1.0 + 1.0, -1.0 + 8.0])
+    tau = controller.torque([0.1, -0.2], [6.0, 0.0])
+    np.testing.assert_allclose(tau, [2.0 + 20.0 * 0.25 - 0.5 * 6.0, 7.0 - 20.0 * 0.5])  # within the limits
+    assert controller.torque([1.0, 1.0], [0.0, -100.0]).tolist() == [-5.0, 10.0]  # clamped to the motor limits
+    obs = controller.observe([0.0] * 3, [0.0, 0.0, -1.0], [0.0] * 3, [0.1, -0.2], [0.0, 0.0]).reshape(3, -1)[-1]
+    np.testing.assert_allclose(obs[-4:], a)  # the last action
+    np.testing.assert_allclose(obs[5:7], [-5.0 * 0.05, 10.0 * 0.05])  # the last substep's torque, scaled
+
+
+def test_gravity_in_base_of_a_tilted_body():
+    from hfplp_newton.deploy import gravity_in_base
+
+    np.testing.assert_allclose(gravity_in_base([1.0, 0.0, 0.0, 0.0]), [0.0, 0.0, -1.0], atol=1e-12)
+    half = np.pi / 4  # rolled +90 degrees about x: the body's y axis points up, so gravity is along -y
+    np.testing.assert_allclose(gravity_in_base([np.cos(half), np.sin(half), 0.0, 0.0]), [0.0, -1.0, 0.0], atol=1e-12)
+
+
+def test_spec_round_trips_and_refuses_unmeasurable_terms(tmp_path):
+    from hfplp_newton.deploy import DeployController, DeploySpec
+
+    path = _spec().save(str(tmp_path / "deploy.json"))
+    assert DeploySpec.load(path) == _spec()
+    data = json.loads(open(path).read())
+    data["obs_terms"].append("base_lin_vel")
+    (tmp_path / "bad.json").write_text(json.dumps(data))
+    with pytest.raises(ValueError, match="base_lin_vel"):
+        DeploySpec.load(str(tmp_path / "bad.json"))
+    with pytest.raises(ValueError, match="DAAC"):
+        DeployController(_spec(extra_inputs=["base_action"]), lambda x: x)
+
+
+def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp_path, capsys):
+    import csv
+
+    from hfplp_newton.tools.export import export
+    from hfplp_newton.tools.sim2sim import SCENARIOS, main
+
+    out = tmp_path / "exported"
+    export(tiny_hfplp_run, str(out), ["jit"])
+    table = tmp_path / "s2s.csv"
+    assert main([str(out), "--scenario", "all", "--seconds", "1.5", "--csv", str(table)]) == 0
+    rows = list(csv.DictReader(table.open()))
+    assert [r["scenario"] for r in rows] == list(SCENARIOS)
+    for r in rows:
+        assert 0.0 <= float(r["torque_limit_share"]) <= 1.0 and r["fell"] in ("0", "1")
+    assert "stand" in capsys.readouterr().out
+    assert main([str(tmp_path / "nothing")]) == 2
+    assert "deploy.json" in capsys.readouterr().err
+    assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2

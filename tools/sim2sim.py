@@ -1,0 +1,224 @@
+"""Sim-to-sim: run an exported policy in CPU MuJoCo on an MJCF through the deploy loop.
+
+The loop (``hfplp_newton.deploy``) is what a robot would run: observation history from the IMU and
+joint encoders, the exported policy, and the hybrid actuator law at every physics substep. The
+default MJCF is the Menagerie Go2 as shipped (joint damping, friction loss, its own contacts), with a
+ground plane added; nothing of it is changed to match the training scene.
+
+Examples:
+    hfplp-export checkpoints/hfplp_rough_dist --out exported/hfplp
+    hfplp-sim2sim exported/hfplp --scenario walk --command 1 0 0
+    hfplp-sim2sim exported/hfplp --scenario push --push 40 --mp4 push.mp4   # MUJOCO_GL=egl or osmesa
+    hfplp-sim2sim exported/hfplp --scenario all --csv sim2sim.csv
+    hfplp-sim2sim exported/hfplp --viewer                                    # interactive mujoco.viewer
+
+Scenarios (each from the MJCF's "home" keyframe, or the policy's default pose):
+    stand    zero command for --seconds
+    walk     --command (default v_x = 1 m/s)
+    push     v_x = 0.5 m/s, a lateral force of --push N on the base for 1 s from t = 3 s
+    payload  --command with --payload kg added to the base
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+__all__ = ["SCENARIOS", "main", "run_scenario"]
+
+SCENARIOS = ("stand", "walk", "push", "payload")
+DEFAULT_MJCF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scenes", "go2_mjcf", "go2.xml")
+SETTLE_S = 1.0
+"""Seconds of start-up left out of the tracking error."""
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="hfplp-sim2sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("exported", help="folder of hfplp-export (deploy.json and policy.pt or policy.onnx)")
+    p.add_argument("--mjcf", default=None, help="robot MJCF (default: the shipped Menagerie Go2, unmodified)")
+    p.add_argument("--policy", default=None, help="policy file in the folder (default: policy.pt, else policy.onnx)")
+    p.add_argument("--scenario", nargs="+", default=["walk"], choices=[*SCENARIOS, "all"])
+    p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "YAW"), default=[1.0, 0.0, 0.0])
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--push", type=float, default=40.0, help="push scenario: lateral force on the base [N]")
+    p.add_argument("--payload", type=float, default=5.0, help="payload scenario: mass added to the base [kg]")
+    p.add_argument("--csv", default=None, help="write one row per scenario")
+    p.add_argument("--mp4", default=None, help="render the (first) scenario offscreen to this MP4")
+    p.add_argument("--viewer", action="store_true", help="show the (first) scenario in mujoco.viewer")
+    return p.parse_args(argv)
+
+
+def _policy_path(folder: str, name: str | None) -> str:
+    if name:
+        return os.path.join(folder, name)
+    for candidate in ("policy.pt", "policy.onnx"):
+        if os.path.isfile(os.path.join(folder, candidate)):
+            return os.path.join(folder, candidate)
+    raise FileNotFoundError(f"{folder!r} has no policy.pt or policy.onnx (run hfplp-export first)")
+
+
+def _start(model, data, robot, spec) -> None:
+    """The MJCF's 'home' keyframe if it has one, else the policy's default pose 0.35 m up."""
+    import mujoco
+    import numpy as np
+
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    if key >= 0:
+        mujoco.mj_resetDataKeyframe(model, data, key)
+        mujoco.mj_forward(model, data)
+    else:
+        mujoco.mj_resetData(model, data)
+        robot.set_state(data, [0.0, 0.0, 0.35], [1.0, 0.0, 0.0, 0.0], np.asarray(spec.default_joint_pos))
+
+
+def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=None) -> dict:
+    """One scenario in a fresh MuJoCo model; returns its row (tracking error, falls, torque-limit share)."""
+    import mujoco
+    import numpy as np
+
+    from hfplp_newton.deploy import DeployController
+    from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground, rollout
+
+    model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF)
+    data = mujoco.MjData(model)
+    robot = MujocoRobot(model, spec.joint_names)
+    controller = DeployController(spec, policy)
+    command = {"stand": (0.0, 0.0, 0.0), "push": (0.5, 0.0, 0.0)}.get(scenario, tuple(args.command))
+    if scenario == "payload":
+        model.body_mass[robot.base_body] += args.payload
+    _start(model, data, robot, spec)
+
+    def on_step(d, t):
+        if scenario == "push":
+            d.xfrc_applied[robot.base_body, 1] = args.push if 3.0 <= t < 4.0 else 0.0
+        if frames is not None:
+            frames(d, t)
+
+    tr = rollout(model, data, robot, controller, args.seconds, lambda t: command, on_step=on_step)
+    keep = (tr.time >= SETTLE_S) & ((tr.time < tr.fell_at) if tr.fell else True)
+    err = np.linalg.norm(tr.command[keep, :2] - tr.base_lin_vel[keep, :2], axis=1)
+    return {
+        "scenario": scenario,
+        "command_x": command[0], "command_y": command[1], "command_yaw": command[2],
+        "vel_tracking_error_mps": round(float(err.mean()), 4) if err.size else float("nan"),
+        "fell": int(tr.fell), "fell_at_s": round(float(tr.fell_at), 2) if tr.fell else "",
+        "torque_limit_share": round(tr.torque_limit_share, 5),
+        "distance_m": round(float(np.linalg.norm(tr.base_pos[-1, :2] - tr.base_pos[0, :2])), 3),
+    }  # fmt: skip
+
+
+class _Mp4:
+    """Offscreen frames of MuJoCo's renderer at 50 fps, written atomically with imageio."""
+
+    def __init__(self, path: str, model):
+        import mujoco
+
+        try:
+            import imageio.v2 as imageio
+        except ImportError as err:
+            raise RuntimeError("--mp4 needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)") from err
+        try:
+            self.renderer = mujoco.Renderer(model, height=480, width=640)
+        except Exception as err:  # no GL context
+            raise RuntimeError(f"--mp4: MuJoCo cannot render here ({err}); set MUJOCO_GL=egl (GPU) or osmesa (CPU)") from err
+        self.path = os.path.abspath(path)
+        self.tmp = self.path + ".tmp.mp4"
+        self.writer = imageio.get_writer(self.tmp, fps=50)
+        self.camera = mujoco.MjvCamera()
+        self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.0, -20.0, 120.0
+
+    def __call__(self, data, t) -> None:
+        self.camera.lookat[:] = data.qpos[:3]
+        self.renderer.update_scene(data, self.camera)
+        self.writer.append_data(self.renderer.render())
+
+    def close(self) -> None:
+        self.writer.close()
+        os.replace(self.tmp, self.path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        from hfplp_newton.deploy import DeploySpec, load_exported_policy
+
+        spec_path = os.path.join(args.exported, "deploy.json")
+        if not os.path.isfile(spec_path):
+            raise FileNotFoundError(f"{spec_path!r} not found: give the folder hfplp-export wrote")
+        if args.seconds <= SETTLE_S:
+            raise ValueError(f"--seconds must be above the {SETTLE_S} s start-up, got {args.seconds}")
+        if args.mjcf and not os.path.isfile(args.mjcf):
+            raise FileNotFoundError(f"--mjcf {args.mjcf!r} not found")
+        spec = DeploySpec.load(spec_path)
+        policy = load_exported_policy(_policy_path(args.exported, args.policy))
+        scenarios = list(SCENARIOS) if "all" in args.scenario else args.scenario
+        rows = []
+        for k, scenario in enumerate(scenarios):
+            frames = None
+            if k == 0 and (args.mp4 or args.viewer):
+                frames = _recorder(args)
+            rows.append(run_scenario(args, scenario, spec, policy, frames))
+            if frames is not None and hasattr(frames, "close"):
+                frames.close()
+            r = rows[-1]
+            print(f"[hfplp-sim2sim] {scenario:8s} error {r['vel_tracking_error_mps']:.3f} m/s, "
+                  f"{'FELL at ' + str(r['fell_at_s']) + ' s' if r['fell'] else 'no fall'}, "
+                  f"torque at limit {100 * r['torque_limit_share']:.2f} % of joint-substeps, {r['distance_m']:.2f} m", flush=True)
+        if args.csv:
+            from hfplp_newton.evaluation.common import save_csv
+
+            save_csv(args.csv, rows)
+            print(f"[hfplp-sim2sim] wrote {args.csv}")
+        if args.mp4:
+            print(f"[hfplp-sim2sim] wrote {args.mp4}")
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"hfplp-sim2sim: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _recorder(args: argparse.Namespace):
+    """A per-step frame callback: the MP4 writer, or a passive viewer synced each step."""
+    if args.mp4:
+        return _LazyMp4(args.mp4)
+    return _LazyViewer()
+
+
+class _LazyMp4:
+    """Opens the renderer on the first frame, when the scenario's model exists."""
+
+    def __init__(self, path: str):
+        self.path, self.mp4 = path, None
+
+    def __call__(self, data, t) -> None:
+        if self.mp4 is None:
+            self.mp4 = _Mp4(self.path, data.model)
+        self.mp4(data, t)
+
+    def close(self) -> None:
+        if self.mp4 is not None:
+            self.mp4.close()
+
+
+class _LazyViewer:
+    def __init__(self):
+        self.viewer = None
+
+    def __call__(self, data, t) -> None:
+        import time
+
+        import mujoco.viewer
+
+        if self.viewer is None:
+            self.viewer = mujoco.viewer.launch_passive(data.model, data)
+        self.viewer.sync()
+        time.sleep(0.02)
+
+    def close(self) -> None:
+        if self.viewer is not None:
+            self.viewer.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
