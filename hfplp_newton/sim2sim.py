@@ -31,12 +31,21 @@ def load_mjcf_with_ground(path: str, friction: float | None = None):
     spec = mujoco.MjSpec.from_file(path)
     has_plane = any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
     if not has_plane:
+        checker = spec.add_texture(name="sim2sim_checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                                   builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
+                                   rgb1=[0.35, 0.4, 0.45], rgb2=[0.2, 0.25, 0.3])
+        material = spec.add_material(name="sim2sim_ground", texrepeat=[8.0, 8.0])
+        material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = checker.name
         ground = spec.worldbody.add_geom()
         ground.name = "sim2sim_ground"
         ground.type = mujoco.mjtGeom.mjGEOM_PLANE
         ground.size = [0.0, 0.0, 0.05]
+        ground.material = material.name
         if friction is not None:
             ground.friction = [friction, 0.005, 0.0001]
+        light = spec.worldbody.add_light()
+        light.pos = [0.0, 0.0, 4.0]
+        light.dir = [0.0, 0.0, -1.0]
     return spec.compile()
 
 

@@ -126,15 +126,18 @@ class _Mp4:
         self.tmp = self.path + ".tmp.mp4"
         self.writer = imageio.get_writer(self.tmp, fps=50)
         self.camera = mujoco.MjvCamera()
-        self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.0, -20.0, 120.0
+        self.camera.distance, self.camera.elevation, self.camera.azimuth = 1.6, -20.0, 120.0
+        self.options = mujoco.MjvOption()
+        self.options.geomgroup[:] = 1  # the Menagerie Go2 shipped here has collision geoms only (group 3)
 
     def __call__(self, data, t) -> None:
         self.camera.lookat[:] = data.qpos[:3]
-        self.renderer.update_scene(data, self.camera)
+        self.renderer.update_scene(data, self.camera, scene_option=self.options)
         self.writer.append_data(self.renderer.render())
 
     def close(self) -> None:
         self.writer.close()
+        self.renderer.close()
         os.replace(self.tmp, self.path)
 
 
