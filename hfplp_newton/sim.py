@@ -164,6 +164,9 @@ class Simulation:
         self.payload_mass = torch.zeros(n, device=self.joint_q.device)
         self.payload_weight = torch.zeros(n, 3, device=self.joint_q.device)
         """World-frame weight of the payload [N], shape (envs, 3)."""
+        # MuJoCo-Warp warm-starts each world's solver from its last accelerations: a reset world must
+        # start from rest (a NaN there would otherwise come back on every step after the reset)
+        self._warmstart = wp.to_torch(self.solver.mjw_data.qacc_warmstart)
         self._fk_mask = wp.zeros(self.model.articulation_count, dtype=wp.bool, device=self.device)
         self._fk_mask_t = wp.to_torch(self._fk_mask).view(n, lay.articulation_stride)
 
@@ -241,6 +244,7 @@ class Simulation:
         mask = env_mask.to(torch.bool)
         self.joint_q.copy_(torch.where(mask[:, None], joint_q, self.joint_q))
         self.joint_qd.copy_(torch.where(mask[:, None], joint_qd, self.joint_qd))
+        self._warmstart.masked_fill_(mask[:, None], 0.0)
         self._fk_mask_t.copy_(mask.unsqueeze(1).expand_as(self._fk_mask_t))
         newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=self._fk_mask)
 

@@ -288,3 +288,29 @@ def test_a_runner_passes_the_policy_mean_to_the_env():
     runner.env.step(sampled)
     torch.testing.assert_close(env.action_mean, runner.alg.actor.output_mean)
     assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only
+
+
+def test_joint_damping_friction_and_armature_are_randomized_per_world():
+    env = make_env(3, overrides=["env.domain_rand.joint_damping=[0.5, 2.5]", "env.domain_rand.joint_friction=[0.0, 0.3]",
+                                 "env.domain_rand.armature_factor=[0.5, 2.0]"])
+    mjw = env.sim.solver.mjw_model
+    lay = env.sim.layout
+    joints = slice(lay.dof_offset, lay.dof_offset + len(lay.joint_names))
+    damping = mjw.dof_damping.numpy()[:, joints]
+    assert damping.shape == (3, 12) and (damping >= 0.5).all() and (damping <= 2.5).all()
+    assert len({tuple(row) for row in damping.round(6)}) == 3  # each world its own
+    friction = mjw.dof_frictionloss.numpy()[:, joints]
+    assert (friction >= 0.0).all() and (friction <= 0.3).all() and friction.std() > 0.0
+    armature = mjw.dof_armature.numpy()[:, joints]
+    assert (armature >= 0.005 - 1e-7).all() and (armature <= 0.02 + 1e-7).all()
+    assert (mjw.dof_damping.numpy()[:, : lay.dof_offset] == 0.0).all()  # the free base is not damped
+
+    # the simulation uses them: with the gains off, damped joints fold more slowly under gravity
+    def folding_speed(rand):
+        e = make_env(1, overrides=[f"env.domain_rand.joint_damping=[{rand}, {rand}]", "env.actuator.kp=0.0",
+                                   "env.actuator.kd=0.0", "env.domain_rand.joint_friction=[0.0, 0.0]"])
+        for _ in range(5):
+            e.step(torch.zeros(1, e.num_actions))
+        return float(e.joint_vel.abs().mean())
+
+    assert folding_speed(3.0) < 0.7 * folding_speed(0.0)

@@ -190,4 +190,4 @@ def test_impact_a_struck_robot_that_keeps_walking_succeeds(tmp_path, monkeypatch
     reference, struck = impact_module.impact(exp)["table"]
     assert struck["hit_rate"] == 1.0
     assert struck["struck_success_rate"] == 1.0 and struck["success_rate"] == 1.0
-    assert struck["ld_minus_drift_m"] == round(struck["ld_mean_m"] - reference["ld_mean_m"], 3)
+    assert struck["ld_minus_drift_m"] == pytest.approx(struck["ld_mean_m"] - reference["ld_mean_m"], abs=1.5e-3)  # of unrounded LDs

@@ -326,6 +326,14 @@ class DomainRandCfg:
     kp_factor: list[float] = field(default_factory=lambda: [0.9, 1.1])
     kd_factor: list[float] = field(default_factory=lambda: [0.9, 1.1])
     """Motor strength and gain factors are resampled at every reset."""
+    joint_damping: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """Viscous damping of each actuated joint [N·m·s/rad], per env and joint at creation, replacing
+    the scene's ``env.robot.joint_damping`` (the shipped Menagerie Go2 has 2). Off here so that runs
+    saved before it existed load as they trained; the stage-1 task files turn it on."""
+    joint_friction: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """Friction loss of each actuated joint [N·m], per env and joint at creation (Menagerie: 0.2)."""
+    armature_factor: list[float] = field(default_factory=lambda: [1.0, 1.0])
+    """Factor on the scene's joint armature (the Go2's rotor inertia, 0.01 kg·m²), per env and joint."""
 
 
 @dataclass

@@ -27,6 +27,9 @@ def nominal_overrides(num_envs: int, seed: int, terrain: str = "plane") -> list[
         "env.domain_rand.motor_strength=[1.0, 1.0]",
         "env.domain_rand.kp_factor=[1.0, 1.0]",
         "env.domain_rand.kd_factor=[1.0, 1.0]",
+        "env.domain_rand.joint_damping=[0.0, 0.0]",
+        "env.domain_rand.joint_friction=[0.0, 0.0]",
+        "env.domain_rand.armature_factor=[1.0, 1.0]",
         "env.terminations.episode_length_s=1000.0",
         "env.commands.resampling_time_s=1000.0",
     ]

@@ -17,11 +17,13 @@ def _check(bounds: list[float], key: str, positive: bool = False) -> None:
 
 
 def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int) -> None:
-    """Sample per-env friction, base mass and base COM into the model, before the solver is built.
+    """Sample per-env friction, base mass, base COM and the joints' damping, friction loss and armature
+    into the model, before the solver is built (MuJoCo-Warp keeps them per world).
 
     Also validates the reset-time ranges, so that :func:`randomize_actuator` need not on every reset.
     """
-    for key, positive in (("friction", True), ("added_mass", False), ("com_shift", False)):
+    for key, positive in (("friction", True), ("added_mass", False), ("com_shift", False), ("joint_damping", True),
+                          ("joint_friction", True), ("armature_factor", True)):
         _check(getattr(cfg, key), key, positive)
     for key in ("motor_strength", "kp_factor", "kd_factor"):
         _check(getattr(cfg, key), key, positive=True)
@@ -48,6 +50,14 @@ def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int)
     com = model.body_com.numpy().reshape(n, lay.body_stride, 3)
     com[:, lay.base_body] += rng.uniform(*cfg.com_shift, size=(n, 3)).astype(np.float32)
     model.body_com.assign(com.reshape(-1, 3))
+
+    joints = slice(lay.dof_offset, lay.dof_offset + len(lay.joint_names))
+    for name, bounds, scale in (("joint_damping", cfg.joint_damping, False), ("joint_friction", cfg.joint_friction, False),
+                                ("joint_armature", cfg.armature_factor, True)):
+        values = getattr(model, name).numpy().reshape(n, lay.dof_stride)
+        sample = rng.uniform(*bounds, size=(n, len(lay.joint_names))).astype(np.float32)
+        values[:, joints] = values[:, joints] * sample if scale else sample
+        getattr(model, name).assign(values.reshape(-1))
 
 
 def randomize_actuator(actuator, env_mask: torch.Tensor, cfg: DomainRandCfg, generator: torch.Generator) -> None:
