@@ -28,6 +28,10 @@ def test_two_iterations_checkpoint_and_reload(task, tmp_path):
     summary, runner = train(args)
     ckpt = find_checkpoint(summary["run_dir"])
     assert os.path.basename(ckpt) == "model_1.pt" and summary["iterations"] == 2
+    # where the iterations' time went: rollout against PPO update, from progress.csv
+    assert summary["collection_s_per_it"] > 0.0 and summary["learning_s_per_it"] > 0.0
+    assert summary["collection_share"] == pytest.approx(
+        summary["collection_s_per_it"] / (summary["collection_s_per_it"] + summary["learning_s_per_it"]))
     assert os.path.isfile(os.path.join(summary["run_dir"], "config.json"))
     assert os.path.isfile(os.path.join(summary["run_dir"], "progress.csv"))
     obs = runner.env.get_observations()

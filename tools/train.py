@@ -283,6 +283,14 @@ def _summary(runner, run_dir: str, start: int, learn_time: float) -> dict:
     for key in ("mean_reward", "mean_episode_length", "vel_tracking_error", "fall_rate", "terrain_level"):
         value = last.get(key, float("nan"))
         summary[key] = value
+    # where this call's iterations went: rsl-rl's rollout (env steps + policy) against the PPO update
+    this_call = [r for r in rows if r.get("iteration", -1) >= start]
+    collect = [r["collection_time_s"] for r in this_call if math.isfinite(r.get("collection_time_s", float("nan")))]
+    learn = [r["learning_time_s"] for r in this_call if math.isfinite(r.get("learning_time_s", float("nan")))]
+    summary["collection_s_per_it"] = sum(collect) / len(collect) if collect else float("nan")
+    summary["learning_s_per_it"] = sum(learn) / len(learn) if learn else float("nan")
+    total = summary["collection_s_per_it"] + summary["learning_s_per_it"]
+    summary["collection_share"] = summary["collection_s_per_it"] / total if total > 0 else float("nan")
     return summary
 
 
