@@ -12,6 +12,7 @@ import torch
 from tensordict import TensorDict
 
 from .config import ConfigError
+from .deploy import DAAC_CLIP_ACTIONS
 from .env import LocomotionEnv
 from .rl.vecenv import episode_length_of
 
@@ -28,7 +29,7 @@ class CompensationEnv:
         clip_actions: Bound on the raw DAAC action.
     """
 
-    def __init__(self, env: LocomotionEnv, base_policy, torque_scale: float, clip_actions: float = 10.0):
+    def __init__(self, env: LocomotionEnv, base_policy, torque_scale: float, clip_actions: float = DAAC_CLIP_ACTIONS):
         if torque_scale <= 0.0:
             raise ConfigError(f"daac.torque_scale must be positive, got {torque_scale}")
         self.env = env

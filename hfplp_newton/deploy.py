@@ -57,7 +57,11 @@ class DeploySpec:
     physics_dt: float
     """Seconds between torque updates (the training substep)."""
     extra_inputs: list[str] = field(default_factory=list)
-    """Inputs beyond the history (e.g. a DAAC policy's base action); empty for stage-1 policies."""
+    """Inputs beyond the history: ["base_action"] for a DAAC policy (its base is exported beside it,
+    in ``base/``); empty for stage-1 policies."""
+    compensation_scale: float = 0.0
+    """DAAC: delta_tau = compensation_scale * clip(a, +-compensation_clip) [N·m] (Eq. 9)."""
+    compensation_clip: float = 0.0
 
     def save(self, path: str) -> str:
         from .io import atomic_write_text
@@ -105,7 +109,13 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
         policy_dt=float(s.dt * s.decimation),
         physics_dt=float(s.dt),
         extra_inputs=["base_action"] if cfg.daac.base_checkpoint else [],
+        compensation_scale=float(cfg.daac.torque_scale) if cfg.daac.base_checkpoint else 0.0,
+        compensation_clip=DAAC_CLIP_ACTIONS if cfg.daac.base_checkpoint else 0.0,
     )
+
+
+DAAC_CLIP_ACTIONS = 10.0
+"""Bound on DAAC's raw action (``CompensationEnv``'s default)."""
 
 
 def gravity_in_base(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -119,16 +129,27 @@ class DeployController:
     """Observation history, policy and hybrid actuator law of one robot.
 
     Args:
-        spec: The policy's :class:`DeploySpec`.
+        spec: The (stage-1) policy's :class:`DeploySpec`.
         policy: ``(1, inputs) float32 array -> (1, actions) array``: the exported policy
             (:func:`load_exported_policy`).
+        compensation: For a DAAC deployment, its spec and exported policy: it acts on the same
+            history followed by the base action, and its delta_tau joins the torque (Eq. 9).
     """
 
-    def __init__(self, spec: DeploySpec, policy: Callable[[np.ndarray], np.ndarray]):
+    def __init__(self, spec: DeploySpec, policy: Callable[[np.ndarray], np.ndarray],
+                 compensation: tuple[DeploySpec, Callable[[np.ndarray], np.ndarray]] | None = None):
         if spec.mode not in ("hybrid", "position"):
             raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
         if spec.extra_inputs:
-            raise ValueError(f"deploy loop: policies with extra inputs {spec.extra_inputs} (DAAC) are not supported yet")
+            raise ValueError(f"deploy loop: the policy takes {spec.extra_inputs} too (a DAAC policy): give it as "
+                             "compensation= on its base policy's controller")
+        if compensation is not None:
+            daac = compensation[0]
+            if daac.extra_inputs != ["base_action"] or daac.compensation_scale <= 0.0:
+                raise ValueError(f"compensation: not a DAAC policy (extra inputs {daac.extra_inputs}, scale {daac.compensation_scale})")
+            if (daac.obs_terms, daac.history_length, daac.joint_names) != (spec.obs_terms, spec.history_length, spec.joint_names):
+                raise ValueError("compensation: the DAAC policy was trained on another observation layout than its base")
+        self.compensation = compensation
         self.spec = spec
         self.policy = policy
         n = spec.num_joints
@@ -145,6 +166,7 @@ class DeployController:
         self.last_torque = np.zeros(n)
         self.q_ref = self.default_joint_pos.copy()
         self.tau_ff = self.tau_offset.copy() if self.spec.mode == "hybrid" else np.zeros(n)
+        self.delta_tau = np.zeros(n)
         self.history: np.ndarray | None = None
 
     def observation(self, ang_vel_b, gravity_b, command, q, qd) -> np.ndarray:
@@ -181,12 +203,18 @@ class DeployController:
         if self.spec.mode == "hybrid":
             self.tau_ff = self.tau_offset + self.spec.torque_scale * a[n : 2 * n]
         self.last_action = a
+        if self.compensation is not None:
+            daac, daac_policy = self.compensation
+            x = np.concatenate([self.history.reshape(-1), a])[None].astype(np.float32)
+            d = np.clip(np.asarray(daac_policy(x), dtype=float).reshape(-1), -daac.compensation_clip, daac.compensation_clip)
+            self.delta_tau = daac.compensation_scale * d
         return a
 
     def torque(self, q, qd) -> np.ndarray:
-        """Eq. 6 for one substep, clamped to the motor limits [N·m]; remembered for the next observation."""
+        """Eq. 6 (plus DAAC's delta_tau, Eq. 9) for one substep, clamped to the motor limits [N·m];
+        remembered for the next observation."""
         tau = self.tau_ff + self.spec.kp * (self.q_ref - np.asarray(q, dtype=float)) - self.spec.kd * np.asarray(qd, dtype=float)
-        self.last_torque = np.clip(tau, -self.tau_max, self.tau_max)
+        self.last_torque = np.clip(tau + self.delta_tau, -self.tau_max, self.tau_max)
         return self.last_torque
 
 

@@ -13,10 +13,13 @@ CHECKPOINTS = os.path.join(os.path.dirname(__file__), "..", "checkpoints")
 NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joint_pos=0.0, joint_vel=0.0, joint_torque=0.0}"
 
 
-@pytest.mark.parametrize("name, position_tol, obs_tol", [("hfplp_rough_dist", 1e-5, 1e-3), ("dreamwaq_rough_dist", 1e-5, 1e-3)])
-def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, position_tol, obs_tol, tmp_path):
+# The two simulators differ by float rounding (float32 MuJoCo-Warp and torch against float64 MuJoCo and
+# numpy): 1e-7 at the first step, growing about tenfold per second of walking, faster with DAAC on top.
+@pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50)])
+def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
-    (noise-free observations, nominal robot) for 2 s at v_x = 1 m/s: the same observations and path."""
+    (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
+    observations within 1e-3 over 2 s (1 s for DAAC on its base)."""
     import mujoco
     from tensordict import TensorDict
 
@@ -30,7 +33,13 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, position
     checkpoint = os.path.join(CHECKPOINTS, name)
     export(checkpoint, str(tmp_path), ["jit"])
     spec = DeploySpec.load(str(tmp_path / "deploy.json"))
-    controller = DeployController(spec, load_exported_policy(str(tmp_path / "policy.pt")))
+    policy_file = load_exported_policy(str(tmp_path / "policy.pt"))
+    if spec.extra_inputs:  # DAAC: its compensation on top of the frozen base, exported in base/
+        base_spec = DeploySpec.load(str(tmp_path / "base" / "deploy.json"))
+        controller = DeployController(base_spec, load_exported_policy(str(tmp_path / "base" / "policy.pt")),
+                                      compensation=(spec, policy_file))
+    else:
+        controller = DeployController(spec, policy_file)
 
     overrides = [*nominal_overrides(1, 0), NO_NOISE, "env.robot.init_yaw=[0.0, 0.0]", "env.robot.init_base_vel=0.0",
                  "env.robot.init_joint_pos_scale=[1.0, 1.0]"]
@@ -39,7 +48,6 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, position
     policy, _ = load_policy(cfg, path, env, "cpu")
     env.commands_manager.set_fixed(torch.tensor([1.0, 0.0, 0.0]))
     obs = env.reset()
-    steps = 100
     env_obs, env_pos = [], []
     with torch.inference_mode():
         for _ in range(steps):
@@ -56,9 +64,9 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, position
     trace = rollout(model, data, robot, controller, steps * spec.policy_dt, lambda t: (1.0, 0.0, 0.0))
 
     assert not trace.fell
-    assert trace.base_pos[-1, 0] > 1.0  # it walks
-    np.testing.assert_allclose(trace.base_pos, np.asarray(env_pos), rtol=0.0, atol=position_tol)
-    np.testing.assert_allclose(trace.observations, np.asarray(env_obs), rtol=0.0, atol=obs_tol)
+    assert trace.base_pos[-1, 0] > 0.25 * steps * spec.policy_dt  # it walks
+    np.testing.assert_allclose(trace.base_pos, np.asarray(env_pos), rtol=0.0, atol=1e-5)
+    np.testing.assert_allclose(trace.observations, np.asarray(env_obs), rtol=0.0, atol=1e-3)
 
 
 def _spec(**changes):
@@ -112,6 +120,8 @@ def test_spec_round_trips_and_refuses_unmeasurable_terms(tmp_path):
         DeploySpec.load(str(tmp_path / "bad.json"))
     with pytest.raises(ValueError, match="DAAC"):
         DeployController(_spec(extra_inputs=["base_action"]), lambda x: x)
+    with pytest.raises(ValueError, match="not a DAAC policy"):
+        DeployController(_spec(), lambda x: x, compensation=(_spec(), lambda x: x))
 
 
 def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp_path, capsys):

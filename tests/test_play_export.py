@@ -94,15 +94,17 @@ def test_play_missing_checkpoint(capsys):
     assert "checkpoint not found" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("variant", ["DreamWaQ-FT", "HFPLP-DAAC"])
+@pytest.mark.parametrize("variant", ["DreamWaQ-FT", "HFPLP-DAAC", "checkpoints/hfplp_daac_wo_do"])
 def test_export_with_estimator_or_observer(variant, tiny_variants, tmp_path):
-    """DreamWaQ's export carries its CENet, DAAC's its DO; both match the live policy."""
+    """DreamWaQ's export carries its CENet, DAAC's its DO (none for w/o DO); each matches the live policy."""
+    import os
+
     from tensordict import TensorDict
 
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
 
-    run = tiny_variants[variant]
+    run = tiny_variants.get(variant) or os.path.join(os.path.dirname(__file__), "..", variant)
     jit = torch.jit.load(export(run, str(tmp_path), ["jit"])[0])
     cfg, ckpt = load_run_config(run, ["env.terrain.kind=plane"])
     cfg.env.num_envs = 2

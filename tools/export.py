@@ -1,7 +1,7 @@
 """Export a trained policy for deployment: TorchScript and ONNX, through rsl-rl's exporters.
 
 The exported module maps the flat observation (the ``policy`` history; for DAAC the history followed by
-the base policy's action) to actions.
+the base policy's action) to actions. A DAAC run's frozen base is exported beside it, in ``base/``.
 
 Example:
     hfplp-export logs/hfplp/<run> --out exported/
@@ -40,6 +40,9 @@ def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
         runner.export_policy_to_onnx(out_dir, "policy.onnx")
         written.append(os.path.join(out_dir, "policy.onnx"))
     written.append(spec.save(os.path.join(out_dir, "deploy.json")))
+    if cfg.daac.base_checkpoint:
+        # a DAAC policy compensates on top of its frozen base: the deploy loop runs both
+        written += export(cfg.daac.base_checkpoint, os.path.join(out_dir, "base"), formats)
     return written
 
 

@@ -72,18 +72,30 @@ def _start(model, data, robot, spec) -> None:
         robot.set_state(data, [0.0, 0.0, 0.35], [1.0, 0.0, 0.0, 0.0], np.asarray(spec.default_joint_pos))
 
 
+def _controller(args: argparse.Namespace, spec, policy):
+    """The deploy loop of the exported folder: a stage-1 policy, or a DAAC policy on its base (``base/``)."""
+    from hfplp_newton.deploy import DeployController, DeploySpec, load_exported_policy
+
+    if not spec.extra_inputs:
+        return DeployController(spec, policy)
+    base_dir = os.path.join(args.exported, "base")
+    if not os.path.isfile(os.path.join(base_dir, "deploy.json")):
+        raise FileNotFoundError(f"{args.exported!r} holds a DAAC policy but no base/deploy.json (export it again)")
+    base_spec = DeploySpec.load(os.path.join(base_dir, "deploy.json"))
+    return DeployController(base_spec, load_exported_policy(_policy_path(base_dir, None)), compensation=(spec, policy))
+
+
 def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=None) -> dict:
     """One scenario in a fresh MuJoCo model; returns its row (tracking error, falls, torque-limit share)."""
     import mujoco
     import numpy as np
 
-    from hfplp_newton.deploy import DeployController
     from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground, rollout
 
     model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF)
     data = mujoco.MjData(model)
     robot = MujocoRobot(model, spec.joint_names)
-    controller = DeployController(spec, policy)
+    controller = _controller(args, spec, policy)
     command = {"stand": (0.0, 0.0, 0.0), "push": (0.5, 0.0, 0.0)}.get(scenario, tuple(args.command))
     if scenario == "payload":
         model.body_mass[robot.base_body] += args.payload

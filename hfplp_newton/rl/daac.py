@@ -130,13 +130,20 @@ class DAACActor(MLPModel):
         return _DAACExport(self)
 
 
+class _NoObserver(nn.Module):
+    """HFPLP-DAAC w/o DO's stand-in: a zero-width force estimate, so the export has one code path
+    (TorchScript compiles both sides of a branch, and an ``nn.Identity`` has no ``external_force``)."""
+
+    def external_force(self, history: torch.Tensor) -> torch.Tensor:
+        return history[:, :0]
+
+
 class _DAACExport(ExportInterface, nn.Module):
     """[history, base action] (concatenated) -> delta_tau, for TorchScript and ONNX."""
 
     def __init__(self, model: DAACActor):
         super().__init__()
-        self.observer = copy.deepcopy(model.observer) if model.observer is not None else nn.Identity()
-        self.use_observer = model.observer is not None
+        self.observer = copy.deepcopy(model.observer) if model.observer is not None else _NoObserver()
         self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
         self.mlp = copy.deepcopy(model.mlp)
         self.deterministic_output = model.distribution.as_deterministic_output_module()
@@ -146,9 +153,6 @@ class _DAACExport(ExportInterface, nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         history, base_action = x[:, : self.history_dim], x[:, self.history_dim :]
-        parts = [history[:, -self.frame_dim :]]
-        if self.use_observer:
-            parts.append(self.observer.external_force(history) * 0.01)
-        parts.append(base_action)
+        parts = [history[:, -self.frame_dim :], self.observer.external_force(history) * 0.01, base_action]
         out = self.mlp(self.obs_normalizer(torch.cat(parts, dim=-1)))
         return self.deterministic_output(out)
