@@ -139,6 +139,10 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     for r in rows:
         assert 0.0 <= float(r["torque_limit_share"]) <= 1.0 and r["fell"] in ("0", "1")
     assert "stand" in capsys.readouterr().out
+    sweep = tmp_path / "kp.csv"
+    assert main([str(out), "--sweep", "kp", "--seconds", "1.5", "--csv", str(sweep)]) == 0
+    values = [float(r["value"]) for r in csv.DictReader(sweep.open())]
+    assert values == [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]
     assert main([str(tmp_path / "nothing")]) == 2
     assert "deploy.json" in capsys.readouterr().err
     assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2

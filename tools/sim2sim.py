@@ -25,9 +25,15 @@ import argparse
 import os
 import sys
 
-__all__ = ["SCENARIOS", "main", "run_scenario"]
+__all__ = ["SCENARIOS", "SWEEPS", "main", "run_scenario", "run_sweep"]
 
 SCENARIOS = ("stand", "walk", "push", "payload")
+SWEEPS = {
+    "payload": ("payload", tuple(2.5 * k for k in range(9))),
+    "kp": ("walk", (10.0, 15.0, 20.0, 25.0, 30.0, 40.0)),
+    "push": ("push", (0.0, 20.0, 40.0, 60.0, 80.0, 100.0)),
+}
+"""Sweep -> (the scenario it varies, its values: payload [kg], Kp [N·m/rad], push [N])."""
 DEFAULT_MJCF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scenes", "go2_mjcf", "go2.xml")
 SETTLE_S = 1.0
 """Seconds of start-up left out of the tracking error."""
@@ -43,7 +49,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--push", type=float, default=40.0, help="push scenario: lateral force on the base [N]")
     p.add_argument("--payload", type=float, default=5.0, help="payload scenario: mass added to the base [kg]")
-    p.add_argument("--csv", default=None, help="write one row per scenario")
+    p.add_argument("--kp", type=float, default=None, help="deploy with this Kp [N·m/rad] instead of the trained one")
+    p.add_argument("--sweep", choices=sorted(SWEEPS), default=None,
+                   help="instead of --scenario: a payload (0-20 kg, walking at 1 m/s), Kp (10-40, walking at 1 m/s) "
+                        "or push sweep (0-100 N lateral for 1 s, walking at 0.5 m/s), one row per value")
+    p.add_argument("--csv", default=None, help="write one row per scenario (or sweep value)")
     p.add_argument("--mp4", default=None, help="render the (first) scenario offscreen to this MP4")
     p.add_argument("--viewer", action="store_true", help="show the (first) scenario in mujoco.viewer")
     return p.parse_args(argv)
@@ -72,6 +82,19 @@ def _start(model, data, robot, spec) -> None:
         robot.set_state(data, [0.0, 0.0, 0.35], [1.0, 0.0, 0.0, 0.0], np.asarray(spec.default_joint_pos))
 
 
+def run_sweep(args: argparse.Namespace, sweep: str, spec, policy) -> list[dict]:
+    """One row per value of ``sweep`` (:data:`SWEEPS`), each a fresh scenario run."""
+    import copy
+
+    scenario, values = SWEEPS[sweep]
+    rows = []
+    for value in values:
+        a = copy.copy(args)
+        setattr(a, sweep, value)  # --payload, --kp or --push
+        rows.append({"sweep": sweep, "value": value, **run_scenario(a, scenario, spec, policy)})
+    return rows
+
+
 def _controller(args: argparse.Namespace, spec, policy):
     """The deploy loop of the exported folder: a stage-1 policy, or a DAAC policy on its base (``base/``)."""
     from hfplp_newton.deploy import DeployController, DeploySpec, load_exported_policy
@@ -96,6 +119,10 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
     data = mujoco.MjData(model)
     robot = MujocoRobot(model, spec.joint_names)
     controller = _controller(args, spec, policy)
+    if args.kp is not None:  # a Kp mismatch: the robot's gains differ from training's (the paper's Fig. 7)
+        import dataclasses
+
+        controller.spec = dataclasses.replace(controller.spec, kp=args.kp)
     command = {"stand": (0.0, 0.0, 0.0), "push": (0.5, 0.0, 0.0)}.get(scenario, tuple(args.command))
     if scenario == "payload":
         model.body_mass[robot.base_body] += args.payload
@@ -169,6 +196,12 @@ def main(argv: list[str] | None = None) -> int:
         policy = load_exported_policy(_policy_path(args.exported, args.policy))
         scenarios = list(SCENARIOS) if "all" in args.scenario else args.scenario
         rows = []
+        if args.sweep:
+            scenarios = []
+            rows = run_sweep(args, args.sweep, spec, policy)
+            for r in rows:
+                print(f"[hfplp-sim2sim] {args.sweep} {r['value']:6.1f}: error {r['vel_tracking_error_mps']:.3f} m/s, "
+                      f"{'FELL' if r['fell'] else 'no fall'}, torque at limit {100 * r['torque_limit_share']:.2f} %", flush=True)
         for k, scenario in enumerate(scenarios):
             frames = None
             if k == 0 and (args.mp4 or args.viewer):

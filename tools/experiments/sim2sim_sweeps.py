@@ -1,0 +1,75 @@
+"""The paper's hardware experiments (Figs. 7-9 payload and Kp, a lateral push) on the second simulator.
+
+Every committed checkpoint is exported and driven through the deploy loop in CPU MuJoCo on the shipped
+Menagerie Go2 (``hfplp-sim2sim --sweep``). The payload sweep is 0-20 kg at v_x = 1 m/s, the Kp sweep
+10-40 N·m/rad at v_x = 1 m/s, and the push sweep a lateral 0-100 N for 1 s at 0.5 m/s. MuJoCo is
+deterministic, so each value is one trial. Writes ``OUT/sweeps.csv`` and one PNG per sweep.
+
+Usage: python tools/experiments/sim2sim_sweeps.py [OUT]   (default docs/sim2sim)
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+
+CHECKPOINTS = {
+    "HFPLP (rough, forces)": "hfplp_rough_dist",
+    "DreamWaQ (rough, forces)": "dreamwaq_rough_dist",
+    "HFPLP (flat)": "hfplp_flat",
+    "DreamWaQ (flat)": "dreamwaq_flat",
+    "DreamWaQ-FT": "dreamwaq_ft",
+    "DreamWaQ-DAAC": "dreamwaq_daac",
+    "HFPLP-FT": "hfplp_ft",
+    "HFPLP-DAAC w/o DO": "hfplp_daac_wo_do",
+    "HFPLP-DAAC": "hfplp_daac",
+}
+LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
+
+
+def main(out: str) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hfplp_newton.deploy import DeploySpec, load_exported_policy
+    from hfplp_newton.evaluation.common import save_csv, save_figure
+    from hfplp_newton.tools.export import export
+    from hfplp_newton.tools.sim2sim import SWEEPS, parse_args, run_sweep
+
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "checkpoints")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, folder in CHECKPOINTS.items():
+            exported = os.path.join(tmp, folder)
+            export(os.path.join(root, folder), exported, ["jit"])
+            args = parse_args([exported])
+            spec = DeploySpec.load(os.path.join(exported, "deploy.json"))
+            policy = load_exported_policy(os.path.join(exported, "policy.pt"))
+            for sweep in SWEEPS:
+                rows += [{"variant": name, "checkpoint": folder, **r} for r in run_sweep(args, sweep, spec, policy)]
+            print(f"[sim2sim-sweeps] {name}: done", flush=True)
+    os.makedirs(out, exist_ok=True)
+    save_csv(os.path.join(out, "sweeps.csv"), rows)
+    for sweep in SWEEPS:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for name in CHECKPOINTS:
+            pts = [r for r in rows if r["variant"] == name and r["sweep"] == sweep]
+            xs, ys = [r["value"] for r in pts], [r["vel_tracking_error_mps"] for r in pts]
+            (line,) = ax.plot(xs, ys, "o-", ms=3, label=name)
+            fell = [(x, y) for x, y, r in zip(xs, ys, pts, strict=True) if r["fell"]]
+            if fell:
+                ax.plot(*zip(*fell, strict=True), "x", color=line.get_color(), ms=9)
+        ax.set_xlabel(LABELS[sweep])
+        ax.set_ylabel("tracking error [m/s] (x: fell)")
+        ax.set_title(f"sim2sim on the shipped Menagerie Go2: {sweep} sweep")
+        ax.legend(fontsize=6)
+        save_figure(fig, os.path.join(out, f"sweep_{sweep}.png"))
+    print(f"[sim2sim-sweeps] wrote {out}/sweeps.csv and sweep_*.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "docs/sim2sim"))
