@@ -10,20 +10,22 @@ from __future__ import annotations
 
 import inspect
 import math
-import sys
 
 import numpy as np
 import torch
 import warp as wp
 
 from .config import ConfigError, EnvCfg
-from .math import quat_from_yaw, quat_rotate, quat_rotate_inv
+from .math import quat_rotate, quat_rotate_inv
+from .mdp import terminations
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
 from .mdp.randomization import randomize_actuator
+from .mdp.resets import check_episode_config, reset_robot_state
 from .mdp.rewards import REWARD_TERMS, advance_air_time
 from .sim import Simulation
+from .stance import stance_torques
 
 __all__ = ["LocomotionEnv"]
 
@@ -44,24 +46,6 @@ def _resolve_terms(names, registry: dict, key: str) -> list:
     return [registry[n] for n in names]
 
 
-def _check_reset_ranges(cfg: EnvCfg) -> None:
-    r = cfg.robot
-    for key in ("init_yaw", "init_joint_pos_scale"):
-        bounds = getattr(r, key)
-        if len(bounds) != 2 or bounds[0] > bounds[1]:
-            raise ConfigError(f"env.robot.{key} must be a [min, max] range, got {bounds}")
-    for key in ("init_base_vel", "init_xy_offset"):
-        if getattr(r, key) < 0.0:
-            raise ConfigError(f"env.robot.{key} must be non-negative, got {getattr(r, key)}")
-    t = cfg.terminations
-    if t.episode_length_s <= 0.0:
-        raise ConfigError(f"env.terminations.episode_length_s must be positive, got {t.episode_length_s}")
-    if t.min_base_height < 0.0 or t.min_base_height_s < 0.0:
-        raise ConfigError(
-            f"env.terminations.min_base_height and min_base_height_s must be non-negative, got {t.min_base_height}, {t.min_base_height_s}"
-        )
-
-
 class LocomotionEnv:
     """Vectorized Go2 environment; see :mod:`hfplp_newton.env` for the step order.
 
@@ -74,7 +58,7 @@ class LocomotionEnv:
     def __init__(self, cfg: EnvCfg, device: str = "cpu"):
         self.cfg = cfg
         self.device = torch.device(device)
-        _check_reset_ranges(cfg)
+        check_episode_config(cfg)
         if cfg.commands.curriculum and not cfg.rewards.weights.get("tracking_lin_vel"):
             raise ConfigError("env.commands.curriculum judges the tracking_lin_vel reward, but its weight is 0 or missing")
         self.sim = Simulation(cfg, device)
@@ -126,24 +110,22 @@ class LocomotionEnv:
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
 
         if cfg.actuator.feedforward_offset == "stance":
-            self.sim.actuator.tau_offset.copy_(torch.as_tensor(self._stance_torques(), device=dev))
+            # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order
+            feet = [(body + 1, self._foot_offset[k].cpu().numpy()) for k, body in enumerate(lay.foot_bodies)]
+            tau = stance_torques(self.sim.solver.mj_model, lay.default_joint_pos, feet, cfg.rewards.base_height_target)
+            self.sim.actuator.tau_offset.copy_(torch.as_tensor(tau, device=dev))
         self._init_height_scan()
         self._init_buffers()
         self.terminated = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.non_finite = torch.zeros(n, dtype=torch.bool, device=self.device)
         """Worlds whose state turned non-finite in the last step (they are terminated and reset)."""
         self._steps = 0
-        self.contact_overflows = 0
-        """Capacity checks that found dropped contacts (``env.sim.on_contact_overflow = "count"``)."""
-        self.on_first_contact_overflow = None
-        """Called once, at the first dropped contacts (training saves a checkpoint there)."""
         self._step_graph = None
         self._step_graph_key = None
-        if cfg.sim.on_contact_overflow not in ("count", "raise"):
-            raise ConfigError(f"env.sim.on_contact_overflow must be 'count' or 'raise', got {cfg.sim.on_contact_overflow!r}")
         if cfg.sim.capture_env_step and self.device.type != "cuda":
             raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
-        self._initial_joint_q = self.sim.joint_q.clone()  # props restart from here at every reset
+        self.initial_joint_q = self.sim.joint_q.clone()
+        """Joint coordinates of the built scene: props restart from here at every reset."""
         self.reset()
 
     # ------------------------------------------------------------------------------------------
@@ -163,14 +145,6 @@ class LocomotionEnv:
             params = {p: getattr(rcfg, p) for p in list(inspect.signature(fn).parameters)[1:]}
             terms.append((name, fn, float(weight), params))
         return terms
-
-    def _stance_torques(self) -> np.ndarray:
-        """Joint torques that hold the default pose on four feet, from the compiled MuJoCo model (one world)."""
-        from .stance import stance_torques
-
-        # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order
-        feet = [(body + 1, self._foot_offset[k].cpu().numpy()) for k, body in enumerate(self.sim.layout.foot_bodies)]
-        return stance_torques(self.sim.solver.mj_model, self.sim.layout.default_joint_pos, feet, self.cfg.rewards.base_height_target)
 
     def _init_height_scan(self) -> None:
         t = self.cfg.terrain
@@ -330,7 +304,8 @@ class LocomotionEnv:
             return self._replay_step(actions)
         obs, rewards, dones, time_outs, log, count = self._step_body(actions, graphed=False)
         if check_capacity:
-            log = self._check_contact_capacity(log)
+            count = self.sim.check_contact_capacity()  # counts dropped contacts, or raises
+            log = {**log, "Metrics/contact_overflows": torch.tensor(float(count), device=self.device)}
         if self._step_graph is not None:
             self._step_graph.pins.restore()  # the graph reads the pinned buffers
             obs = _cloned(self.obs)
@@ -373,21 +348,6 @@ class LocomotionEnv:
         self.obs = self._compute_observations(self.reset_buf)
         return self.obs, rewards, self.reset_buf.clone(), self.time_out_buf.clone(), log, count
 
-    def _check_contact_capacity(self, log: dict) -> dict:
-        """Count (or raise on) dropped contacts; the count goes into this step's log."""
-        message = self.sim.contact_overflow_message()
-        if message:
-            if self.cfg.sim.on_contact_overflow == "raise":
-                from .sim import ContactCapacityError
-
-                raise ContactCapacityError(message)
-            self.contact_overflows += 1
-            if self.contact_overflows == 1:
-                print(f"[hfplp] warning: {message} (counted in Metrics/contact_overflows; training goes on)", file=sys.stderr, flush=True)
-                if self.on_first_contact_overflow is not None:
-                    self.on_first_contact_overflow()
-        return {**log, "Metrics/contact_overflows": torch.tensor(float(self.contact_overflows), device=self.device)}
-
     def _replay_step(self, actions: torch.Tensor):
         """:meth:`step` as one CUDA graph (``env.sim.capture_env_step``), recorded again when a
         host-side switch the step branches on has changed."""
@@ -411,17 +371,12 @@ class LocomotionEnv:
     def _check_terminations(self) -> torch.Tensor:
         tcfg = self.cfg.terminations
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
-        terminated = self.projected_gravity[:, 2] > -math.cos(tcfg.max_tilt)
+        terminated = terminations.base_tilted(self, tcfg.max_tilt)
         if tcfg.base_contact:
-            terminated |= (self.sim.termination_terrain_force.norm(dim=-1) > 1.0).any(dim=1)
+            terminated |= terminations.base_on_terrain(self)
         if tcfg.min_base_height > 0.0:
-            low = self.base_height < tcfg.min_base_height
-            self.low_base_steps.copy_(torch.where(low, self.low_base_steps + 1, 0))
-            terminated |= self.low_base_steps >= self._low_base_limit
-        # a world whose state turned non-finite ends and is reset alone (MuJoCo-Warp keeps worlds apart)
-        self.non_finite = ~(
-            torch.isfinite(self.base_pos).all(dim=1) & torch.isfinite(self.joint_pos).all(dim=1) & torch.isfinite(self.joint_vel).all(dim=1)
-        )
+            terminated |= terminations.base_low(self, tcfg.min_base_height, self._low_base_limit)
+        self.non_finite = terminations.state_non_finite(self)
         return terminated | self.non_finite
 
     def _compute_rewards(self) -> torch.Tensor:
@@ -514,7 +469,7 @@ class LocomotionEnv:
                 commanded = self.commands[:, :2].norm(dim=1) * ran.clamp(max=self.cfg.terminations.episode_length_s)
                 self.curriculum.update(mask, distance, commanded)
             self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
-        self._reset_robot_state(mask)
+        reset_robot_state(self, mask)
         if self.cfg.commands.curriculum and not first and self._steps % self.max_episode_length == 0:
             # legged_gym: judged once per episode length, on the envs that reset at that step
             weight = self.cfg.rewards.weights["tracking_lin_vel"]
@@ -544,27 +499,3 @@ class LocomotionEnv:
         ):
             last.copy_(torch.where(rows, now, last))
         self._refresh_state()
-
-    def _reset_robot_state(self, mask: torch.Tensor) -> None:
-        """Spawn at the env origin with a random xy offset and heading, a scaled default pose, a small twist."""
-        n, dev, g = self.num_envs, self.device, self.generator
-        lay, j, rcfg = self.sim.layout, self.sim.num_joints, self.cfg.robot
-
-        def uniform(lo: float, hi: float, *shape) -> torch.Tensor:
-            return lo + (hi - lo) * torch.rand(*shape, generator=g, device=dev)
-
-        q = self._initial_joint_q.clone()
-        qd = torch.zeros_like(self.sim.joint_qd)
-        pos = self.env_origins.clone()
-        if self.curriculum is not None:
-            pos[:, :2] += uniform(-rcfg.init_xy_offset, rcfg.init_xy_offset, n, 2)
-            pos[:, 2] = self.sim.heights_at(pos.unsqueeze(1)).squeeze(1)
-        pos[:, 2] += rcfg.init_height
-        q[:, 0:3] = pos
-        q[:, 3:7] = quat_from_yaw(uniform(*rcfg.init_yaw, n))
-        joints = self.default_joint_pos * uniform(*rcfg.init_joint_pos_scale, n, j)
-        q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(self.joint_limits[:, 0], self.joint_limits[:, 1])
-        qd[:, 0:6] = uniform(-rcfg.init_base_vel, rcfg.init_base_vel, n, 6)
-        self.sim.write_state(mask, q, qd)
-        self.sim.contact_force.masked_fill_(mask.view(-1, 1, 1), 0.0)  # the last episode's contacts are gone
-        self.sim.actuator.tau_applied.masked_fill_(mask.view(-1, 1), 0.0)  # and so is its torque (observed as joint_torque)

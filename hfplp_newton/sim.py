@@ -7,6 +7,8 @@ that views the Warp array in place, so nothing is copied between physics and lea
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import torch
 import warp as wp
@@ -50,6 +52,8 @@ class Simulation:
 
         if cfg.sim.dt <= 0.0 or cfg.sim.decimation < 1:
             raise ConfigError(f"env.sim.dt must be > 0 and env.sim.decimation >= 1, got {cfg.sim.dt}, {cfg.sim.decimation}")
+        if cfg.sim.on_contact_overflow not in ("count", "raise"):
+            raise ConfigError(f"env.sim.on_contact_overflow must be 'count' or 'raise', got {cfg.sim.on_contact_overflow!r}")
         if cfg.sim.nconmax < 1 or cfg.sim.njmax < 1:
             raise ConfigError(f"env.sim.nconmax and env.sim.njmax must be positive, got {cfg.sim.nconmax}, {cfg.sim.njmax}")
         self.cfg = cfg
@@ -125,6 +129,10 @@ class Simulation:
         self.disturbance = DisturbanceGenerator(cfg.disturbance, n, self.wp_base_body, cfg.seed, device)
         self._init_terrain_lookup()
         self._init_views()
+        self.contact_overflows = 0
+        """Capacity checks that found dropped contacts (``env.sim.on_contact_overflow = "count"``)."""
+        self.on_first_contact_overflow = None
+        """Called once, at the first dropped contacts (training saves a checkpoint there)."""
         self._graph = None
         if cfg.sim.capture_graph:
             self.capture()
@@ -220,6 +228,23 @@ class Simulation:
             wp.capture_launch(self._graph)
         else:
             self._simulate()
+
+    def check_contact_capacity(self) -> int:
+        """Count a step that dropped contacts (synchronizes); returns the count so far.
+
+        With ``env.sim.on_contact_overflow = "raise"`` a drop raises :class:`ContactCapacityError`
+        instead. The first drop warns once and calls :attr:`on_first_contact_overflow`.
+        """
+        message = self.contact_overflow_message()
+        if message:
+            if self.cfg.sim.on_contact_overflow == "raise":
+                raise ContactCapacityError(message)
+            self.contact_overflows += 1
+            if self.contact_overflows == 1:
+                print(f"[hfplp] warning: {message} (counted in Metrics/contact_overflows; training goes on)", file=sys.stderr, flush=True)
+                if self.on_first_contact_overflow is not None:
+                    self.on_first_contact_overflow()
+        return self.contact_overflows
 
     def contact_overflow_message(self) -> str | None:
         """Why the last step dropped contacts, or None if it dropped none (synchronizes)."""

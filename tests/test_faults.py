@@ -73,12 +73,12 @@ def test_dropped_contacts_are_counted_and_logged_or_raise():
     env = make_env(1, overrides=small)
     zero = torch.zeros(1, env.num_actions)
     calls = []
-    env.on_first_contact_overflow = lambda: calls.append(env.contact_overflows)
+    env.sim.on_first_contact_overflow = lambda: calls.append(env.sim.contact_overflows)
     counts = []
     for _ in range(30):  # the robot spawns above the ground and lands within half a second
         _, _, _, extras = env.step(zero)
         counts.append(extras["log"]["Metrics/contact_overflows"].item())
-    assert counts[-1] == env.contact_overflows > 10 and counts == sorted(counts)  # counted once per check, never lost
+    assert counts[-1] == env.sim.contact_overflows > 10 and counts == sorted(counts)  # counted once per check, never lost
     assert calls == [1]  # once, at the first
     raising = make_env(1, overrides=[*small, 'env.sim.on_contact_overflow="raise"'])
     with pytest.raises(ContactCapacityError, match="env.sim.nconmax"):

@@ -171,7 +171,7 @@ def train(args: argparse.Namespace):
         return done
 
     # dropped contacts are counted and training goes on, from a checkpoint written first
-    getattr(env, "env", env).on_first_contact_overflow = save_finished
+    getattr(env, "env", env).sim.on_first_contact_overflow = save_finished
     try:
         with _sigterm_as_interrupt():
             while runner.current_learning_iteration < total:

@@ -1,1 +1,1 @@
-"""MDP terms: observations, rewards, terminations, commands, curriculum and randomization."""
+"""MDP terms: observations, rewards, terminations, resets, commands, curriculum and randomization."""
