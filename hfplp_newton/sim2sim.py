@@ -15,7 +15,7 @@ import numpy as np
 
 from .deploy import DeployController, gravity_in_base
 
-__all__ = ["FALL_HEIGHT", "MujocoRobot", "Rollout", "load_mjcf_with_ground", "rollout"]
+__all__ = ["FALL_HEIGHT", "MujocoRobot", "Rollout", "load_mjcf_with_ground", "rollout", "rough_patch"]
 
 FALL_HEIGHT = 0.12
 """A base below this height [m] for ``FALL_SECONDS`` is a fall (the training rule, on flat ground)."""
@@ -24,12 +24,41 @@ MAX_TILT = 1.0
 """A base tilted more than this [rad] is a fall."""
 
 
-def load_mjcf_with_ground(path: str, friction: float | None = None):
-    """The MJCF at ``path`` with a ground plane added when it has none; returns an ``MjModel``."""
+def rough_patch(amplitude: float = 0.05, size: float = 24.0, seed: int = 1):
+    """A square of the training curriculum's random rough ground (``hfplp_newton.terrain``), centred on
+    the origin; returns the ``TerrainMap`` (its ``origin`` moved so that the patch centre is at 0, 0)."""
+    from .config import TerrainCfg
+    from .terrain import generate_terrain
+
+    cfg = TerrainCfg(kind="heightfield", num_rows=1, num_cols=1, size=size, border=0.0, proportions={"rough": 1.0},
+                     rough_amplitude=[amplitude, amplitude], seed=seed)
+    terrain = generate_terrain(cfg)
+    half = (np.asarray(terrain.heights.shape) - 1) * terrain.cell_size / 2.0
+    terrain.origin = (-float(half[0]), -float(half[1]))
+    return terrain
+
+
+def load_mjcf_with_ground(path: str, friction: float | None = None, terrain=None):
+    """The MJCF at ``path`` with a ground added when it has none: a plane, or the heightfield of
+    ``terrain`` (a ``TerrainMap``, e.g. :func:`rough_patch`); returns an ``MjModel``."""
     import mujoco
 
     spec = mujoco.MjSpec.from_file(path)
     has_plane = any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
+    if terrain is not None:
+        h = terrain.heights.astype(float)
+        low, span = float(h.min()), max(float(h.max() - h.min()), 1e-3)
+        nx, ny = h.shape
+        field = spec.add_hfield(name="sim2sim_terrain", nrow=ny, ncol=nx,
+                                size=[(nx - 1) * terrain.cell_size / 2, (ny - 1) * terrain.cell_size / 2, span, 0.1],
+                                userdata=((h - low) / span).T.reshape(-1).tolist())  # MuJoCo: rows along y
+        geom = spec.worldbody.add_geom()
+        geom.name = "sim2sim_terrain"
+        geom.type = mujoco.mjtGeom.mjGEOM_HFIELD
+        geom.hfieldname = field.name
+        geom.pos = [terrain.origin[0] + (nx - 1) * terrain.cell_size / 2, terrain.origin[1] + (ny - 1) * terrain.cell_size / 2, low]
+        geom.rgba = [0.55, 0.6, 0.65, 1.0]
+        has_plane = True  # the heightfield is the ground
     if not has_plane:
         checker = spec.add_texture(name="sim2sim_checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
                                    builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
@@ -147,9 +176,11 @@ def rollout(
     seconds: float,
     command: Callable[[float], tuple[float, float, float]],
     on_step: Callable[[object, float], None] | None = None,
+    ground_height: Callable[[float, float], float] | None = None,
 ) -> Rollout:
     """Run ``controller`` from ``data``'s state for ``seconds``: observe, act, then ``decimation`` physics
-    substeps with the hybrid law evaluated at each, as the training env steps."""
+    substeps with the hybrid law evaluated at each, as the training env steps. ``ground_height(x, y)``
+    [m] is the terrain under the base for the fall rule (default: flat ground at 0)."""
     import mujoco
 
     spec = controller.spec
@@ -182,7 +213,8 @@ def rollout(
         observe(t + spec.policy_dt)
         base = data.qpos[robot.base_qadr : robot.base_qadr + 3].copy()
         _, grav = robot.imu(data)
-        low_steps = low_steps + 1 if base[2] < FALL_HEIGHT else 0
+        ground = 0.0 if ground_height is None else float(ground_height(base[0], base[1]))
+        low_steps = low_steps + 1 if base[2] - ground < FALL_HEIGHT else 0
         if np.isnan(fell_at) and (low_steps >= limit_steps or grav[2] > -np.cos(MAX_TILT) or not np.isfinite(base).all()):
             fell_at = t + spec.policy_dt
         t_log.append(t + spec.policy_dt)

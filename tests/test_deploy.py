@@ -146,3 +146,26 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     assert main([str(tmp_path / "nothing")]) == 2
     assert "deploy.json" in capsys.readouterr().err
     assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2
+
+
+def test_rough_patch_heightfield_matches_the_generated_terrain():
+    """MuJoCo's heightfield stands where hfplp_newton.terrain put the ground (at the grid's vertices)."""
+    import mujoco
+
+    from hfplp_newton.sim2sim import load_mjcf_with_ground, rough_patch
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
+
+    terrain = rough_patch(0.05, size=4.0)
+    model = load_mjcf_with_ground(DEFAULT_MJCF, terrain=terrain)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    ground = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "sim2sim_terrain")
+    rng = np.random.default_rng(0)
+    for ix, iy in rng.integers(5, terrain.heights.shape[0] - 5, size=(8, 2)):
+        x, y = terrain.origin[0] + ix * terrain.cell_size, terrain.origin[1] + iy * terrain.cell_size
+        hit = np.zeros(1, dtype=np.int32)
+        # a ray straight down onto the terrain geom alone (geomgroup None, flg_static 1, bodyexclude -1)
+        dist = mujoco.mj_ray(model, data, np.array([x, y, 2.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1, hit)
+        assert hit[0] == ground
+        assert 2.0 - dist == pytest.approx(float(terrain.heights[ix, iy]), abs=2e-3)
+    assert terrain.heights.std() > 0.01  # rough, not flat

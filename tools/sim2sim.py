@@ -53,6 +53,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sweep", choices=sorted(SWEEPS), default=None,
                    help="instead of --scenario: a payload (0-20 kg, walking at 1 m/s), Kp (10-40, walking at 1 m/s) "
                         "or push sweep (0-100 N lateral for 1 s, walking at 0.5 m/s), one row per value")
+    p.add_argument("--terrain", choices=["plane", "rough"], default="plane",
+                   help="rough: a 24 m square of the training curriculum's random rough ground (a MuJoCo heightfield)")
+    p.add_argument("--roughness", type=float, default=0.05, help="rough terrain: height amplitude [m] (training: 0.02-0.08)")
     p.add_argument("--csv", default=None, help="write one row per scenario (or sweep value)")
     p.add_argument("--mp4", default=None, help="render the (first) scenario offscreen to this MP4")
     p.add_argument("--viewer", action="store_true", help="show the (first) scenario in mujoco.viewer")
@@ -113,9 +116,10 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
     import mujoco
     import numpy as np
 
-    from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground, rollout
+    from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground, rollout, rough_patch
 
-    model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF)
+    terrain = rough_patch(args.roughness) if args.terrain == "rough" else None
+    model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF, terrain=terrain)
     data = mujoco.MjData(model)
     robot = MujocoRobot(model, spec.joint_names)
     controller = _controller(args, spec, policy)
@@ -127,6 +131,9 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
     if scenario == "payload":
         model.body_mass[robot.base_body] += args.payload
     _start(model, data, robot, spec)
+    if terrain is not None:  # stand on the ground under the start, a little above the bumps
+        data.qpos[robot.base_qadr + 2] += float(terrain.heights.max()) + 0.02
+        mujoco.mj_forward(model, data)
 
     def on_step(d, t):
         if scenario == "push":
@@ -134,11 +141,12 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
         if frames is not None:
             frames(d, t)
 
-    tr = rollout(model, data, robot, controller, args.seconds, lambda t: command, on_step=on_step)
+    ground = None if terrain is None else (lambda x, y: float(terrain.height_at(np.array([x]), np.array([y]))[0]))
+    tr = rollout(model, data, robot, controller, args.seconds, lambda t: command, on_step=on_step, ground_height=ground)
     keep = (tr.time >= SETTLE_S) & ((tr.time < tr.fell_at) if tr.fell else True)
     err = np.linalg.norm(tr.command[keep, :2] - tr.base_lin_vel[keep, :2], axis=1)
     return {
-        "scenario": scenario,
+        "scenario": scenario, "terrain": args.terrain,
         "command_x": command[0], "command_y": command[1], "command_yaw": command[2],
         "vel_tracking_error_mps": round(float(err.mean()), 4) if err.size else float("nan"),
         "fell": int(tr.fell), "fell_at_s": round(float(tr.fell_at), 2) if tr.fell else "",
