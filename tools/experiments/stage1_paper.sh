@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Stage 1 as the paper defines it (issue "HFPLP as the paper defines it"): rough-terrain curriculum,
+# no random forces, DreamWaQ's full reward set, and for HFPLP the joint-tracking term at -0.2 with the
+# feed-forward torque's stance offset and the term on the policy's mean action (the best candidates
+# of the 2026-12-15 stance sweep, docs/training.md). The joint randomization of the stage-1 tasks is
+# on. Each run resumes itself when its folder exists, so calls of a few minutes add up.
+#
+# Usage: tools/experiments/stage1_paper.sh OUT_DIR [hfplp|dreamwaq ...]
+#   (env: SEEDS="1 2" ENVS=4096 MAXIT=3000 MINUTES=8 TRAIN=hfplp-train EXTRA="...")
+set -euo pipefail
+OUT=${1:?usage: stage1_paper.sh OUT_DIR [TASK ...]}; shift
+TASKS=${*:-"hfplp dreamwaq"}
+SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-4096}; MAXIT=${MAXIT:-3000}; MINUTES=${MINUTES:-8}
+TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
+mkdir -p "$OUT"
+dreamwaq_rewards="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
+                  --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
+hfplp_terms="--set env.rewards.weights.joint_tracking=-0.2 --set env.actuator.feedforward_offset=\"stance\"
+             --set env.rewards.joint_tracking_target=\"mean\""
+for task in $TASKS; do
+  for seed in $SEEDS; do
+    name="paper_s${seed}"
+    run=$(ls -d "$OUT/logs/$task/"*"_$name" 2>/dev/null | head -1 || true)
+    if [ -n "$run" ]; then
+      # shellcheck disable=SC2086
+      $TRAIN --resume "$run" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard $EXTRA > "$OUT/${task}_${name}.log" 2>&1 &
+    else
+      extra_terms=$dreamwaq_rewards
+      [ "$task" = hfplp ] && extra_terms="$dreamwaq_rewards $hfplp_terms"
+      # shellcheck disable=SC2086
+      $TRAIN --task "$task" --num-envs "$ENVS" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --seed "$seed" \
+             --run-name "$name" --logdir "$OUT/logs" --no-tensorboard --set env.disturbance.enabled=false \
+             --set env.sim.capture_env_step=true --set train.save_interval=100 $extra_terms $EXTRA \
+             > "$OUT/${task}_${name}.log" 2>&1 &
+    fi
+  done
+done
+wait
