@@ -15,6 +15,8 @@
   Struck SR: SR over the struck trials only.
 - Traversal rate (terrain): share of trials that did not fall and covered at least half of the
   commanded distance.
+- Conditions: a nominal robot (no domain randomization, no random forces, a fixed seed), with the
+  training's observation noise kept as sensor noise.
 """
 
 from __future__ import annotations
