@@ -3,24 +3,26 @@
 The MuJoCo side of ``hfplp-sim2sim``: an MJCF (default: the Menagerie Go2 as shipped, with a ground
 plane added), the robot's joints found by name, torques through its motors (or generalized forces
 where a joint has none), and rollouts with the measurements a deploy check reports. Imports
-MuJoCo and numpy only.
+MuJoCo, numpy and the project's config and terrain generator: neither Newton nor Warp (nor torch).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from .config import TerminationCfg
 from .deploy import DeployController, gravity_in_base
 
 __all__ = ["FALL_HEIGHT", "MujocoRobot", "Rollout", "load_mjcf_with_ground", "rollout", "rough_patch"]
 
-FALL_HEIGHT = 0.12
-"""A base below this height [m] for ``FALL_SECONDS`` is a fall (the training rule, on flat ground)."""
-FALL_SECONDS = 1.0
-MAX_TILT = 1.0
+_RULE = TerminationCfg()
+FALL_HEIGHT = _RULE.min_base_height
+"""A base below this height [m] above the ground for ``FALL_SECONDS`` is a fall (the training rule)."""
+FALL_SECONDS = _RULE.min_base_height_s
+MAX_TILT = _RULE.max_tilt
 """A base tilted more than this [rad] is a fall."""
 
 
@@ -136,10 +138,10 @@ class MujocoRobot:
 
     def base_velocity(self, data) -> np.ndarray:
         """Base linear velocity in the base frame [m/s] (MuJoCo's free joint: world-frame linear velocity)."""
-        quat = data.qpos[self.base_qadr + 3 : self.base_qadr + 7]
-        rot = np.zeros(9)
         import mujoco
 
+        quat = data.qpos[self.base_qadr + 3 : self.base_qadr + 7]
+        rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, quat)
         return rot.reshape(3, 3).T @ data.qvel[self.base_dadr : self.base_dadr + 3]
 
@@ -165,7 +167,6 @@ class Rollout:
     """Share of joint-substeps whose torque reached 99 % of its limit."""
     fell: bool
     fell_at: float
-    extra: dict = field(default_factory=dict)
 
 
 def rollout(

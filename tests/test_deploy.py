@@ -169,3 +169,14 @@ def test_rough_patch_heightfield_matches_the_generated_terrain():
         assert hit[0] == ground
         assert 2.0 - dist == pytest.approx(float(terrain.heights[ix, iy]), abs=2e-3)
     assert terrain.heights.std() > 0.01  # rough, not flat
+
+
+def test_the_deploy_loop_imports_neither_newton_nor_warp_nor_torch():
+    """What goes to a robot: hfplp_newton.deploy and hfplp_newton.sim2sim run on numpy and MuJoCo."""
+    import subprocess
+    import sys
+
+    code = ("import sys, hfplp_newton.deploy, hfplp_newton.sim2sim; "
+            "print(sorted(m for m in ('warp', 'newton', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
