@@ -296,7 +296,8 @@ class LocomotionEnv:
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
         if action_mean is not None and action_mean.shape != actions.shape:
             raise ValueError(f"action_mean must have the shape of actions {tuple(actions.shape)}, got {tuple(action_mean.shape)}")
-        self.action_mean.copy_(actions if action_mean is None else action_mean)  # read inside the (graphed) step
+        if self.cfg.rewards.joint_tracking_target == "mean":  # the only reader, inside the (graphed) step
+            self.action_mean.copy_(actions if action_mean is None else action_mean)
         self._steps += 1
         check_capacity = self._steps % self.cfg.sim.overflow_check_interval == 0
         judge_commands = self.cfg.commands.curriculum and self._steps % self.max_episode_length == 0

@@ -154,31 +154,41 @@ def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int 
     return float((err_sum / max(steps - settle, 1)).mean()), int(falls.sum())
 
 
+def _flat_walk_env(args: argparse.Namespace):
+    """The env of ``args.checkpoint``'s run on flat ground, nominal and without disturbances, holding
+    ``--command`` (default v_x = 1 m/s): the walk test's and the joint report's. Returns
+    ``(cfg, checkpoint file, env, device)``."""
+    import torch
+
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.rl.policy import load_run_config
+    from hfplp_newton.tasks import make_env
+
+    if not 0.0 <= args.settle < args.seconds:
+        raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
+    device = resolve_device(args.device)
+    cfg, ckpt = load_run_config(args.checkpoint, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides], device)
+    env = make_env(cfg, device)
+    env.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
+    return cfg, ckpt, env, device
+
+
 def walk_test(args: argparse.Namespace) -> list[dict]:
     """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances.
 
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
     first ``--settle`` seconds, the start from standstill), falls, and whether it walks (error below ``--walk-threshold`` and no falls). Time-to-walk is the first such row.
     """
-    import torch
-
-    from hfplp_newton.device import resolve_device
-    from hfplp_newton.evaluation.rollout import nominal_overrides
     from hfplp_newton.rl.logging import read_progress
-    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.rl.policy import load_policy
     from hfplp_newton.rl.runner import list_checkpoints
-    from hfplp_newton.tasks import make_env
 
     run_dir = args.checkpoint
     if not os.path.isdir(run_dir):
         raise ValueError(f"--walk-test needs a run directory, got {run_dir!r}")
-    if not 0.0 <= args.settle < args.seconds:
-        raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
     found = list_checkpoints(run_dir)
-    device = resolve_device(args.device)
-    cfg, _ = load_run_config(run_dir, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides], device)
-    env = make_env(cfg, device)
-    env.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
+    cfg, _, env, device = _flat_walk_env(args)
     wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}
     steps = int(round(args.seconds / env.dt))
     rows = []
@@ -201,21 +211,13 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
     import torch
     from tensordict import TensorDict
 
-    from hfplp_newton.device import resolve_device
     from hfplp_newton.evaluation.joint_report import joint_report as report, leg_of_joints
-    from hfplp_newton.evaluation.rollout import nominal_overrides
-    from hfplp_newton.rl.policy import load_policy, load_run_config
-    from hfplp_newton.tasks import make_env
+    from hfplp_newton.rl.policy import load_policy
 
-    if not 0.0 <= args.settle < args.seconds:
-        raise ValueError(f"--settle must be in [0, --seconds), got {args.settle} with --seconds {args.seconds}")
-    device = resolve_device(args.device)
-    cfg, ckpt = load_run_config(args.checkpoint, [*nominal_overrides(args.num_envs, args.seed or 0), *args.overrides], device)
-    env = make_env(cfg, device)
+    cfg, ckpt, env, device = _flat_walk_env(args)
     policy, _ = load_policy(cfg, ckpt, env, device)
     base = getattr(env, "env", env)
     act = base.sim.actuator
-    base.commands_manager.set_fixed(torch.tensor(args.command or [1.0, 0.0, 0.0]))
     keys = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance")
     rec = {k: [] for k in keys}
     up = torch.ones(base.num_envs, dtype=torch.bool, device=base.device)

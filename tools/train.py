@@ -285,10 +285,13 @@ def _summary(runner, run_dir: str, start: int, learn_time: float) -> dict:
         summary[key] = value
     # where this call's iterations went: rsl-rl's rollout (env steps + policy) against the PPO update
     this_call = [r for r in rows if r.get("iteration", -1) >= start]
-    collect = [r["collection_time_s"] for r in this_call if math.isfinite(r.get("collection_time_s", float("nan")))]
-    learn = [r["learning_time_s"] for r in this_call if math.isfinite(r.get("learning_time_s", float("nan")))]
-    summary["collection_s_per_it"] = sum(collect) / len(collect) if collect else float("nan")
-    summary["learning_s_per_it"] = sum(learn) / len(learn) if learn else float("nan")
+
+    def mean_of(key: str) -> float:
+        values = [r[key] for r in this_call if math.isfinite(r.get(key, float("nan")))]
+        return sum(values) / len(values) if values else float("nan")
+
+    summary["collection_s_per_it"] = mean_of("collection_time_s")
+    summary["learning_s_per_it"] = mean_of("learning_time_s")
     total = summary["collection_s_per_it"] + summary["learning_s_per_it"]
     summary["collection_share"] = summary["collection_s_per_it"] / total if total > 0 else float("nan")
     return summary
