@@ -54,6 +54,7 @@ class HybridActuator:
         self.wp_motor_strength = full(1.0)
         self.wp_tau_max = wp.array(layout.torque_limits, dtype=wp.float32, device=device)
         self.wp_tau_applied = full(0.0)
+        self.wp_limit_substeps = wp.zeros(shape, dtype=wp.int32, device=device)
 
         self.q_ref = wp.to_torch(self.wp_q_ref)
         self.tau_ff = wp.to_torch(self.wp_tau_ff)
@@ -63,6 +64,9 @@ class HybridActuator:
         self.motor_strength = wp.to_torch(self.wp_motor_strength)
         self.tau_max = wp.to_torch(self.wp_tau_max)
         self.tau_applied = wp.to_torch(self.wp_tau_applied)
+        self.limit_substeps = wp.to_torch(self.wp_limit_substeps)
+        """Substeps each joint's torque sat at its limit ``tau_max``, counted since creation (int32);
+        an evaluation takes differences of it (torque saturation under payload)."""
         self.default_joint_pos = torch.as_tensor(layout.default_joint_pos, device=self.q_ref.device)
         self.tau_offset = torch.zeros(self.num_joints, device=self.q_ref.device)
         """The zero of tau_ff per joint [N·m] (``env.actuator.feedforward_offset``); set by the env."""
@@ -99,6 +103,6 @@ class HybridActuator:
                 lay.dof_stride,
                 lay.dof_offset,
             ],
-            outputs=[joint_f, self.wp_tau_applied],
+            outputs=[joint_f, self.wp_tau_applied, self.wp_limit_substeps],
             device=self.wp_q_ref.device,
         )

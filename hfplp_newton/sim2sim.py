@@ -164,7 +164,7 @@ class Rollout:
     observations: np.ndarray
     """The policy's o_t at each step (after the step), scaled as in training."""
     torque_limit_share: float
-    """Share of joint-substeps whose torque reached 99 % of its limit."""
+    """Share of joint-substeps whose torque was clamped at its motor limit (the env counts the same way)."""
     fell: bool
     fell_at: float
 
@@ -207,7 +207,7 @@ def rollout(
         for _ in range(spec.decimation):
             q, qd = robot.joints(data)
             tau = controller.torque(q, qd)
-            at_limit += int((np.abs(tau) >= 0.99 * controller.tau_max).sum())
+            at_limit += int((np.abs(tau) >= controller.tau_max).sum())
             total += tau.size
             robot.apply(data, tau)
             mujoco.mj_step(model, data)

@@ -22,6 +22,7 @@ def compute_hybrid_torque(
     dof_offset: int,
     joint_f: wp.array(dtype=wp.float32),
     tau_applied: wp.array2d(dtype=wp.float32),
+    limit_substeps: wp.array2d(dtype=wp.int32),
 ):
     """Write the clamped joint torque of every actuated joint into ``joint_f``.
 
@@ -43,6 +44,7 @@ def compute_hybrid_torque(
         dof_offset: Index of the first actuated DOF inside a world.
         joint_f: Output generalized forces of all worlds [N·m].
         tau_applied: Output copy of the applied torque, shape (worlds, joints) [N·m].
+        limit_substeps: Substeps whose torque was clamped at ``tau_max``, counted up, shape (worlds, joints).
     """
     world, j = wp.tid()
     q = joint_q[world * coord_stride + coord_offset + j]
@@ -53,3 +55,5 @@ def compute_hybrid_torque(
     tau = wp.clamp(motor_strength[world, j] * tau_pd + delta_tau[world, j], -limit, limit)
     joint_f[dof] = tau
     tau_applied[world, j] = tau
+    if wp.abs(tau) >= limit:
+        limit_substeps[world, j] = limit_substeps[world, j] + 1

@@ -23,15 +23,17 @@ def test_kernel_matches_formula_and_limits():
     tau_max = np.tile([23.7, 23.7, 45.43], 4).astype(np.float32)
     joint_f = wp.zeros(worlds * stride_qd, dtype=wp.float32)
     applied = wp.zeros((worlds, joints), dtype=wp.float32)
-    wp.launch(
-        compute_hybrid_torque,
-        dim=(worlds, joints),
-        inputs=[wp.array(joint_q), wp.array(joint_qd)]
-        + [wp.array(arrays[k].astype(np.float32)) for k in ("q_ref", "tau_ff", "delta_tau", "kp", "kd", "m")]
-        + [wp.array(tau_max), stride_q, 7, stride_qd, 6],
-        outputs=[joint_f, applied],
-        device="cpu",
-    )
+    limit_substeps = wp.array(np.full((worlds, joints), 5, dtype=np.int32))
+    for _ in range(3):  # three substeps with the same inputs
+        wp.launch(
+            compute_hybrid_torque,
+            dim=(worlds, joints),
+            inputs=[wp.array(joint_q), wp.array(joint_qd)]
+            + [wp.array(arrays[k].astype(np.float32)) for k in ("q_ref", "tau_ff", "delta_tau", "kp", "kd", "m")]
+            + [wp.array(tau_max), stride_q, 7, stride_qd, 6],
+            outputs=[joint_f, applied, limit_substeps],
+            device="cpu",
+        )
     q = joint_q.reshape(worlds, stride_q)[:, 7:]
     qd = joint_qd.reshape(worlds, stride_qd)[:, 6:]
     a = arrays
@@ -42,6 +44,10 @@ def test_kernel_matches_formula_and_limits():
     np.testing.assert_allclose(applied.numpy(), f[:, 6:])
     assert (np.abs(f[:, 6:]) <= tau_max + 1e-6).all()
     assert (np.abs(expected) == tau_max).any(), "the random inputs should exercise the clamp"
+    # the saturation counter adds one per substep exactly where the clamp bound, to what it held
+    clamped = np.abs(expected) >= tau_max
+    assert 0 < clamped.sum() < clamped.size
+    np.testing.assert_array_equal(limit_substeps.numpy(), 5 + 3 * clamped.astype(np.int32))
 
 
 def test_action_mapping(plane_env):

@@ -23,6 +23,13 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
                  "impact", "tsne", "terrain_traversal"):
         assert f"{stem}.csv" in files, stem
         assert any(f.startswith(stem) and f.endswith(".png") for f in files), stem
+    import csv
+
+    with open(tmp_path / "payload_sweep.csv") as f:
+        payload_rows = list(csv.DictReader(f))
+    for row in payload_rows:
+        for group in ("hip", "thigh", "calf"):
+            assert 0.0 <= float(row[f"at_limit_{group}"]) <= 1.0
     report = (tmp_path / "report.md").read_text()
     assert report.count("\n## ") == len(SCENARIOS) + 1  # metrics section + one per experiment
     for f in files:
@@ -45,6 +52,27 @@ def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):
     assert "unknown variant 'HFPLP-XL'" in capsys.readouterr().err
     assert eval_main(["--policy", "HFPLP-DAAC=no/such/run"]) == 2
     assert "checkpoint not found" in capsys.readouterr().err
+
+
+def test_torque_limit_shares_count_substeps_of_each_group_before_a_fall():
+    from hfplp_newton.evaluation.common import torque_limit_shares
+
+    names = [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")]
+    steps, envs, decimation = 4, 2, 4
+    per_step = np.zeros((steps, envs, 12), dtype=np.int64)
+    per_step[:, 0, 2] = 4  # env 0: FL calf at the limit in every substep
+    per_step[:, 0, 1] = 1  # and FL thigh in one substep of four
+    per_step[2:, 1, :] = 4  # env 1: every joint saturated, but only after its fall at step 2
+    start = np.full((envs, 12), 7)
+    counts = start + np.cumsum(per_step, axis=0)
+    alive = np.array([[True, True], [True, True], [True, False], [True, False]])
+    both = torque_limit_shares(counts, start, alive, names, decimation)
+    # 6 alive env-steps x 4 calf joints x 4 substeps = 96 calf joint-substeps, 16 of them clamped
+    assert both == {"at_limit_hip": 0.0, "at_limit_thigh": round(4 / 96, 4), "at_limit_calf": round(16 / 96, 4)}
+    only_0 = torque_limit_shares(counts, start, alive, names, decimation, slice(0, 1))
+    assert only_0["at_limit_calf"] == 0.25
+    dead = torque_limit_shares(counts, start, np.zeros_like(alive), names, decimation)
+    assert all(np.isnan(v) for v in dead.values())
 
 
 def test_tsne_separates_clusters():

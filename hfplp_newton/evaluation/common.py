@@ -14,6 +14,8 @@ from ..io import atomic_write_text
 from .rollout import EvalPolicy, load_eval_policy, nominal_overrides
 
 __all__ = [
+    "JOINT_GROUPS",
+    "torque_limit_shares",
     "VARIANTS",
     "Experiment",
     "block_stats",
@@ -143,6 +145,38 @@ def block_stats(ate: np.ndarray, fell: np.ndarray, index: int, trials: int) -> d
     sl = slice(index * trials, (index + 1) * trials)
     m, s = mean_std(np.asarray(ate)[sl][~np.asarray(fell, dtype=bool)[sl]])
     return {"success_rate": success_rate(fell[sl]), "ate_mean_mps": round(m, 3), "ate_std_mps": round(s, 3)}
+
+
+JOINT_GROUPS = ("hip", "thigh", "calf")
+
+
+def torque_limit_shares(counts: np.ndarray, start: np.ndarray, alive: np.ndarray, joint_names: list[str],
+                        decimation: int, envs: slice = slice(None)) -> dict[str, float]:
+    """Share of joint-substeps whose torque sat at the motor limit, per joint group, before any fall.
+
+    Args:
+        counts: The actuator's running ``limit_substeps`` after each policy step, (steps, envs, joints).
+        start: The same counter before the first step, (envs, joints).
+        alive: (steps, envs) before the first fall (:class:`~hfplp_newton.evaluation.rollout.Trace`).
+        joint_names: Joint names in the actuator's order (``FL_hip_joint`` ...).
+        decimation: Physics substeps per policy step.
+        envs: The envs of one condition.
+
+    Returns:
+        ``{"at_limit_hip": ..., "at_limit_thigh": ..., "at_limit_calf": ...}``, each in [0, 1]
+        (NaN where no step was alive).
+    """
+    per_step = np.diff(np.concatenate([np.asarray(start)[None], np.asarray(counts)]), axis=0)[:, envs]
+    keep = np.asarray(alive, dtype=bool)[:, envs]
+    out = {}
+    for group in JOINT_GROUPS:
+        cols = [i for i, name in enumerate(joint_names) if f"_{group}" in name]
+        if not cols:
+            raise ValueError(f"no joint of group {group!r} in {joint_names}")
+        total = keep.sum() * len(cols) * decimation
+        hits = (per_step[..., cols] * keep[..., None]).sum()
+        out[f"at_limit_{group}"] = round(float(hits / total), 4) if total else float("nan")
+    return out
 
 
 def mean_std(values: np.ndarray) -> tuple[float, float]:

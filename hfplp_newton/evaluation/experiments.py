@@ -13,7 +13,7 @@ import torch
 
 from ..gm_observer import GeneralizedMomentumObserver
 from ..math import quat_rotate_inv
-from .common import Experiment, block_stats, disturbance_estimate, foot_forces, save_csv, save_figure
+from .common import Experiment, block_stats, disturbance_estimate, foot_forces, save_csv, save_figure, torque_limit_shares
 from .metrics import absolute_tracking_error, rmse
 from .rollout import run_trial
 
@@ -207,17 +207,26 @@ PAYLOADS = tuple(2.5 * k for k in range(9))  # 0 ... 20 kg
 
 
 def payload(exp: Experiment) -> dict:
-    """Fig. 8: SR and ATE for payloads 0-20 kg at v_x = 1 m/s for 10 s; Fig. 9: a payload growing 2.5 -> 10 kg."""
+    """Fig. 8: SR and ATE for payloads 0-20 kg at v_x = 1 m/s for 10 s; Fig. 9: a payload growing 2.5 -> 10 kg.
+
+    Each payload row also has the share of joint-substeps at the motor torque limit per joint group
+    (``at_limit_hip/thigh/calf``, before any fall): where the Go2's limits (knee 45.43 N·m) bind."""
     plt = _plt()
     n = exp.trials * len(PAYLOADS)
     table, figures, rows = [], [], []
     fig, (ax_sr, ax_ate) = plt.subplots(1, 2, figsize=(10, 4))
     for name in exp.available():
         ev = exp.load(name, n)
-        ev.base.sim.set_payload(torch.tensor(PAYLOADS).repeat_interleave(exp.trials))
-        tr = run_trial(ev, exp.seconds(10.0), lambda t: (1.0, 0.0, 0.0))
+        sim = ev.base.sim
+        sim.set_payload(torch.tensor(PAYLOADS).repeat_interleave(exp.trials))
+        start = sim.actuator.limit_substeps.cpu().numpy().copy()
+        tr = run_trial(ev, exp.seconds(10.0), lambda t: (1.0, 0.0, 0.0),
+                       record={"limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
         ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
-        block = [{"variant": name, "payload_kg": mass, **block_stats(ate, tr.fell, i, exp.trials)}
+        names = sim.actuator.layout.joint_names
+        block = [{"variant": name, "payload_kg": mass, **block_stats(ate, tr.fell, i, exp.trials),
+                  **torque_limit_shares(tr.extra["limit_substeps"], start, tr.alive, names, sim.decimation,
+                                        slice(i * exp.trials, (i + 1) * exp.trials))}
                  for i, mass in enumerate(PAYLOADS)]
         table += block
         ax_sr.plot(PAYLOADS, [r["success_rate"] for r in block], "o-", label=name)
