@@ -19,7 +19,7 @@ from .config import ConfigError, EnvCfg
 from .math import quat_rotate, quat_rotate_inv
 from .mdp import terminations
 from .mdp.commands import VelocityCommand
-from .mdp.curriculum import TerrainCurriculum
+from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
 from .mdp.randomization import randomize_actuator
 from .mdp.resets import check_episode_config, reset_robot_state
@@ -97,6 +97,7 @@ class LocomotionEnv:
                 raise ConfigError(f"env.observations.{key}: unknown term(s) {unknown}; available: {sorted(OBSERVATION_TERMS)}")
         if cfg.observations.history_length < 1:
             raise ConfigError(f"env.observations.history_length must be at least 1, got {cfg.observations.history_length}")
+        self.reward_ramp = RewardWeightRamp(cfg.rewards.ramp_steps, cfg.rewards.weights, dev)
         self._reward_terms = self._bind_rewards()
 
         # foot geometry: the feet are spheres on the calf bodies
@@ -143,7 +144,7 @@ class LocomotionEnv:
                 continue
             fn = REWARD_TERMS[name]
             params = {p: getattr(rcfg, p) for p in list(inspect.signature(fn).parameters)[1:]}
-            terms.append((name, fn, float(weight), params))
+            terms.append((name, fn, float(weight), params, self.reward_ramp.scale_of(name)))
         return terms
 
     def _init_height_scan(self) -> None:
@@ -335,6 +336,7 @@ class LocomotionEnv:
 
         self.terminated = self._check_terminations()
         rewards = self._compute_rewards()
+        self.reward_ramp.advance()
         self.commands_manager.advance(self.dt)
         self.reset_buf = self.terminated | self.time_out_buf
         if graphed:
@@ -357,7 +359,7 @@ class LocomotionEnv:
             from .step_graph import EnvStepGraph
 
             self._step_graph = None  # free the old graph's memory pool first
-            owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance]
+            owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp]
             if self.curriculum is not None:
                 owners.append(self.curriculum)
             self._step_graph = EnvStepGraph(
@@ -383,8 +385,10 @@ class LocomotionEnv:
     def _compute_rewards(self) -> torch.Tensor:
         total = torch.zeros(self.num_envs, device=self.device)
         after_clip = torch.zeros(self.num_envs, device=self.device)
-        for name, fn, weight, params in self._reward_terms:
+        for name, fn, weight, params, ramp in self._reward_terms:
             value = fn(self, **params) * (weight * self.dt)
+            if ramp is not None:
+                value = value * ramp
             self.episode_sums[name] += value
             if name == "termination":
                 after_clip += value
@@ -415,6 +419,8 @@ class LocomotionEnv:
             log["Curriculum/max_command_x"] = self.commands_manager.lin_vel_x_bounds[1]
         if self.cfg.disturbance.curriculum_steps > 0:
             log["Curriculum/disturbance_scale"] = self.sim.disturbance.force_scale[0]
+        for i, name in enumerate(self.reward_ramp.names):
+            log[f"Curriculum/weight_scale_{name}"] = self.reward_ramp.scale[i]
         return log
 
     # ------------------------------------------------------------------------------------------
@@ -429,10 +435,16 @@ class LocomotionEnv:
         self.obs = self._compute_observations(mask)
         return self.obs
 
+    def start_curricula(self) -> None:
+        """A fresh training run: the force curriculum and the reward ramps (if any) start at zero."""
+        self.sim.disturbance.start_curriculum()
+        self.reward_ramp.start()
+
     def curriculum_state(self) -> dict[str, dict[str, torch.Tensor]]:
-        """Terrain levels, command ranges and the force curriculum: the training progress a checkpoint
-        keeps for ``--resume``."""
-        state = {"commands": self.commands_manager.state_dict(), "disturbance": self.sim.disturbance.state_dict()}
+        """Terrain levels, command ranges, the force curriculum and the reward ramps: the training
+        progress a checkpoint keeps for ``--resume``."""
+        state = {"commands": self.commands_manager.state_dict(), "disturbance": self.sim.disturbance.state_dict(),
+                 "rewards": self.reward_ramp.state_dict()}
         if self.curriculum is not None:
             state["terrain"] = self.curriculum.state_dict()
         return state
@@ -451,6 +463,8 @@ class LocomotionEnv:
         self.commands_manager.load_state_dict(state["commands"])
         if "disturbance" in state:  # checkpoints from before the force curriculum lack it
             self.sim.disturbance.load_state_dict(state["disturbance"])
+        if "rewards" in state:  # and those from before the reward ramps
+            self.reward_ramp.load_state_dict(state["rewards"])
 
     @torch.inference_mode()
     def reset_envs(self, env_ids: torch.Tensor) -> None:

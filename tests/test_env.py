@@ -273,6 +273,28 @@ def test_joint_tracking_on_the_mean_action_leaves_out_the_exploration_noise():
     assert rewards["mean"] != rewards["sampled"]
 
 
+def test_a_ramped_weight_charges_its_fraction_and_bad_ramps_are_refused():
+    from hfplp_newton.config import ConfigError
+
+    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
+                                               "orientation", "dof_acc", "collision", "action_rate", "joint_power",
+                                               "feet_air_time", "dof_pos_limits", "termination")) + ", joint_tracking = -1.0}"
+    common = [f"env.rewards.weights={only}", "env.rewards.only_positive=false"]
+    full = make_env(1, overrides=common)
+    ramped = make_env(1, overrides=[*common, "env.rewards.ramp_steps={joint_tracking = 4}"])
+    assert float(ramped.reward_ramp.scale_of("joint_tracking")) == 1.0  # full weight unless training starts it
+    ramped.start_curricula()
+    a = torch.full((1, full.num_actions), 0.5)
+    for k in range(6):
+        _, r_full, _, _ = full.step(a)
+        _, r_ramp, _, _ = ramped.step(a)
+        torch.testing.assert_close(r_ramp, r_full * min(k / 4, 1.0))  # the step's reward, then one step along
+    for bad, needle in (("{joint_tracking = 0}", "positive integer"), ("{joint_tracking = 2.5}", "ramp_steps"),
+                        ("{smoothness = 10}", "no non-zero weight")):
+        with pytest.raises(ConfigError, match=needle):
+            make_env(1, overrides=[*common, f"env.rewards.ramp_steps={bad}"])
+
+
 def test_a_runner_passes_the_policy_mean_to_the_env():
     from hfplp_newton.rl.runner import make_runner
 

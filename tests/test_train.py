@@ -116,6 +116,19 @@ def test_force_curriculum_advances_with_training_and_resumes(tmp_path):
     assert float(runner.env.env.sim.disturbance.force_scale[0]) == pytest.approx((steps + 8) / 100, abs=1e-5)
 
 
+def test_reward_ramp_grows_the_weight_from_zero_with_training_and_resumes(tmp_path):
+    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
+
+    ramp = ["--set", "env.rewards.weights.joint_tracking=-0.2", "--set", "env.rewards.ramp_steps={joint_tracking = 40}"]
+    summary, runner = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, *ramp]))
+    steps = 2 * 8  # iterations x train.num_steps_per_env
+    assert float(runner.env.env.reward_ramp.scale_of("joint_tracking")) == pytest.approx(steps / 40, abs=1e-5)
+    saved = load_checkpoint(find_checkpoint(summary["run_dir"]), "cpu")["infos"]["env_state"]["rewards"]
+    assert saved["names"] == ["joint_tracking"] and float(saved["scale"][0]) == pytest.approx(steps / 40, abs=1e-5)
+    _, runner = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "6"]))
+    assert float(runner.env.env.reward_ramp.scale_of("joint_tracking")) == 1.0  # 48 steps: reached and held
+
+
 def test_slim_checkpoint_acts_the_same_and_cannot_resume(tiny_hfplp_run, tmp_path, capsys):
     import json
     import shutil

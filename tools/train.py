@@ -148,7 +148,7 @@ def train(args: argparse.Namespace):
         warmup = math.ceil(runner.env.max_episode_length / cfg.train.num_steps_per_env)
         runner.cfg["logger"]["partial_episodes_until"] = runner.current_learning_iteration + warmup
     else:
-        env.sim.disturbance.start_curriculum()  # a fresh run starts the force curriculum (if any) at zero
+        env.start_curricula()  # a fresh run starts the force curriculum and the reward ramps (if any) at zero
     if fine_tune is not None:
         runner.alg.load(fine_tune, {"actor": True, "critic": True}, strict=True)
         print(f"[hfplp-train] fine-tuning from {args.fine_tune}", flush=True)

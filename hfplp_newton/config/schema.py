@@ -283,6 +283,9 @@ class RewardCfg:
             "foot_clearance": 0.0,
         }
     )
+    ramp_steps: dict[str, int] = field(default_factory=dict)
+    """Weight curriculum: term -> policy steps over which its weight grows linearly from 0 to
+    ``weights[term]`` in a fresh training run (24 steps per iteration: 4800 is 200 iterations)."""
     tracking_sigma: float = 0.25
     joint_tracking_target: str = "sampled"
     """Which q_ref joint_tracking charges: "sampled" (the applied action, exploration noise

@@ -31,6 +31,7 @@ PROGRESS_COLUMNS = {
     "learning_rate": "Loss/learning_rate",
     "action_std": "Policy/mean_std",
     "disturbance_scale": "Curriculum/disturbance_scale",
+    "joint_tracking_scale": "Curriculum/weight_scale_joint_tracking",
     "non_finite_rate": "Episode_Termination/non_finite",
     "contact_overflows": "Metrics/contact_overflows",
     "collection_time_s": "Perf/collection_time",
