@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The acceptance checks of a stage-1 run (issue "HFPLP as the paper defines it", item 3, and the
+# sim2sim transfer target), on the CPU: the walk test of every kept checkpoint (flat, v_x = 1 m/s),
+# the joint report of the newest (stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
+# the shipped Menagerie Go2 (stand, walk at 1 m/s, 40 N push at 0.5 m/s, 5 kg) of its export.
+#
+# Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10)
+set -euo pipefail
+RUN=${1:?usage: stage1_checks.sh RUN_DIR OUT_DIR}; OUT=${2:?usage: stage1_checks.sh RUN_DIR OUT_DIR}
+PLAY=${PLAY:-hfplp-play}; S=${SECONDS_:-10}
+mkdir -p "$OUT"
+$PLAY "$RUN" --walk-test "$OUT/walk_test.csv" --num-envs 16 --seconds "$S" > "$OUT/walk_test.log" 2>&1 &
+$PLAY "$RUN" --joint-report "$OUT/joint_report.csv" --num-envs 16 --seconds "$S" > "$OUT/joint_report.log" 2>&1 &
+exported=$(mktemp -d)
+hfplp-export "$RUN" --out "$exported" --format jit > /dev/null
+hfplp-sim2sim "$exported" --scenario all --seconds "$S" --csv "$OUT/sim2sim.csv" > "$OUT/sim2sim.log" 2>&1
+rm -rf "$exported"
+wait
+tail -n 3 "$OUT/walk_test.log" "$OUT/joint_report.log"; grep -v wrote "$OUT/sim2sim.log"
