@@ -47,6 +47,53 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     assert (moved / "report.md").read_text().split("\n", 3)[3] == report.split("\n", 3)[3]
 
 
+def test_seed_tables_join_row_by_row_as_mean_and_std():
+    from hfplp_newton.evaluation.report import markdown_table
+    from hfplp_newton.evaluation.seeds import join_seed_tables, seed_rows
+
+    nan = float("nan")
+    s1 = [{"variant": "A", "payload_kg": 2.5, "success_rate": 1.0, "ate_mean_mps": 0.2, "fell": False},
+          {"variant": "A", "payload_kg": 5.0, "success_rate": 0.0, "ate_mean_mps": nan, "fell": True}]
+    s2 = [{"variant": "A", "payload_kg": 2.5, "success_rate": 0.5, "ate_mean_mps": 0.4, "fell": True},
+          {"variant": "A", "payload_kg": 5.0, "success_rate": 0.0, "ate_mean_mps": 0.3, "fell": True}]
+    joined = join_seed_tables([s1, s2])
+    assert joined[0] == {"variant": "A", "payload_kg": 2.5, "success_rate": 0.75, "success_rate_seed_std": 0.25,
+                         "ate_mean_mps": 0.3, "ate_mean_mps_seed_std": 0.1, "fell": 0.5, "fell_seed_std": 0.5}
+    # equal in both seeds: kept as is; a NaN (all trials fell) is left out of the mean
+    assert joined[1] == {"variant": "A", "payload_kg": 5.0, "success_rate": 0.0, "ate_mean_mps": 0.3,
+                         "ate_mean_mps_seed_std": 0.0, "fell": True}
+    assert "| 0.750 ± 0.250 |" in markdown_table(joined) and "seed_std" not in markdown_table(joined)
+    assert [r["seed"] for r in seed_rows([s1, s2])] == [1, 1, 2, 2]
+    with pytest.raises(ValueError, match="other rows"):
+        join_seed_tables([s1, s2[:1]])
+    with pytest.raises(ValueError, match="not a number"):
+        join_seed_tables([s1, [{**s2[0], "variant": "B"}, s2[1]]])
+
+
+def test_eval_over_training_seeds_writes_each_seed_and_the_joined_report(tiny_variants, tmp_path):
+    import csv
+
+    from hfplp_newton.tools.train import parse_args, train
+
+    from .conftest import TINY_TRAIN
+
+    second, _ = train(parse_args(["--task", "hfplp", "--seed", "2", "--logdir", str(tmp_path / "logs"), *TINY_TRAIN]))
+    first = tiny_variants["HFPLP-FT"]
+    out = tmp_path / "eval"
+    argv = ["--device", "cpu", "--trials", "1", "--time-scale", "0.03", "--out", str(out), "--scenario", "payload",
+            "--policy", f"HFPLP-FT={first},{second['run_dir']}"]
+    assert eval_main(argv) == 0
+    assert (out / "seed_1" / "payload_sweep.csv").is_file() and (out / "seed_2" / "payload_sweep.csv").is_file()
+    with open(out / "payload_seeds.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["seed"] for r in rows] == ["1"] * 9 + ["2"] * 9
+    report = (out / "report.md").read_text()
+    assert "mean ± std over 2 training seeds" in report and f"{first},{second['run_dir']}" in report
+    # a variant with fewer seeds than another is refused before anything runs
+    bad = argv[:-1] + [f"HFPLP-FT={first},{second['run_dir']}", "--policy", f"DreamWaQ-FT={tiny_variants['DreamWaQ-FT']}"]
+    assert eval_main(bad) == 2
+
+
 def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):
     assert eval_main(["--policy", "HFPLP-XL=x"]) == 2
     assert "unknown variant 'HFPLP-XL'" in capsys.readouterr().err

@@ -3,6 +3,10 @@
 Policies are named by the paper's variants (or DreamWaQ and HFPLP for the stage-1 policies):
     hfplp-eval --policy "HFPLP-DAAC=logs/hfplp_daac/<run>" --policy "DreamWaQ-FT=logs/dreamwaq_ft/<run>" \\
                --scenario all --out docs/results
+Several checkpoints per variant (comma-separated, one per training seed, the same number for every
+variant) run each scenario once per seed (``<out>/seed_<k>/``) and report mean ± std over the seeds,
+with every seed's rows in ``<scenario>_seeds.csv``:
+    hfplp-eval --policy "HFPLP-DAAC=runs/hfplp_daac/s1,runs/hfplp_daac/s2,runs/hfplp_daac/s3" ...
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
 payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), or all.
 
@@ -40,22 +44,41 @@ def _scenarios():
 SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain")
 
 
-def _parse_policies(items: list[str]) -> dict[str, str]:
+def _parse_policies(items: list[str]) -> dict[str, list[str]]:
+    """``NAME=CKPT[,CKPT...]`` -> {variant: checkpoints}, one checkpoint per training seed."""
     from hfplp_newton.evaluation.common import VARIANTS
     from hfplp_newton.rl.runner import find_checkpoint
 
     policies = {}
     for item in items:
         if "=" not in item:
-            raise ValueError(f"--policy {item!r} must be NAME=CHECKPOINT")
-        name, path = item.split("=", 1)
+            raise ValueError(f"--policy {item!r} must be NAME=CHECKPOINT[,CHECKPOINT...]")
+        name, paths = item.split("=", 1)
         if name not in VARIANTS:
             raise ValueError(f"--policy: unknown variant {name!r}; variants are {', '.join(VARIANTS)}")
-        find_checkpoint(path)  # fail now, not after an hour of other scenarios
-        policies[name] = path
+        policies[name] = [p for p in paths.split(",") if p]
+        if not policies[name]:
+            raise ValueError(f"--policy {item!r} names no checkpoint")
+        for path in policies[name]:
+            find_checkpoint(path)  # fail now, not after an hour of other scenarios
     if not policies:
         raise ValueError("give at least one --policy NAME=CHECKPOINT")
     return policies
+
+
+def _run_scenario(fn, runs: list, out: str, name: str) -> dict:
+    """``fn`` on one experiment, or on one per training seed joined as mean ± std (per-seed rows in a CSV)."""
+    from hfplp_newton.evaluation.common import save_csv
+    from hfplp_newton.evaluation.seeds import join_seed_tables, seed_rows
+
+    if len(runs) == 1:
+        return fn(runs[0])
+    results = [fn(run) for run in runs]
+    tables = [r["table"] for r in results]
+    per_seed = save_csv(os.path.join(out, f"{name}_seeds.csv"), seed_rows(tables))
+    return {"title": f"{results[0]['title']}: mean ± std over {len(runs)} training seeds (figures: seed 1)",
+            "table": join_seed_tables(tables), "figures": results[0]["figures"],
+            "csv": [per_seed, *(results[0].get("csv") or [])]}
 
 
 def _jsonable(data):
@@ -93,7 +116,8 @@ def _report_only(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hfplp-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", action="append", default=[], metavar="NAME=CKPT", help="a variant and its checkpoint")
+    p.add_argument("--policy", action="append", default=[], metavar="NAME=CKPT[,CKPT...]",
+                   help="a variant and its checkpoint (one per training seed, comma-separated)")
     p.add_argument("--scenario", nargs="+", default=["all"], choices=[*SCENARIOS, "all"])
     p.add_argument("--out", default="eval_results", help="folder for CSV, PNG and report.md")
     p.add_argument("--device", default="auto")
@@ -107,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     from hfplp_newton.device import resolve_device
     from hfplp_newton.evaluation.common import Experiment
     from hfplp_newton.evaluation.report import write_report
+    from hfplp_newton.evaluation.seeds import per_seed_experiments
     from hfplp_newton.io import atomic_write_json
 
     try:
@@ -114,15 +139,18 @@ def main(argv: list[str] | None = None) -> int:
             return _report_only(args)
         if args.trials < 1 or not 0.0 < args.time_scale <= 1.0:
             raise ValueError(f"--trials must be >= 1 and 0 < --time-scale <= 1, got {args.trials}, {args.time_scale}")
-        exp = Experiment(_parse_policies(args.policy), args.out, resolve_device(args.device), args.trials, args.seed,
-                         args.time_scale)
+        seeds = _parse_policies(args.policy)
+        exp = Experiment({n: ",".join(p) for n, p in seeds.items()}, args.out, resolve_device(args.device), args.trials,
+                         args.seed, args.time_scale)
+        runs = per_seed_experiments(exp, seeds) if any(len(p) > 1 for p in seeds.values()) else [
+            dataclasses.replace(exp, policies={n: p[0] for n, p in seeds.items()})]
         names = SCENARIOS if "all" in args.scenario else tuple(args.scenario)
         table = _scenarios()
         results = []
         for name in names:
             t0 = time.monotonic()
             print(f"[hfplp-eval] {name} ...", flush=True)
-            result = table[name](exp)
+            result = _run_scenario(table[name], runs, args.out, name)
             results.append(result)
             saved = {**_relative_files(result, args.out), "experiment": dataclasses.asdict(exp)}
             atomic_write_json(os.path.join(args.out, f"{name}.result.json"), _jsonable(saved))

@@ -10,14 +10,18 @@ from .metrics import __doc__ as METRICS_DOC
 
 __all__ = ["markdown_table", "write_report"]
 
+SEED_STD = "_seed_std"
+"""Suffix of a column's standard deviation over training seeds (``evaluation.seeds``): shown as mean ± std."""
+
 
 def markdown_table(rows: list[dict]) -> str:
     if not rows:
         return "_no rows: none of the variants this experiment needs was given_\n"
-    keys = list(rows[0])
+    keys = [k for k in rows[0] if not k.endswith(SEED_STD)]
     lines = ["| " + " | ".join(keys) + " |", "| " + " | ".join("---" for _ in keys) + " |"]
     for row in rows:
-        lines.append("| " + " | ".join(_fmt(row.get(k)) for k in keys) + " |")
+        cells = [_fmt(row.get(k)) + (f" ± {_fmt(row[k + SEED_STD])}" if k + SEED_STD in row else "") for k in keys]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
