@@ -89,9 +89,16 @@ def test_eval_over_training_seeds_writes_each_seed_and_the_joined_report(tiny_va
     assert [r["seed"] for r in rows] == ["1"] * 9 + ["2"] * 9
     report = (out / "report.md").read_text()
     assert "mean ± std over 2 training seeds" in report and f"{first},{second['run_dir']}" in report
-    # a variant with fewer seeds than another is refused before anything runs
-    bad = argv[:-1] + [f"HFPLP-FT={first},{second['run_dir']}", "--policy", f"DreamWaQ-FT={tiny_variants['DreamWaQ-FT']}"]
+    # a variant with fewer seeds than another (but more than one) is refused before anything runs
+    two = f"HFPLP-FT={first},{second['run_dir']}"
+    bad = argv[:-1] + [f"{two},{first}", "--policy", f"DreamWaQ-FT={tiny_variants['DreamWaQ-FT']},{first}"]
     assert eval_main(bad) == 2
+    from hfplp_newton.evaluation.common import Experiment
+    from hfplp_newton.evaluation.seeds import per_seed_experiments
+
+    # a variant trained once (a stage-1 base) takes part in every seed's experiment
+    runs = per_seed_experiments(Experiment({}, str(out)), {"HFPLP-FT": ["a", "b"], "HFPLP": ["base"]})
+    assert [r.policies for r in runs] == [{"HFPLP-FT": "a", "HFPLP": "base"}, {"HFPLP-FT": "b", "HFPLP": "base"}]
 
 
 def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):

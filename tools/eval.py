@@ -4,7 +4,7 @@ Policies are named by the paper's variants (or DreamWaQ and HFPLP for the stage-
     hfplp-eval --policy "HFPLP-DAAC=logs/hfplp_daac/<run>" --policy "DreamWaQ-FT=logs/dreamwaq_ft/<run>" \\
                --scenario all --out docs/results
 Several checkpoints per variant (comma-separated, one per training seed, the same number for every
-variant) run each scenario once per seed (``<out>/seed_<k>/``) and report mean ± std over the seeds,
+variant, or one for a variant trained once) run each scenario once per seed (``<out>/seed_<k>/``) and report mean ± std over the seeds,
 with every seed's rows in ``<scenario>_seeds.csv``:
     hfplp-eval --policy "HFPLP-DAAC=runs/hfplp_daac/s1,runs/hfplp_daac/s2,runs/hfplp_daac/s3" ...
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),

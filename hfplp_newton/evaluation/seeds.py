@@ -24,18 +24,19 @@ def per_seed_experiments(exp: Experiment, seeds: dict[str, list[str]]) -> list[E
 
     Args:
         exp: The evaluation's settings; its ``policies`` are ignored.
-        seeds: Variant -> checkpoints, one per training seed, the same number for every variant.
+        seeds: Variant -> checkpoints, one per training seed: N for every variant, or one for a
+            variant trained once (a stage-1 base), which then takes part in every seed's experiment.
 
     Raises:
-        ValueError: If the variants list different numbers of checkpoints.
+        ValueError: If variants list different numbers of checkpoints other than one.
     """
     counts = {name: len(paths) for name, paths in seeds.items()}
-    if len(set(counts.values())) != 1:
-        raise ValueError(f"--policy: every variant needs the same number of checkpoints (seeds), got {counts}")
-    n = next(iter(counts.values()))
+    n = max(counts.values())
+    if any(c not in (1, n) for c in counts.values()):
+        raise ValueError(f"--policy: every variant needs the same number of checkpoints (seeds), or one, got {counts}")
     return [
-        Experiment({name: paths[k] for name, paths in seeds.items()}, os.path.join(exp.out_dir, f"seed_{k + 1}"),
-                   exp.device, exp.trials, exp.seed, exp.time_scale)
+        Experiment({name: paths[min(k, len(paths) - 1)] for name, paths in seeds.items()},
+                   os.path.join(exp.out_dir, f"seed_{k + 1}"), exp.device, exp.trials, exp.seed, exp.time_scale)
         for k in range(n)
     ]
 
