@@ -24,8 +24,9 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
         "env.observations.scales": (cfg.env.observations.scales, base.env.observations.scales),
         "env.actuator.position_scale": (cfg.env.actuator.position_scale, base.env.actuator.position_scale),
     }
-    if base.env.actuator.mode == "hybrid":  # position actions carry no tau_ff, so no torque scale to agree on
+    if base.env.actuator.mode == "hybrid":  # position actions carry no tau_ff, so no torque scale or zero to agree on
         pairs["env.actuator.torque_scale"] = (cfg.env.actuator.torque_scale, base.env.actuator.torque_scale)
+        pairs["env.actuator.feedforward_offset"] = (cfg.env.actuator.feedforward_offset, base.env.actuator.feedforward_offset)
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
             hint = (

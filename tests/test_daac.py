@@ -127,3 +127,10 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
     hybrid_base.env.actuator.torque_scale = 5.0
     with pytest.raises(ConfigError, match="env.actuator.torque_scale = 5.0"):
         check_base_compatible(load_task("hfplp_daac"), hybrid_base)
+    # a base whose tau_ff is zeroed at the stance torques acts on another torque than one zeroed at 0
+    stance_base = load_task("hfplp")
+    stance_base.env.actuator.feedforward_offset = "stance"
+    with pytest.raises(ConfigError, match="env.actuator.feedforward_offset = 'stance'"):
+        check_base_compatible(load_task("hfplp_daac"), stance_base)
+    with pytest.raises(ConfigError, match="feedforward_offset='stance'"):
+        check_base_compatible(load_task("hfplp_ft"), stance_base, fine_tune=True)
