@@ -1,45 +1,64 @@
 #!/usr/bin/env bash
-# Reproduce the paper's pipeline end to end on one GPU: stage 1 (HFPLP, DreamWaQ), stage 2 (the five
-# variants over seeds), learning curves (Fig. 4), and every evaluation scenario with its report.
+# Reproduce the paper's pipeline end to end on one GPU, with the protocol of the paper's variants:
+#   stage 1  HFPLP and DreamWaQ on the rough-terrain curriculum without random forces, with the paper's
+#            rewards (tools/experiments/stage1_paper.sh, seed 1)
+#   stage 2  the five variants x SEEDS on the rough-terrain curriculum with the paper's random forces
+#            (ramped in over 200 iterations), the same env-step budget for every variant (ITER2 x ENVS2 x 24)
+#   then     learning curves (Fig. 4) with each group's plateau, and every evaluation scenario over the
+#            seeds (mean ± std, per-seed rows in <scenario>_seeds.csv) into OUT/report.md
+# Every run resumes when its folder exists, so the script can be called again after a stop.
 #
-#   tools/reproduce.sh                    # full lengths (hours on one GPU)
-#   MINUTES1=20 MINUTES2=15 SEEDS="1 2 3" tools/reproduce.sh
+#   tools/reproduce.sh                                      # full lengths (hours on one GPU)
+#   SEEDS="1 2 3 4 5" PARALLEL=1 tools/reproduce.sh         # stage-2 runs side by side on the one GPU
 #
-# Knobs (environment): LOGDIR (runs), OUT (docs/results), DEVICE (cuda), ENVS1 (4096), ENVS2 (4096),
-# MINUTES1 / MINUTES2 (wall-time cap per run of stage 1 / 2; empty = the task's max_iterations),
-# SEEDS (1 2 3), PARALLEL (0: stage-2 runs one after another; 1: side by side on the one GPU),
-# EXTRA1 (extra hfplp-train arguments for stage 1, e.g. "--set env.terrain.kind=plane").
+# Knobs (environment): LOGDIR (runs/paper), OUT (docs/results), DEVICE (cuda), ENVS1 / ENVS2 (4096),
+# ITER1 (3000) / ITER2 (1000) iterations, MINUTES1 / MINUTES2 (wall-time cap per run, default none),
+# SEEDS (1 2 3), PARALLEL (0), TRIALS (10), TIME_SCALE (1.0), EXTRA1 / EXTRA2 (more hfplp-train arguments).
 set -euo pipefail
-LOGDIR=${LOGDIR:-runs}; OUT=${OUT:-docs/results}; DEVICE=${DEVICE:-cuda}
-ENVS1=${ENVS1:-4096}; ENVS2=${ENVS2:-4096}; SEEDS=${SEEDS:-1 2 3}; PARALLEL=${PARALLEL:-0}
-cap(){ [ -n "${1:-}" ] && echo "--max-minutes $1" || true; }
-train(){ python -m hfplp_newton.tools.train --device "$DEVICE" --logdir "$LOGDIR" "$@"; }
-newest(){ ls -d "$LOGDIR/$1"/*"$2" | tail -1; }
+HERE=$(cd "$(dirname "$0")" && pwd)
+LOGDIR=${LOGDIR:-runs/paper}; OUT=${OUT:-docs/results}; DEVICE=${DEVICE:-cuda}
+ENVS1=${ENVS1:-4096}; ENVS2=${ENVS2:-4096}; ITER1=${ITER1:-3000}; ITER2=${ITER2:-1000}
+MINUTES1=${MINUTES1:-100000}; MINUTES2=${MINUTES2:-100000}; SEEDS=${SEEDS:-1 2 3}; PARALLEL=${PARALLEL:-0}
+TRIALS=${TRIALS:-10}; TIME_SCALE=${TIME_SCALE:-1.0}; EXTRA1=${EXTRA1:-}; EXTRA2=${EXTRA2:-}
+. "$HERE/experiments/paper_protocol.sh"
+py(){ python -m "hfplp_newton.tools.$1" "${@:2}"; }
 
-hfplp-warmup --task hfplp --device "$DEVICE"
+[ "$DEVICE" = cpu ] || py warmup --task hfplp --device "$DEVICE" --set env.disturbance.enabled=false
 # stage 1
-for task in hfplp dreamwaq; do
-  train --task $task --num-envs "$ENVS1" --run-name stage1 $(cap "${MINUTES1:-}") ${EXTRA1:-}
-done
-H=$(newest hfplp stage1); D=$(newest dreamwaq stage1)
-# stage 2: HFPLP-FT, DreamWaQ-FT, HFPLP-DAAC, HFPLP-DAAC w/o DO, DreamWaQ-DAAC, per seed
+TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=1 ENVS=$ENVS1 MAXIT=$ITER1 MINUTES=$MINUTES1 \
+  EXTRA="$EXTRA1" "$HERE/experiments/stage1_paper.sh" "$LOGDIR/stage1" hfplp dreamwaq
+H=$(ls -d "$LOGDIR/stage1/logs/hfplp/"*_paper_s1 | head -1); D=$(ls -d "$LOGDIR/stage1/logs/dreamwaq/"*_paper_s1 | head -1)
+
+# stage 2: TASK SEED BASE-ARGS...; a run that exists is resumed
+stage2() {
+  local task=$1 seed=$2; shift 2
+  local run; run=$(ls -d "$LOGDIR/stage2/$task/"*"_seed$seed" 2>/dev/null | head -1 || true)
+  if [ -n "$run" ]; then
+    # shellcheck disable=SC2086
+    py train --device "$DEVICE" --resume "$run" --max-iterations "$ITER2" --max-minutes "$MINUTES2" --no-tensorboard $EXTRA2
+  else
+    # shellcheck disable=SC2046,SC2086
+    py train --device "$DEVICE" --task "$task" "$@" --num-envs "$ENVS2" --seed "$seed" --run-name "seed$seed" \
+       --logdir "$LOGDIR/stage2" --max-iterations "$ITER2" --max-minutes "$MINUTES2" --no-tensorboard \
+       --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$task") $EXTRA2
+  fi > "$LOGDIR/stage2_${task}_seed$seed.log" 2>&1
+}
+mkdir -p "$LOGDIR/stage2"
 for seed in $SEEDS; do
   for spec in "hfplp_ft --fine-tune $H" "dreamwaq_ft --fine-tune $D" "hfplp_daac --base $H" \
               "hfplp_daac_wo_do --base $H" "dreamwaq_daac --base $D"; do
-    if [ "$PARALLEL" = 0 ]; then
-      train --task $spec --num-envs "$ENVS2" --seed "$seed" --run-name "seed$seed" $(cap "${MINUTES2:-}")
-    else
-      train --task $spec --num-envs "$ENVS2" --seed "$seed" --run-name "seed$seed" $(cap "${MINUTES2:-}") &
-    fi
+    # shellcheck disable=SC2086
+    set -- $spec
+    if [ "$PARALLEL" = 0 ]; then stage2 "$1" "$seed" "${@:2}"; else stage2 "$1" "$seed" "${@:2}" & fi
   done
 done
 wait
-group(){ echo "$1=$(ls -d "$LOGDIR/$2"/*seed* | paste -sd, -)"; }
-hfplp-curves --group "$(group DreamWaQ-FT dreamwaq_ft)" --group "$(group DreamWaQ-DAAC dreamwaq_daac)" \
-  --group "$(group HFPLP-FT hfplp_ft)" --group "$(group 'HFPLP-DAAC w/o DO' hfplp_daac_wo_do)" \
-  --group "$(group HFPLP-DAAC hfplp_daac)" --out "$OUT/learning_curves"
-first(){ ls -d "$LOGDIR/$1"/*seed"${SEEDS%% *}" | tail -1; }
-hfplp-eval --device "$DEVICE" --out "$OUT" --scenario all --policy "DreamWaQ=$D" --policy "HFPLP=$H" \
-  --policy "DreamWaQ-FT=$(first dreamwaq_ft)" --policy "DreamWaQ-DAAC=$(first dreamwaq_daac)" \
-  --policy "HFPLP-FT=$(first hfplp_ft)" --policy "HFPLP-DAAC w/o DO=$(first hfplp_daac_wo_do)" \
-  --policy "HFPLP-DAAC=$(first hfplp_daac)"
+seeds_of(){ ls -d "$LOGDIR/stage2/$1/"*_seed* | paste -sd, -; }
+variants=("DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft"
+          "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac")
+groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$H")
+for v in "${variants[@]}"; do
+  groups+=(--group "${v%%=*}=$(seeds_of "${v#*=}")"); policies+=(--policy "${v%%=*}=$(seeds_of "${v#*=}")")
+done
+py curves "${groups[@]}" --plateau --out "$OUT/learning_curves"
+py eval --device "$DEVICE" --out "$OUT" --scenario all --trials "$TRIALS" --time-scale "$TIME_SCALE" "${policies[@]}"

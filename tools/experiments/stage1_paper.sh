@@ -13,10 +13,7 @@ TASKS=${*:-"hfplp dreamwaq"}
 SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-4096}; MAXIT=${MAXIT:-3000}; MINUTES=${MINUTES:-8}
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 mkdir -p "$OUT"
-dreamwaq_rewards="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
-                  --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
-hfplp_terms="--set env.rewards.weights.joint_tracking=-0.2 --set env.actuator.feedforward_offset=\"stance\"
-             --set env.rewards.joint_tracking_target=\"mean\""
+. "$(dirname "$0")/paper_protocol.sh"
 for task in $TASKS; do
   for seed in $SEEDS; do
     name="paper_s${seed}"
@@ -25,12 +22,10 @@ for task in $TASKS; do
       # shellcheck disable=SC2086
       $TRAIN --resume "$run" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard $EXTRA > "$OUT/${task}_${name}.log" 2>&1 &
     else
-      extra_terms=$dreamwaq_rewards
-      [ "$task" = hfplp ] && extra_terms="$dreamwaq_rewards $hfplp_terms"
-      # shellcheck disable=SC2086
+      # shellcheck disable=SC2046,SC2086
       $TRAIN --task "$task" --num-envs "$ENVS" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --seed "$seed" \
              --run-name "$name" --logdir "$OUT/logs" --no-tensorboard --set env.disturbance.enabled=false \
-             --set env.sim.capture_env_step=true --set train.save_interval=100 $extra_terms $EXTRA \
+             --set env.sim.capture_env_step=true --set train.save_interval=100 $(paper_args "$task") $EXTRA \
              > "$OUT/${task}_${name}.log" 2>&1 &
     fi
   done
