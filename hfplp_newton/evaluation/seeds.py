@@ -10,10 +10,11 @@ stays as it is, a numeric one that differs becomes its mean and standard deviati
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
-from .common import Experiment
+from .common import Experiment, mean_std
 from .report import SEED_STD
 
 __all__ = ["join_seed_tables", "per_seed_experiments", "seed_rows"]
@@ -35,8 +36,8 @@ def per_seed_experiments(exp: Experiment, seeds: dict[str, list[str]]) -> list[E
     if any(c not in (1, n) for c in counts.values()):
         raise ValueError(f"--policy: every variant needs the same number of checkpoints (seeds), or one, got {counts}")
     return [
-        Experiment({name: paths[min(k, len(paths) - 1)] for name, paths in seeds.items()},
-                   os.path.join(exp.out_dir, f"seed_{k + 1}"), exp.device, exp.trials, exp.seed, exp.time_scale)
+        dataclasses.replace(exp, policies={name: paths[min(k, len(paths) - 1)] for name, paths in seeds.items()},
+                            out_dir=os.path.join(exp.out_dir, f"seed_{k + 1}"))
         for k in range(n)
     ]
 
@@ -47,14 +48,6 @@ def _is_number(value) -> bool:
 
 def _same(a, b) -> bool:
     return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
-
-
-def _mean_std(values: list[float]) -> tuple[float, float]:
-    finite = [float(v) for v in values if not math.isnan(float(v))]
-    if not finite:
-        return float("nan"), float("nan")
-    mean = sum(finite) / len(finite)
-    return mean, math.sqrt(sum((v - mean) ** 2 for v in finite) / len(finite))
 
 
 def join_seed_tables(tables: list[list[dict]]) -> list[dict]:
@@ -80,7 +73,7 @@ def join_seed_tables(tables: list[list[dict]]) -> list[dict]:
             if all(_same(v, value) for v in values):
                 out[key] = value
             elif all(_is_number(v) for v in values):
-                mean, std = _mean_std(values)
+                mean, std = mean_std(values)
                 out[key], out[key + SEED_STD] = round(mean, 4), round(std, 4)
             else:
                 raise ValueError(f"column {key!r} of row {i} differs between seeds and is not a number: {values}")

@@ -33,29 +33,29 @@ if [ ! -f ~/.cache/warp/.hfplp_warm ]; then
   tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz
 fi
 stage_train() {
-TASKS=${TASKS:-hfplp}
-for task in $TASKS; do
-  M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
-  [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(( $(date +%s) - T0 )) - 50) / 60), 2))")
-  echo "start $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
-  SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $OUT/driver_$task.log 2>&1 &
-  D=$!
-  while kill -0 $D 2>/dev/null; do sleep 20; pack; done
-  echo "end $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
-done
-pack
-echo "packed $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  TASKS=${TASKS:-hfplp}
+  for task in $TASKS; do
+    M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
+    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(( $(date +%s) - T0 )) - 50) / 60), 2))")
+    echo "start $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+    SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $OUT/driver_$task.log 2>&1 &
+    D=$!
+    while kill -0 $D 2>/dev/null; do sleep 20; pack; done
+    echo "end $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  done
+  pack
+  echo "packed $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
 }
 stage_tp() {
-# with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the call's end
-for n in 16384 4096; do
-  LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
-  [ $LEFT -gt 35 ] || break
-  timeout $LEFT hfplp-train --task hfplp --num-envs $n --max-iterations 15 --no-tensorboard --logdir /tmp/tp \
-    --run-name tp_$n --set env.disturbance.enabled=true --set env.sim.capture_env_step=true > $OUT/tp_$n.log 2>&1
-  cp /tmp/tp/hfplp/*_tp_$n/progress.csv $OUT/tp_${n}_progress.csv 2>/dev/null
-  echo "tp $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
-done
+  # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the call's end
+  for n in 16384 4096; do
+    LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
+    [ $LEFT -gt 35 ] || break
+    timeout $LEFT hfplp-train --task hfplp --num-envs $n --max-iterations 15 --no-tensorboard --logdir /tmp/tp \
+      --run-name tp_$n --set env.disturbance.enabled=true --set env.sim.capture_env_step=true > $OUT/tp_$n.log 2>&1
+    cp /tmp/tp/hfplp/*_tp_$n/progress.csv $OUT/tp_${n}_progress.csv 2>/dev/null
+    echo "tp $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  done
 }
 for st in ${ORDER:-train tp}; do stage_$st; done
 ls -la $OUT; echo "all done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
