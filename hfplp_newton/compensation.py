@@ -4,6 +4,10 @@ The learner's action is DAAC's compensation torque delta_tau = torque_scale * a 
 actuator's ``delta_tau`` input, so the applied torque is clamp(tau_base + delta_tau) (paper Eq. 9).
 At every step the base policy acts on its own observation; its action joins the observation groups
 as ``base_action`` (a_hfp in o_daac).
+
+The base policy runs as the env's ``step_hook``, at the end of each env step: with
+``env.sim.capture_env_step`` its forward pass is recorded in the env-step CUDA graph with the physics,
+so stage 2 launches no more per step than stage 1.
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ class CompensationEnv:
 
     Args:
         env: The locomotion env, configured as the base policy was trained (its obs layout).
-        base_policy: Callable TensorDict -> base actions; frozen (no gradients, eval mode).
+        base_policy: Callable TensorDict -> base actions; frozen (no gradients, eval mode). It must be
+            free of host synchronizations when the env step is captured (an rsl-rl actor is).
         torque_scale: delta_tau = torque_scale * action [N·m].
         clip_actions: Bound on the raw DAAC action.
     """
@@ -46,7 +51,10 @@ class CompensationEnv:
         self.device = env.device
         self.cfg = env.cfg
         self.delta_tau = env.sim.actuator.delta_tau
-        self._refresh_base_action()
+        with torch.inference_mode():
+            self.base_action = self._base_action_of(env.obs).clone()
+        """The base policy's action for the current observation; one buffer, rewritten in place."""
+        env.step_hook = self._write_base_action
 
     def __getattr__(self, name: str):
         # everything else (commands, state views, sim) is the wrapped env's
@@ -54,19 +62,28 @@ class CompensationEnv:
 
     episode_length_buf = episode_length_of("env")
 
-    @torch.inference_mode()
-    def _refresh_base_action(self) -> None:
-        obs = TensorDict(dict(self.env.obs), batch_size=[self.num_envs])
-        self.base_action = self.base_policy(obs).detach().clone()
+    def _base_action_of(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        return self.base_policy(TensorDict(dict(obs), batch_size=[self.num_envs]))
+
+    def _write_base_action(self, obs: dict[str, torch.Tensor]) -> None:
+        self.base_action.copy_(self._base_action_of(obs))
 
     def get_observations(self) -> dict[str, torch.Tensor]:
-        return {**self.env.get_observations(), "base_action": self.base_action}
+        # a copy: the next step overwrites base_action in place (inside the graph when it is captured)
+        return {**self.env.get_observations(), "base_action": self.base_action.clone()}
 
+    @torch.inference_mode()
     def reset(self) -> dict[str, torch.Tensor]:
         self.env.reset()
         self.delta_tau.zero_()
-        self._refresh_base_action()
+        self._write_base_action(self.env.obs)
         return self.get_observations()
+
+    @torch.inference_mode()
+    def reset_envs(self, env_ids: torch.Tensor) -> None:
+        """Reset the given envs and refresh the observations and the base action."""
+        self.env.reset_envs(env_ids)
+        self._write_base_action(self.env.obs)
 
     @torch.inference_mode()
     def step(self, actions: torch.Tensor):
@@ -74,6 +91,5 @@ class CompensationEnv:
         if actions.shape != (self.num_envs, self.num_actions):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
         self.delta_tau.copy_(self.torque_scale * actions.clamp(-self.clip_actions, self.clip_actions))
-        _, rewards, dones, extras = self.env.step(self.base_action)
-        self._refresh_base_action()
-        return self.get_observations(), rewards, dones, extras
+        obs, rewards, dones, extras = self.env.step(self.base_action)
+        return {**obs, "base_action": self.base_action.clone()}, rewards, dones, extras

@@ -123,6 +123,9 @@ class LocomotionEnv:
         self._steps = 0
         self._step_graph = None
         self._step_graph_key = None
+        self.step_hook = None
+        """``(obs) -> None``, run at the end of every step with the new observation groups, inside the
+        recorded graph when the step is captured: stage 2 computes its frozen base policy's action here."""
         if cfg.sim.capture_env_step and self.device.type != "cuda":
             raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
         self.initial_joint_q = self.sim.joint_q.clone()
@@ -349,12 +352,14 @@ class LocomotionEnv:
             if count:
                 self._reset_envs(self.reset_buf)
         self.obs = self._compute_observations(self.reset_buf)
+        if self.step_hook is not None:
+            self.step_hook(self.obs)
         return self.obs, rewards, self.reset_buf.clone(), self.time_out_buf.clone(), log, count
 
     def _replay_step(self, actions: torch.Tensor):
         """:meth:`step` as one CUDA graph (``env.sim.capture_env_step``), recorded again when a
         host-side switch the step branches on has changed."""
-        key = (self.sim.disturbance.active, self.commands_manager.fixed is None)
+        key = (self.sim.disturbance.active, self.commands_manager.fixed is None, self.step_hook)
         if self._step_graph is None or self._step_graph_key != key:
             from .step_graph import EnvStepGraph
 

@@ -81,6 +81,28 @@ def test_delta_tau_enters_the_actuator_sum_exactly():
     assert comp.get_observations()["base_action"].shape == (2, 24)
 
 
+def test_base_action_follows_each_new_observation_and_observations_are_copies():
+    """The base policy acts (as the env's step hook) on the observation the step ends with, and an
+    observation handed out stays as it was when the next step rewrites the base-action buffer."""
+    from hfplp_newton.compensation import CompensationEnv
+
+    env = make_env(2)
+    weight = torch.randn(env.obs["policy"].shape[1], env.num_actions) * 0.05
+    base = lambda obs: torch.tanh(obs["policy"] @ weight)  # noqa: E731
+    comp = CompensationEnv(env, base, torque_scale=3.0)
+    held = []
+    for _ in range(3):
+        obs, *_ = comp.step(torch.zeros(2, 12))
+        torch.testing.assert_close(obs["base_action"], base(env.obs))
+        torch.testing.assert_close(comp.get_observations()["base_action"], obs["base_action"])
+        held.append((obs["base_action"], obs["base_action"].clone()))
+    for kept, at_the_time in held:
+        assert torch.equal(kept, at_the_time)
+    assert not torch.equal(held[0][1], held[-1][1])  # it did change from step to step
+    comp.reset_envs(torch.tensor([1]))
+    torch.testing.assert_close(comp.base_action, base(env.obs))
+
+
 def test_observer_regression_loss_falls_on_a_fixed_batch():
     torch.manual_seed(0)
     observer = DisturbanceObserver(history_dim=345, obs_dim=69)

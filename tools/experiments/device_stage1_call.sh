@@ -4,11 +4,12 @@
 #   train  stage 1 as the paper defines it (tools/experiments/stage1_paper.sh, seed 1, TASKS), alone on
 #          the card, resuming /tmp/s1 (a warm machine) or .device/s1 (carried back from an earlier call)
 #   tp     end-to-end PPO throughput at 16384 and 4096 envs, rough terrain with the random forces
+#   s2     stage 2 with its base policy in the env-step graph: agreement and env-steps/s against stage 1
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
 #   ORDER="train tp" TASKS=hfplp MIN_hfplp=7 CALL_S=585 bash tools/experiments/device_stage1_call.sh
-#   (MIN_<task>=auto: train for what CALL_S leaves; TP_S: seconds per throughput run)
+#   (MIN_<task>=auto: train for what CALL_S leaves less RESERVE_S for later stages; TP_S: seconds per throughput run)
 set -x
 T0=$(date +%s)
 . tools/gpu_setup.sh > $OUT/setup.txt 2>&1
@@ -36,7 +37,7 @@ stage_train() {
   TASKS=${TASKS:-hfplp}
   for task in $TASKS; do
     M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
-    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(( $(date +%s) - T0 )) - 50) / 60), 2))")
+    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(( $(date +%s) - T0 )) - 50 - ${RESERVE_S:-0}) / 60), 2))")
     echo "start $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
     SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $OUT/driver_$task.log 2>&1 &
     D=$!
@@ -56,6 +57,13 @@ stage_tp() {
     cp /tmp/tp/hfplp/*_tp_$n/progress.csv $OUT/tp_${n}_progress.csv 2>/dev/null
     echo "tp $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
   done
+}
+stage_s2() {
+  # stage 2 in the env-step graph (issue 19 item 3): correctness + stage-2/stage-1 env-steps/s at 4096 envs
+  r=$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1); [ -n "$r" ] || return 0
+  LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 35 ] || return 0
+  timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $OUT/s2_graph.json > $OUT/s2_graph.log 2>&1
+  echo "s2 done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
 }
 for st in ${ORDER:-train tp}; do stage_$st; done
 ls -la $OUT; echo "all done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
