@@ -182,6 +182,7 @@ def test_cenet_loss_decreases_on_a_fixed_batch():
         (["--task", "walk"], "unknown task 'walk'"),
         (["--set", "env.rewards.weigths={a=1}"], "unknown config key 'env.rewards.weigths'"),
         (["--set", "train.algorithm.clip=0.1"], "unknown config key 'train.algorithm.clip'"),
+        (["--set", "train.torch_compile_mode=reduce-overhead"], "got 'reduce-overhead'"),
         (["--fine-tune", "no/such/model.pt"], "checkpoint not found: 'no/such/model.pt'"),
         (["--resume", "no/such/run"], "checkpoint not found: 'no/such/run'"),
     ],

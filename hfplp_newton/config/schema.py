@@ -366,6 +366,13 @@ class TrainCfg:
     experiment_name: str = "hfplp"
     run_name: str = ""
     logdir: str = "logs"
+    torch_compile_mode: str = ""
+    """``torch.compile`` for the actor and critic (rsl-rl's ``torch_compile_mode``): "" (off), "default"
+    or "max-autotune-no-cudagraphs"."""
+    check_for_nan: bool = True
+    """rsl-rl's check of every env output for NaN at every step (one host synchronization per
+    observation group). The env terminates and resets a world whose state turns non-finite on its own
+    (``non_finite_rate`` in progress.csv), so a GPU run may switch it off for speed."""
     algorithm: dict[str, Any] = field(
         default_factory=lambda: {
             "class_name": "PPO",

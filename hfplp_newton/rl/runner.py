@@ -46,8 +46,17 @@ def _accepted_args(cls) -> tuple[set[str], bool]:
     return names, True
 
 
+COMPILE_MODES = ("", "default", "max-autotune-no-cudagraphs")
+"""``train.torch_compile_mode`` values rsl-rl can run ("" leaves the models uncompiled)."""
+
+
 def validate_train_config(cfg: TaskCfg) -> None:
     """Check the rsl-rl sections: known classes and only arguments those classes accept."""
+    if cfg.train.torch_compile_mode not in COMPILE_MODES:
+        raise ConfigError(
+            f"train.torch_compile_mode must be one of {list(COMPILE_MODES)}, got {cfg.train.torch_compile_mode!r}"
+            " (rsl-rl's CUDA-graph modes clash with its several forward passes per minibatch)"
+        )
     for section in ("algorithm", "actor", "critic"):
         data = getattr(cfg.train, section)
         if "class_name" not in data:
@@ -78,7 +87,8 @@ def runner_config(cfg: TaskCfg, total_iterations: int, tensorboard: bool = True)
         "actor": dict(t.actor),
         "critic": dict(t.critic),
         "run_name": t.run_name,
-        "check_for_nan": True,
+        "check_for_nan": t.check_for_nan,
+        "torch_compile_mode": t.torch_compile_mode or None,
         "logger": {
             "class_name": "hfplp_newton.rl.logging:ProgressLogWriter",
             "total_iterations": total_iterations,

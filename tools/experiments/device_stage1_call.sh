@@ -48,14 +48,25 @@ stage_train() {
   echo "packed $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
 }
 stage_tp() {
-  # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the call's end
-  for n in 16384 4096; do
+  # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
+  # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
+  # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2)
+  for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
+    n=${case%%:*}; v=${case#*:}
+    case $v in
+      base) extra=() ;;
+      nonan) extra=(--set train.check_for_nan=false) ;;
+      compile) extra=(--set train.check_for_nan=false --set train.torch_compile_mode=default) ;;
+      mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
+      *) echo "unknown TP case $case" >> $OUT/gpu.txt; continue ;;
+    esac
     LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
     [ $LEFT -gt 35 ] || break
     timeout $LEFT hfplp-train --task hfplp --num-envs $n --max-iterations 15 --no-tensorboard --logdir /tmp/tp \
-      --run-name tp_$n --set env.disturbance.enabled=true --set env.sim.capture_env_step=true > $OUT/tp_$n.log 2>&1
-    cp /tmp/tp/hfplp/*_tp_$n/progress.csv $OUT/tp_${n}_progress.csv 2>/dev/null
-    echo "tp $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+      --run-name tp_${n}_$v --set env.disturbance.enabled=true --set env.sim.capture_env_step=true "${extra[@]}" \
+      > $OUT/tp_${n}_$v.log 2>&1
+    cp /tmp/tp/hfplp/*_tp_${n}_$v/progress.csv $OUT/tp_${n}_${v}_progress.csv 2>/dev/null
+    echo "tp $n $v done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
   done
 }
 stage_s2() {
