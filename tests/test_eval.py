@@ -20,7 +20,7 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     assert eval_main(argv) == 0
     files = os.listdir(tmp_path)
     for stem in ("joint_tracking", "disturbance_adaptation", "ablation_ate", "actuator_mismatch", "payload_sweep",
-                 "impact", "tsne", "terrain_traversal"):
+                 "impact", "tsne", "terrain_traversal", "evaluation_return"):
         assert f"{stem}.csv" in files, stem
         assert any(f.startswith(stem) and f.endswith(".png") for f in files), stem
     import csv
@@ -30,6 +30,14 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     for row in payload_rows:
         for group in ("hip", "thigh", "calf"):
             assert 0.0 <= float(row[f"at_limit_{group}"]) <= 1.0
+    with open(tmp_path / "evaluation_return.csv") as f:
+        episodes = list(csv.DictReader(f))
+    assert len(episodes) == 8 * len(tiny_variants)  # 8 episodes per trial, one trial
+    # every variant ran on the same commands, drawn within the task's ranges
+    for k in range(8):
+        same = {(r["command_x"], r["command_y"], r["command_yaw"]) for r in episodes if int(r["episode"]) == k}
+        assert len(same) == 1
+        assert all(-1.0 <= float(v) <= 1.0 for v in same.pop())
     report = (tmp_path / "report.md").read_text()
     assert report.count("\n## ") == len(SCENARIOS) + 1  # metrics section + one per experiment
     for f in files:
@@ -273,3 +281,15 @@ def test_impact_a_struck_robot_that_keeps_walking_succeeds(tmp_path, monkeypatch
     assert struck["hit_rate"] == 1.0
     assert struck["struck_success_rate"] == 1.0 and struck["success_rate"] == 1.0
     assert struck["ld_minus_drift_m"] == pytest.approx(struck["ld_mean_m"] - reference["ld_mean_m"], abs=1.5e-3)  # of unrounded LDs
+
+
+def test_evaluation_return_is_deterministic_and_counts_each_episode_once(tiny_variants, tmp_path):
+    from hfplp_newton.evaluation.common import Experiment
+    from hfplp_newton.evaluation.returns import evaluation_return
+
+    exp = Experiment({"HFPLP-DAAC": tiny_variants["HFPLP-DAAC"]}, str(tmp_path), trials=1, time_scale=0.02)
+    first, second = evaluation_return(exp)["table"], evaluation_return(exp)["table"]
+    assert first == second  # the policy mean, one seed, fixed commands: a rerun gives the same numbers
+    row = first[0]
+    assert row["episodes"] == 8 and 0.0 < row["episode_length_s"] <= 20 * 0.02 + 1e-6
+    assert np.isfinite(row["return"]) and 0.0 <= row["fall_rate"] <= 1.0

@@ -8,7 +8,8 @@ variant, or one for a variant trained once) run each scenario once per seed (``<
 with every seed's rows in ``<scenario>_seeds.csv``:
     hfplp-eval --policy "HFPLP-DAAC=runs/hfplp_daac/s1,runs/hfplp_daac/s2,runs/hfplp_daac/s3" ...
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
-payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), or all.
+payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), return (the deterministic
+episode return beside Fig. 4: every variant's policy mean on one seed and one set of commands), or all.
 
 Each finished scenario also leaves ``<scenario>.result.json`` in the output folder, so scenarios can run
 in separate processes (side by side on one GPU) and ``--report-only`` joins them into one report.
@@ -27,7 +28,7 @@ __all__ = ["SCENARIOS", "main"]
 
 
 def _scenarios():
-    from hfplp_newton.evaluation import analysis, experiments, impact
+    from hfplp_newton.evaluation import analysis, experiments, impact, returns
 
     return {
         "joint_tracking": experiments.joint_tracking,
@@ -38,10 +39,11 @@ def _scenarios():
         "impact": impact.impact,
         "tsne": analysis.tsne_actions,
         "terrain": analysis.terrain_traversal,
+        "return": returns.evaluation_return,
     }
 
 
-SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain")
+SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain", "return")
 
 
 def _parse_policies(items: list[str]) -> dict[str, list[str]]:
