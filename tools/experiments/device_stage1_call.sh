@@ -5,6 +5,7 @@
 #          the card, resuming /tmp/s1 (a warm machine) or .device/s1 (carried back from an earlier call)
 #   tp     end-to-end PPO throughput at 16384 and 4096 envs, rough terrain with the random forces
 #   s2     stage 2 with its base policy in the env-step graph: agreement and env-steps/s against stage 1
+#   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
@@ -75,6 +76,15 @@ stage_s2() {
   LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 35 ] || return 0
   timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $OUT/s2_graph.json > $OUT/s2_graph.log 2>&1
   echo "s2 done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+}
+stage_sbs() {
+  # seeds side by side (issue 19 item 4): SBS_N runs at once against one alone, 4096 envs each, in this call
+  for n in ${SBS_N:-1 5}; do
+    LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 60 ] || break
+    timeout $LEFT tools/experiments/side_by_side.sh /tmp/sbs $n 4096 ${SBS_ITERS:-20} > $OUT/sbs_$n.log 2>&1
+    cp /tmp/sbs/side_by_side_$n.json $OUT/ 2>/dev/null
+    echo "sbs $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  done
 }
 for st in ${ORDER:-train tp}; do stage_$st; done
 ls -la $OUT; echo "all done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
