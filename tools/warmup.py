@@ -6,8 +6,14 @@ This tool builds a two-world env once per ``env.robot.terrain_collision_shapes``
 own process, so those kernels compile side by side; later runs load them from the cache
 (``~/.cache/warp``).
 
-Example:
+With ``--arch`` it needs no GPU: the env is built and stepped on the CPU, and every Warp module it
+loaded is compiled ahead of time for that CUDA architecture (PTX, as the GPU machines load it) into
+the kernel cache's layout. A kernel whose code depends on the device (tile kernels, block sizes)
+gets another name on the GPU and still compiles there on first use.
+
+Examples:
     hfplp-warmup --task hfplp --device cuda
+    hfplp-warmup --task hfplp --arch 90 --cache-dir /tmp/warp_sm90      # on a CPU machine, for H100/H200
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ import subprocess
 import sys
 import time
 
-__all__ = ["main", "warm"]
+__all__ = ["compile_for_arch", "compile_modules", "main", "warm"]
 
 
 def warm(task: str, device: str, overrides: list[str], steps: int = 2) -> float:
@@ -33,6 +39,43 @@ def warm(task: str, device: str, overrides: list[str], steps: int = 2) -> float:
     for _ in range(steps):
         env.step(env.actions)
     return time.monotonic() - t0
+
+
+def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str | None = None) -> list[str]:
+    """Build and step ``task`` on the CPU, then compile every module it loaded for CUDA ``arch`` as PTX.
+
+    Each module lands in ``cache_dir`` (default: Warp's kernel cache) as ``<id>/<id>.sm<arch>.ptx``
+    with its source and meta files, where a CUDA run of the same Warp looks it up. Returns the module
+    folders written (those already there are kept as they are).
+    """
+    import warp as wp
+    from warp._src import context  # Warp lists its modules only here
+
+    warm(task, "cpu", overrides)
+    loaded = [m for m in context.user_modules.values() if m.execs]
+    return compile_modules(loaded, arch, cache_dir if cache_dir is not None else wp.config.kernel_cache_dir)
+
+
+def compile_modules(modules: list, arch: int, root: str) -> list[str]:
+    """Compile Warp ``modules`` for CUDA ``arch`` as PTX into the cache layout under ``root``; returns
+    the module folders written (one already there is kept)."""
+    import os
+    import shutil
+    import tempfile
+
+    import warp as wp
+
+    os.makedirs(root, exist_ok=True)
+    written = []
+    for module in modules:
+        with tempfile.TemporaryDirectory(dir=root) as tmp:
+            (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=True)
+            name = os.path.basename(str(artifact)).split(f".sm{arch}")[0]
+            folder = os.path.join(root, name)
+            if not os.path.isdir(folder):
+                shutil.copytree(tmp, folder)
+                written.append(folder)
+    return written
 
 
 def _child(args: argparse.Namespace, pattern: str | None) -> list[str]:
@@ -51,10 +94,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", default="hfplp", help="task name or TOML path")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda | cuda:N")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--arch", type=int, default=None,
+                   help="compile on the CPU for this CUDA architecture (90: H100, H200) instead of building on --device")
+    p.add_argument("--cache-dir", default=None, help="with --arch: where to write (default: Warp's kernel cache)")
     p.add_argument("--single", action="store_true", help=argparse.SUPPRESS)  # one env build, in this process
     args = p.parse_args(argv)
+    if args.arch is not None and not 50 <= args.arch <= 200:
+        print(f"hfplp-warmup: error: --arch must be a CUDA compute capability such as 90, got {args.arch}", file=sys.stderr)
+        return 2
+    if args.cache_dir is not None and args.arch is None:
+        print("hfplp-warmup: error: --cache-dir is for --arch (a run on --device writes Warp's own cache)", file=sys.stderr)
+        return 2
     try:
         cfg = load_task(args.task, args.overrides)
+        if args.arch is not None:
+            t0 = time.monotonic()
+            written = compile_for_arch(args.task, args.overrides, args.arch, args.cache_dir)
+            print(f"[hfplp-warmup] {len(written)} modules compiled for sm_{args.arch} in {time.monotonic() - t0:.0f} s")
+            return 0
         if args.single:
             from hfplp_newton.device import resolve_device
 
