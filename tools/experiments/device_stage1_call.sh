@@ -72,7 +72,8 @@ stage_tp() {
 }
 stage_s2() {
   # stage 2 in the env-step graph (issue 19 item 3): correctness + stage-2/stage-1 env-steps/s at 4096 envs
-  r=$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1); [ -n "$r" ] || return 0
+  # S2_BASE: a stage-1 run to use as the base (default: this call's HFPLP run)
+  r=${S2_BASE:-$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1)}; [ -n "$r" ] || return 0
   LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 35 ] || return 0
   timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $OUT/s2_graph.json > $OUT/s2_graph.log 2>&1
   echo "s2 done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
