@@ -47,7 +47,7 @@ class AuxiliaryPPO(PPO):
         if self.auxiliary is None:
             return {}
         rows = self._raw_actor.auxiliary_dataset(self.storage)
-        totals: dict[str, float] = {}
+        totals: dict[str, torch.Tensor] = {}
         count = 0
         for _ in range(self.num_learning_epochs):
             for idx in minibatch_indices(rows[0].shape[0], self.num_mini_batches, rows[0].device):
@@ -58,10 +58,10 @@ class AuxiliaryPPO(PPO):
                     self._reduce_auxiliary_gradients()
                 torch.nn.utils.clip_grad_norm_(self.auxiliary.parameters(), self.max_grad_norm)
                 self.auxiliary_optimizer.step()
-                for key, value in losses.items():
-                    totals[key] = totals.get(key, 0.0) + value.item()
+                for key, value in losses.items():  # summed on the device: one host read per key at the end
+                    totals[key] = totals[key] + value.detach() if key in totals else value.detach()
                 count += 1
-        return {f"auxiliary_{k}": v / max(count, 1) for k, v in totals.items()}
+        return {f"auxiliary_{k}": float(v) / max(count, 1) for k, v in totals.items()}
 
     def _reduce_auxiliary_gradients(self) -> None:
         from rsl_rl.utils import reduce_gradients_in_buckets
