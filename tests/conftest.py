@@ -31,6 +31,12 @@ def plane_env():
     return make_env(3)
 
 
+def assert_one_error_line(capsys, prog: str, message: str) -> None:
+    """The command's stderr is one line, ``<prog>: error: ...``, containing ``message``."""
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{prog}: error:") and message in err and len(err.splitlines()) == 1, err
+
+
 TINY_TRAIN = [
     "--device", "cpu", "--num-envs", "4", "--max-iterations", "2", "--no-tensorboard",
     "--set", "env.terrain.kind=plane", "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1",

@@ -11,6 +11,7 @@ from hfplp_newton.tools.train import main as train_main
 from hfplp_newton.tools.train import parse_args, train
 
 from .conftest import TINY_TRAIN as TINY
+from .conftest import assert_one_error_line
 
 
 def _policy_actions(runner, obs):
@@ -189,8 +190,7 @@ def test_cenet_loss_decreases_on_a_fixed_batch():
 )
 def test_cli_errors_are_one_clear_line(argv, message, capsys):
     assert train_main(["--device", "cpu", *argv]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("hfplp-train: error:") and message in err and len(err.splitlines()) == 1
+    assert_one_error_line(capsys, "hfplp-train", message)
 
 
 @pytest.mark.parametrize("task", ["dreamwaq", "hfplp_daac"])

@@ -8,6 +8,8 @@ import warp as wp
 from hfplp_newton.tools.warmup import compile_modules
 from hfplp_newton.tools.warmup import main as warmup_main
 
+from .conftest import assert_one_error_line
+
 
 def test_a_module_compiles_for_sm90_into_the_cache_layout_once(tmp_path):
     import hfplp_newton.kernels.terrain as terrain
@@ -28,5 +30,4 @@ def test_a_module_compiles_for_sm90_into_the_cache_layout_once(tmp_path):
 ])
 def test_bad_arguments_are_one_clear_error(argv, message, capsys):
     assert warmup_main(["--task", "hfplp", *argv]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("hfplp-warmup: error:") and message in err and len(err.splitlines()) == 1
+    assert_one_error_line(capsys, "hfplp-warmup", message)
