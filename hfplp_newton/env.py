@@ -125,7 +125,8 @@ class LocomotionEnv:
         self._step_graph_key = None
         self.step_hook = None
         """``(obs) -> None``, run at the end of every step with the new observation groups, inside the
-        recorded graph when the step is captured: stage 2 computes its frozen base policy's action here."""
+        recorded graph when the step is captured (and once more on the same obs before recording, so
+        it must depend on obs alone): stage 2 computes its frozen base policy's action here."""
         if cfg.sim.capture_env_step and self.device.type != "cuda":
             raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
         self.initial_joint_q = self.sim.joint_q.clone()
@@ -367,8 +368,10 @@ class LocomotionEnv:
             owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp]
             if self.curriculum is not None:
                 owners.append(self.curriculum)
+            hook = self.step_hook
             self._step_graph = EnvStepGraph(
-                self.sim.device, owners, [self.generator], lambda a: self._step_body(a, graphed=True), actions
+                self.sim.device, owners, [self.generator], lambda a: self._step_body(a, graphed=True), actions,
+                warmup=(lambda: hook(self.obs)) if hook is not None else None,  # the hook is a function of obs
             )
             self._step_graph_key = key
         obs, rewards, dones, time_outs, log, count = self._step_graph.replay(actions)

@@ -69,9 +69,12 @@ class EnvStepGraph:
         step_body: ``(actions) -> outputs``: one policy step, free of host synchronizations and of
             host-side branches on device values.
         actions: A template of the action tensor (shape, dtype, device).
+        warmup: Run once on the capture stream before recording, free of side effects on the state:
+            libraries such as cuBLAS set up per stream on first use, which a capture cannot record.
     """
 
-    def __init__(self, device: str, owners: list[object], generators: list[torch.Generator], step_body, actions: torch.Tensor):
+    def __init__(self, device: str, owners: list[object], generators: list[torch.Generator], step_body, actions: torch.Tensor,
+                 warmup=None):
         if not hasattr(torch.cuda.CUDAGraph, "register_generator_state"):
             raise RuntimeError(f"capturing the env step needs a torch with CUDA-graph-safe generators (>= 2.4), got {torch.__version__}")
         self._actions = actions.clone()
@@ -81,7 +84,11 @@ class EnvStepGraph:
             self.graph.register_generator_state(gen)
         stream = torch.cuda.Stream(device=self._actions.device)
         stream.wait_stream(torch.cuda.current_stream(self._actions.device))
+        if warmup is not None:
+            with torch.cuda.stream(stream):
+                warmup()
         wp.synchronize_device(device)
+        stream.synchronize()
         with wp.ScopedStream(wp.stream_from_torch(stream)), torch.cuda.graph(self.graph, stream=stream):
             wp.capture_begin(force_module_load=False, external=True)
             try:
