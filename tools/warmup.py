@@ -68,13 +68,18 @@ def compile_modules(modules: list, arch: int, root: str) -> list[str]:
     os.makedirs(root, exist_ok=True)
     written = []
     for module in modules:
-        with tempfile.TemporaryDirectory(dir=root) as tmp:
-            (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=True)
-            name = os.path.basename(str(artifact)).split(f".sm{arch}")[0]
-            folder = os.path.join(root, name)
-            if not os.path.isdir(folder):
-                shutil.copytree(tmp, folder)
-                written.append(folder)
+        try:
+            with tempfile.TemporaryDirectory(dir=root) as tmp:
+                (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=True)
+                name = os.path.basename(str(artifact)).split(f".sm{arch}")[0]
+                folder = os.path.join(root, name)
+                if not os.path.isdir(folder):
+                    shutil.copytree(tmp, folder)
+                    written.append(folder)
+        except Exception as err:  # noqa: BLE001  one module that fails here still compiles on the GPU at first use
+            lines = str(err).strip().splitlines()
+            print(f"[hfplp-warmup] note: {module.name} not compiled here: {lines[-1] if lines else type(err).__name__}",
+                  flush=True)
     return written
 
 
