@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from ..terrain import TERRAIN_TYPES
-from .common import Experiment, block_stats, save_csv, save_figure
+from .common import Experiment, block_stats, pyplot, save_csv, save_figure
 from .metrics import absolute_tracking_error
 from .rollout import run_trial
 
@@ -64,11 +64,7 @@ DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0,
 
 def tsne_actions(exp: Experiment) -> dict:
     """Fig. 10: t-SNE of DAAC actions while walking along +-x, +-y and dragged back by a 40 N pull."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     table, figures, rows = [], [], []
     for name in exp.available(("HFPLP-DAAC", "DreamWaQ-DAAC", "HFPLP-DAAC w/o DO")):
         ev = exp.load(name, len(DIRECTIONS))
@@ -114,11 +110,7 @@ def terrain_traversal(exp: Experiment) -> dict:
     SR alone would count a robot that stands still in front of a step as a success; the traversal
     rate asks for progress too: no fall and ``TRAVERSE_FRACTION`` of the commanded distance covered.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     types = list(TERRAIN_TYPES)
     n = exp.trials * len(types)
     extra = [

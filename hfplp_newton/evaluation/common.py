@@ -21,6 +21,7 @@ __all__ = [
     "block_stats",
     "disturbance_estimate",
     "foot_forces",
+    "pyplot",
     "save_csv",
     "save_figure",
 ]
@@ -72,6 +73,16 @@ def save_csv(path: str, rows: list[dict]) -> str:
         writer.writerows(rows)
     atomic_write_text(path, buf.getvalue())
     return path
+
+
+def pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (evaluations run headless)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def save_figure(fig, path: str) -> str:

@@ -13,7 +13,8 @@ import torch
 
 from ..gm_observer import GeneralizedMomentumObserver
 from ..math import quat_rotate_inv
-from .common import Experiment, block_stats, disturbance_estimate, foot_forces, save_csv, save_figure, torque_limit_shares
+from .common import (Experiment, block_stats, disturbance_estimate, foot_forces, pyplot, save_csv, save_figure,
+                     torque_limit_shares)
 from .metrics import absolute_tracking_error, rmse
 from .rollout import run_trial
 
@@ -22,18 +23,9 @@ __all__ = ["actuator_mismatch", "ablation_ate", "disturbance_adaptation", "joint
 FR_LEG = slice(3, 6)  # FR hip, thigh, calf in the Go2's joint order
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def joint_tracking(exp: Experiment) -> dict:
     """Fig. 1: front-right leg q_ref vs q at v_x = 1 m/s, DreamWaQ-FT vs HFPLP-DAAC."""
-    plt = _plt()
+    plt = pyplot()
     names = exp.available(("DreamWaQ-FT", "HFPLP-DAAC"))
     rows, table = [], []
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
@@ -91,7 +83,7 @@ def _switching_force(t: float, magnitude: float = 100.0, period: float = 5.0) ->
 
 def disturbance_adaptation(exp: Experiment) -> dict:
     """Figs. 2-3: 100 N along X and Y, switching every 5 s: applied force, DO estimate, DAAC foot force, tracking."""
-    plt = _plt()
+    plt = pyplot()
     names = exp.available(("HFPLP-DAAC", "DreamWaQ-DAAC"))
     table, rows, figures = [], [], []
     for name in names:
@@ -149,7 +141,7 @@ def _two_phase_command(seconds: float):
 
 def ablation_ate(exp: Experiment) -> dict:
     """Fig. 6: ATE of all variants under nominal, 5 kg payload and a 40 N lateral pull."""
-    plt = _plt()
+    plt = pyplot()
     conditions = {"nominal": (0.0, 0.0), "payload 5 kg": (5.0, 0.0), "pull 40 N": (0.0, 40.0)}
     seconds = exp.seconds(10.0)
     table = []
@@ -181,7 +173,7 @@ KP_VALUES = (10.0, 15.0, 20.0, 25.0, 30.0, 40.0)
 
 def actuator_mismatch(exp: Experiment) -> dict:
     """Fig. 7: trained at Kp = 20, Kd = 0.5; evaluated at Kp in {10, ..., 40} (per-env gains, one rollout)."""
-    plt = _plt()
+    plt = pyplot()
     n = exp.trials * len(KP_VALUES)
     table = []
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -211,7 +203,7 @@ def payload(exp: Experiment) -> dict:
 
     Each payload row also has the share of joint-substeps at the motor torque limit per joint group
     (``at_limit_hip/thigh/calf``, before any fall): where the Go2's limits (knee 45.43 N·m) bind."""
-    plt = _plt()
+    plt = pyplot()
     n = exp.trials * len(PAYLOADS)
     table, figures, rows = [], [], []
     fig, (ax_sr, ax_ate) = plt.subplots(1, 2, figsize=(10, 4))

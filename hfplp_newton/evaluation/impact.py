@@ -22,7 +22,7 @@ import math
 import numpy as np
 import torch
 
-from .common import Experiment, mean_std, save_csv, save_figure
+from .common import Experiment, mean_std, pyplot, save_csv, save_figure
 from .metrics import absolute_tracking_error, lateral_displacement, success_rate
 from .rollout import run_trial
 
@@ -62,11 +62,7 @@ def _set_bob_mass(sim, masses: torch.Tensor) -> None:
 
 def impact(exp: Experiment) -> dict:
     """SR, ATE and LD of each variant for bob masses 2.5 / 5 / 7.5 / 10 kg, ``2 x exp.trials`` trials each."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     trials = 2 * exp.trials  # the paper's 10 trials at the default 5
     blocks = (0.0, *WEIGHTS)  # 0: the reference, bob held throughout
     n = trials * len(blocks)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from .common import Experiment, save_csv, save_figure
+from .common import Experiment, pyplot, save_csv, save_figure
 from .rollout import load_eval_policy
 
 __all__ = ["EPISODES_PER_TRIAL", "evaluation_return", "fixed_commands"]
@@ -30,11 +30,7 @@ def fixed_commands(num_envs: int, ranges: tuple[list[float], list[float], list[f
 
 def evaluation_return(exp: Experiment) -> dict:
     """Episode return, length, falls and velocity error of every variant's deterministic policy."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     n = exp.trials * EPISODES_PER_TRIAL
     overrides = [
         f"env.num_envs={n}",
