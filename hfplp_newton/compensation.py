@@ -68,9 +68,12 @@ class CompensationEnv:
     def _write_base_action(self, obs: dict[str, torch.Tensor]) -> None:
         self.base_action.copy_(self._base_action_of(obs))
 
-    def get_observations(self) -> dict[str, torch.Tensor]:
+    def _with_base_action(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         # a copy: the next step overwrites base_action in place (inside the graph when it is captured)
-        return {**self.env.get_observations(), "base_action": self.base_action.clone()}
+        return {**obs, "base_action": self.base_action.clone()}
+
+    def get_observations(self) -> dict[str, torch.Tensor]:
+        return self._with_base_action(self.env.get_observations())
 
     @torch.inference_mode()
     def reset(self) -> dict[str, torch.Tensor]:
@@ -92,4 +95,4 @@ class CompensationEnv:
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
         self.delta_tau.copy_(self.torque_scale * actions.clamp(-self.clip_actions, self.clip_actions))
         obs, rewards, dones, extras = self.env.step(self.base_action)
-        return {**obs, "base_action": self.base_action.clone()}, rewards, dones, extras
+        return self._with_base_action(obs), rewards, dones, extras
