@@ -19,13 +19,14 @@ import argparse
 import sys
 import time
 
-__all__ = ["bench_one", "main", "timed_from_state"]
+__all__ = ["bench_one", "main", "timed", "timed_from_state"]
 
 RESTORE_EVERY = 10
 """Raw-physics steps between restores of the starting state."""
 
 
-def _timed(fn, steps: int, sync) -> float:
+def timed(fn, steps: int, sync) -> float:
+    """Seconds for ``steps`` calls of ``fn``, ``sync()`` before and after (the device's queue drained)."""
     sync()
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -50,7 +51,7 @@ def timed_from_state(arrays, fn, steps: int, sync, every: int = RESTORE_EVERY) -
     while done < steps:
         restore()
         chunk = min(every, steps - done)
-        total += _timed(fn, chunk, sync)
+        total += timed(fn, chunk, sync)
         done += chunk
     restore()
     sync()
@@ -105,7 +106,7 @@ def bench_one(num_envs: int, terrain: str, captures: list[str], steps: int, devi
         env._step_graph = None  # the eager steps of the other settings would keep its buffers up to date
         for _ in range(10):  # warm-up: compile, allocate, first resets
             env_step()
-        env_s = _timed(env_step, steps, sync)
+        env_s = timed(env_step, steps, sync)
         raw = (lambda: wp.capture_launch(raw_graph)) if capture != "off" else raw_substeps
         state = sim.state
         raw_s = timed_from_state([state.joint_q, state.joint_qd, state.body_q, state.body_qd], raw, steps, sync)

@@ -14,22 +14,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import torch
 import warp as wp
 
 
 def _env_steps_per_s(env, steps: int, num_actions: int) -> float:
+    from hfplp_newton.tools.bench import timed
+
     gen = torch.Generator(device=env.device).manual_seed(0)
+
+    def step():
+        env.step(0.3 * torch.randn(env.num_envs, num_actions, generator=gen, device=env.device))
+
     for _ in range(30):  # past the eager warm-up steps: the graph is recorded and replayed
-        env.step(0.3 * torch.randn(env.num_envs, num_actions, generator=gen, device=env.device))
-    wp.synchronize_device(str(env.sim.device))
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        env.step(0.3 * torch.randn(env.num_envs, num_actions, generator=gen, device=env.device))
-    wp.synchronize_device(str(env.sim.device))
-    return env.num_envs * steps / (time.perf_counter() - t0)
+        step()
+    return env.num_envs * steps / timed(step, steps, lambda: wp.synchronize_device(str(env.sim.device)))
 
 
 def main() -> None:
