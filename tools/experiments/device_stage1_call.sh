@@ -13,10 +13,13 @@
 #   (MIN_<task>=auto: train for what CALL_S leaves less RESERVE_S for later stages; TP_S: seconds per throughput run)
 set -x
 T0=$(date +%s)
+elapsed() { echo $(( $(date +%s) - T0 )); }
+left() { echo $(( ${CALL_S:-590} - $(elapsed) - 5 )); }  # seconds this call has left, less a margin
+mark() { echo "$* $(elapsed) s" >> $OUT/gpu.txt; }       # a timestamped line in gpu.txt
 . tools/gpu_setup.sh > $OUT/setup.txt 2>&1
 export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $OUT/gpu.txt
-echo "setup done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+mark setup done
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $OUT/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 pack() {
@@ -30,7 +33,7 @@ pack() {
 }
 if [ ! -f ~/.cache/warp/.hfplp_warm ]; then
   python3 -m hfplp_newton.tools.warmup --task hfplp --device cuda --set env.disturbance.enabled=false > $OUT/warmup.txt 2>&1
-  echo "warmup done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  mark warmup done
   touch ~/.cache/warp/.hfplp_warm
   tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz
 fi
@@ -38,15 +41,15 @@ stage_train() {
   TASKS=${TASKS:-hfplp}
   for task in $TASKS; do
     M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
-    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(( $(date +%s) - T0 )) - 50 - ${RESERVE_S:-0}) / 60), 2))")
-    echo "start $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(elapsed) - 50 - ${RESERVE_S:-0}) / 60), 2))")
+    mark start $task
     SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $OUT/driver_$task.log 2>&1 &
     D=$!
     while kill -0 $D 2>/dev/null; do sleep 20; pack; done
-    echo "end $task $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+    mark end $task
   done
   pack
-  echo "packed $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  mark packed
 }
 stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
@@ -61,31 +64,31 @@ stage_tp() {
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
       *) echo "unknown TP case $case" >> $OUT/gpu.txt; continue ;;
     esac
-    LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
+    LEFT=$(left); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
     [ $LEFT -gt 35 ] || break
     timeout $LEFT hfplp-train --task hfplp --num-envs $n --max-iterations 15 --no-tensorboard --logdir /tmp/tp \
       --run-name tp_${n}_$v --set env.disturbance.enabled=true --set env.sim.capture_env_step=true "${extra[@]}" \
       > $OUT/tp_${n}_$v.log 2>&1
     cp /tmp/tp/hfplp/*_tp_${n}_$v/progress.csv $OUT/tp_${n}_${v}_progress.csv 2>/dev/null
-    echo "tp $n $v done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+    mark tp $n $v done
   done
 }
 stage_s2() {
   # stage 2 in the env-step graph (issue 19 item 3): correctness + stage-2/stage-1 env-steps/s at 4096 envs
   # S2_BASE: a stage-1 run to use as the base (default: this call's HFPLP run)
   r=${S2_BASE:-$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1)}; [ -n "$r" ] || return 0
-  LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 35 ] || return 0
+  LEFT=$(left); [ $LEFT -gt 35 ] || return 0
   timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $OUT/s2_graph.json > $OUT/s2_graph.log 2>&1
-  echo "s2 done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+  mark s2 done
 }
 stage_sbs() {
   # seeds side by side (issue 19 item 4): SBS_N runs at once against one alone, 4096 envs each, in this call
   for n in ${SBS_N:-1 5}; do
-    LEFT=$(( ${CALL_S:-590} - ($(date +%s) - T0) - 5 )); [ $LEFT -gt 60 ] || break
+    LEFT=$(left); [ $LEFT -gt 60 ] || break
     timeout $LEFT tools/experiments/side_by_side.sh /tmp/sbs $n 4096 ${SBS_ITERS:-20} > $OUT/sbs_$n.log 2>&1
     cp /tmp/sbs/side_by_side_$n.json $OUT/ 2>/dev/null
-    echo "sbs $n done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+    mark sbs $n done
   done
 }
 for st in ${ORDER:-train tp}; do stage_$st; done
-ls -la $OUT; echo "all done $(( $(date +%s) - T0 )) s" >> $OUT/gpu.txt
+ls -la $OUT; mark all done
