@@ -7,6 +7,9 @@
 #   s2     stage 2 with its base policy in the env-step graph: agreement and env-steps/s against stage 1
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
+# A call brings back at most 8 files: the logs and small results live in $L and travel as one
+# $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar and the
+# latest checkpoint of each trained task (<task>_latest.pt). tools/experiments/device_ingest.sh unpacks them.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
 #   ORDER="train tp" TASKS=hfplp MIN_hfplp=7 CALL_S=585 bash tools/experiments/device_stage1_call.sh
@@ -15,12 +18,14 @@ set -x
 T0=$(date +%s)
 elapsed() { echo $(( $(date +%s) - T0 )); }
 left() { echo $(( ${CALL_S:-590} - $(elapsed) - 5 )); }  # seconds this call has left, less a margin
-mark() { echo "$* $(elapsed) s" >> $OUT/gpu.txt; }       # a timestamped line in gpu.txt
-. tools/gpu_setup.sh > $OUT/setup.txt 2>&1
+L=/tmp/call_logs; mkdir -p $L
+pack_logs() { tar -cf /tmp/call_logs.tar -C /tmp call_logs && mv /tmp/call_logs.tar $OUT/call_logs.tar; }
+mark() { echo "$* $(elapsed) s" >> $L/gpu.txt; pack_logs; }  # a timestamped line in gpu.txt
+. tools/gpu_setup.sh > $L/setup.txt 2>&1
 export PYTHONUNBUFFERED=1
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $OUT/gpu.txt
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $L/gpu.txt
 mark setup done
-( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $OUT/gpu_util.txt; sleep 15; done ) &
+( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $L/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 pack() {
   tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
@@ -28,11 +33,12 @@ pack() {
     [ -d "$r" ] || continue
     f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] || continue
     n=$(basename $(dirname $r)); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
-    echo "$f" > $OUT/${n}_latest.txt
+    echo "$f" > $L/${n}_latest.txt
   done
+  pack_logs
 }
 if [ ! -f ~/.cache/warp/.hfplp_warm ]; then
-  python3 -m hfplp_newton.tools.warmup --task hfplp --device cuda --set env.disturbance.enabled=false > $OUT/warmup.txt 2>&1
+  python3 -m hfplp_newton.tools.warmup --task hfplp --device cuda --set env.disturbance.enabled=false > $L/warmup.txt 2>&1
   mark warmup done
   touch ~/.cache/warp/.hfplp_warm
   tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz
@@ -43,7 +49,7 @@ stage_train() {
     M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
     [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(elapsed) - 50 - ${RESERVE_S:-0}) / 60), 2))")
     mark start $task
-    SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $OUT/driver_$task.log 2>&1 &
+    SEEDS=1 MAXIT=3000 MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $L/driver_$task.log 2>&1 &
     D=$!
     while kill -0 $D 2>/dev/null; do sleep 20; pack; done
     mark end $task
@@ -62,14 +68,14 @@ stage_tp() {
       nonan) extra=(--set train.check_for_nan=false) ;;
       compile) extra=(--set train.check_for_nan=false --set train.torch_compile_mode=default) ;;
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
-      *) echo "unknown TP case $case" >> $OUT/gpu.txt; continue ;;
+      *) mark "unknown TP case $case"; continue ;;
     esac
     LEFT=$(left); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
     [ $LEFT -gt 35 ] || break
     timeout $LEFT hfplp-train --task hfplp --num-envs $n --max-iterations 15 --no-tensorboard --logdir /tmp/tp \
       --run-name tp_${n}_$v --set env.disturbance.enabled=true --set env.sim.capture_env_step=true "${extra[@]}" \
-      > $OUT/tp_${n}_$v.log 2>&1
-    cp /tmp/tp/hfplp/*_tp_${n}_$v/progress.csv $OUT/tp_${n}_${v}_progress.csv 2>/dev/null
+      > $L/tp_${n}_$v.log 2>&1
+    cp /tmp/tp/hfplp/*_tp_${n}_$v/progress.csv $L/tp_${n}_${v}_progress.csv 2>/dev/null
     mark tp $n $v done
   done
 }
@@ -78,17 +84,17 @@ stage_s2() {
   # S2_BASE: a stage-1 run to use as the base (default: this call's HFPLP run)
   r=${S2_BASE:-$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1)}; [ -n "$r" ] || return 0
   LEFT=$(left); [ $LEFT -gt 35 ] || return 0
-  timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $OUT/s2_graph.json > $OUT/s2_graph.log 2>&1
+  timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $L/s2_graph.json > $L/s2_graph.log 2>&1
   mark s2 done
 }
 stage_sbs() {
   # seeds side by side (issue 19 item 4): SBS_N runs at once against one alone, 4096 envs each, in this call
   for n in ${SBS_N:-1 5}; do
     LEFT=$(left); [ $LEFT -gt 60 ] || break
-    timeout $LEFT tools/experiments/side_by_side.sh /tmp/sbs $n 4096 ${SBS_ITERS:-20} > $OUT/sbs_$n.log 2>&1
-    cp /tmp/sbs/side_by_side_$n.json $OUT/ 2>/dev/null
+    timeout $LEFT tools/experiments/side_by_side.sh /tmp/sbs $n 4096 ${SBS_ITERS:-20} > $L/sbs_$n.log 2>&1
+    cp /tmp/sbs/side_by_side_$n.json $L/ 2>/dev/null
     mark sbs $n done
   done
 }
 for st in ${ORDER:-train tp}; do stage_$st; done
-ls -la $OUT; mark all done
+ls -la $OUT > $L/out_listing.txt; mark all done
