@@ -27,6 +27,10 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $L/gpu.tx
 mark setup done
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $L/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
+# cold start (issue 19 item 5): the call's time to the first training iteration of any stage
+touch /tmp/call_t0
+( until find /tmp/s1/logs /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
+    sleep 1; done; mark first iteration ) &
 pack() {
   tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
   for r in /tmp/s1/logs/*/*; do
