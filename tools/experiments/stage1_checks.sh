@@ -2,7 +2,8 @@
 # The acceptance checks of a stage-1 run (issue "HFPLP as the paper defines it", item 3, and the
 # sim2sim transfer target), on the CPU: the walk test of every kept checkpoint (flat, v_x = 1 m/s),
 # the joint report of the newest (stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
-# the shipped Menagerie Go2 (stand, walk at 1 m/s, 40 N push at 0.5 m/s, 5 kg) of its export.
+# the shipped Menagerie Go2 (stand, walk at 1 m/s, 40 N push at 0.5 m/s, 5 kg) of its export; then the
+# verdict against the issues' targets (tools/experiments/acceptance.py -> OUT_DIR/acceptance.json).
 #
 # Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10)
 set -euo pipefail
@@ -17,3 +18,4 @@ hfplp-sim2sim "$exported" --scenario all --seconds "$S" --csv "$OUT/sim2sim.csv"
 rm -rf "$exported"
 wait
 tail -n 3 "$OUT/walk_test.log" "$OUT/joint_report.log"; grep -v wrote "$OUT/sim2sim.log"
+python3 "$(dirname "$0")/acceptance.py" "$OUT" || [ $? -eq 1 ]   # 1: a target missed, 2: a CSV missing

@@ -1,0 +1,112 @@
+"""The acceptance of a stage-1 policy: the issues' targets as named thresholds, judged on the check CSVs.
+
+``tools/experiments/stage1_checks.sh RUN OUT`` writes three CSVs for a run:
+
+- ``walk_test.csv`` (``hfplp-play --walk-test``): every kept checkpoint on flat ground at v_x = 1 m/s;
+- ``joint_report.csv`` (``hfplp-play --joint-report``): the newest checkpoint's stance and swing
+  rms(q_ref - q) and the share of the joint torque that comes from tau_ff;
+- ``sim2sim.csv`` (``hfplp-sim2sim --scenario all``): the export in CPU MuJoCo on the shipped Go2 MJCF.
+
+:func:`judge_stage1` reads them and gives, per criterion, the measured value, the target and whether
+it is met. The stance criteria (rms(q_ref - q) and the tau_ff share) hold for a hybrid policy (HFPLP)
+only; a position policy (DreamWaQ, no tau_ff) gets the same numbers reported beside them, not judged.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import asdict, dataclass
+
+__all__ = ["Criterion", "judge_stage1", "TARGETS"]
+
+TARGETS = {
+    # issue "HFPLP as the paper defines it", item 3 (rough curriculum, at the plateau)
+    "walk_error_mps": ("<", 0.15),
+    "walk_falls": ("<=", 0),
+    "stance_rms_q_err_rad": ("<=", 0.08),
+    "stance_tau_ff_share": (">=", 0.5),
+    # issue "Sim-to-sim and deployment", item 3 (the shipped Menagerie MJCF)
+    "sim2sim_walk_error_mps": ("<=", 0.15),
+    "sim2sim_walk_fell": ("<=", 0),
+    "sim2sim_push_fell": ("<=", 0),
+}
+"""Criterion -> (comparison, threshold)."""
+
+_HYBRID_ONLY = ("stance_rms_q_err_rad", "stance_tau_ff_share")
+
+
+@dataclass(frozen=True)
+class Criterion:
+    name: str
+    value: float
+    op: str
+    target: float
+    judged: bool
+    """False where the criterion does not apply (the stance terms of a position policy)."""
+
+    @property
+    def met(self) -> bool:
+        ok = {"<": self.value < self.target, "<=": self.value <= self.target, ">=": self.value >= self.target}
+        return not math.isnan(self.value) and ok[self.op]
+
+
+def _rows(path: str) -> list[dict[str, str]]:
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"acceptance: no {os.path.basename(path)} in {os.path.dirname(path) or '.'} "
+                                "(run tools/experiments/stage1_checks.sh first)")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise ValueError(f"acceptance: {path} has no rows")
+    return rows
+
+
+def _one(rows: list[dict[str, str]], path: str, **match: str) -> dict[str, str]:
+    found = [r for r in rows if all(r.get(k) == v for k, v in match.items())]
+    if len(found) != 1:
+        raise ValueError(f"acceptance: {path} needs one row with {match}, has {len(found)}")
+    return found[0]
+
+
+def judge_stage1(checks_dir: str) -> dict:
+    """Judge a run's check CSVs in ``checks_dir`` against :data:`TARGETS`.
+
+    Returns:
+        ``{"hybrid": bool, "iteration": newest walk-tested iteration, "first_walking_iteration" and
+        "first_walking_wall_time_s": the first kept checkpoint whose walk test passed and its training
+        time (None if none), "criteria": [Criterion as dict + "met"], "accepted": every judged
+        criterion met}``.
+
+    Raises:
+        FileNotFoundError: If a CSV is missing.
+        ValueError: If a CSV lacks the rows it needs.
+    """
+    walk_path, joint_path, s2s_path = (os.path.join(checks_dir, n) for n in
+                                       ("walk_test.csv", "joint_report.csv", "sim2sim.csv"))
+    walk = sorted(_rows(walk_path), key=lambda r: float(r["iteration"]))
+    stance = _one(_rows(joint_path), joint_path, leg="all", phase="stance")
+    s2s = _rows(s2s_path)
+    s2s_walk, s2s_push = (_one(s2s, s2s_path, scenario=s) for s in ("walk", "push"))
+    tau_ff = float(stance["mean_abs_tau_ff_Nm"])
+    hybrid = not math.isnan(tau_ff) and tau_ff > 0.0
+    values = {
+        "walk_error_mps": float(walk[-1]["vel_tracking_error_mps"]),
+        "walk_falls": float(walk[-1]["falls"]),
+        "stance_rms_q_err_rad": float(stance["rms_q_err_rad"]),
+        "stance_tau_ff_share": float(stance["tau_ff_share"]),
+        "sim2sim_walk_error_mps": float(s2s_walk["vel_tracking_error_mps"]),
+        "sim2sim_walk_fell": float(s2s_walk["fell"]),
+        "sim2sim_push_fell": float(s2s_push["fell"]),
+    }
+    criteria = [Criterion(n, values[n], op, t, hybrid or n not in _HYBRID_ONLY) for n, (op, t) in TARGETS.items()]
+    first = next((r for r in walk if r["walks"] in ("1", "True", "true")), None)
+    return {
+        "hybrid": hybrid,
+        "iteration": int(float(walk[-1]["iteration"])),
+        "first_walking_iteration": None if first is None else int(float(first["iteration"])),
+        "first_walking_wall_time_s": None if first is None else float(first["wall_time_s"]),
+        "criteria": [asdict(c) | {"met": c.met} for c in criteria],
+        "accepted": all(c.met for c in criteria if c.judged),
+    }

@@ -1,0 +1,76 @@
+"""The stage-1 acceptance verdict on hand-made check CSVs (no physics)."""
+
+import csv
+import os
+
+import pytest
+
+from hfplp_newton.evaluation.acceptance import judge_stage1
+
+
+def _write(path, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_fell=0):
+    _write(tmp_path / "walk_test.csv", [
+        {"iteration": 100, "wall_time_s": 50.0, "vel_tracking_error_mps": 0.9, "falls": 3, "walks": 0},
+        {"iteration": 300, "wall_time_s": 150.0, "vel_tracking_error_mps": walk_err, "falls": 0, "walks": int(walk_err < 0.2)},
+        {"iteration": 200, "wall_time_s": 100.0, "vel_tracking_error_mps": 0.15, "falls": 0, "walks": 1},
+    ])
+    share = tau_ff / (tau_ff + tau_pd)
+    _write(tmp_path / "joint_report.csv", [
+        {"leg": "FL", "phase": "stance", "samples": 10, "rms_q_err_rad": 0.5, "mean_abs_tau_ff_Nm": 0.0,
+         "mean_abs_tau_pd_Nm": 9.0, "tau_ff_share": 0.0},
+        {"leg": "all", "phase": "swing", "samples": 10, "rms_q_err_rad": 0.5, "mean_abs_tau_ff_Nm": 0.0,
+         "mean_abs_tau_pd_Nm": 9.0, "tau_ff_share": 0.0},
+        {"leg": "all", "phase": "stance", "samples": 40, "rms_q_err_rad": rms, "mean_abs_tau_ff_Nm": tau_ff,
+         "mean_abs_tau_pd_Nm": tau_pd, "tau_ff_share": share},
+    ])
+    _write(tmp_path / "sim2sim.csv", [
+        {"scenario": s, "vel_tracking_error_mps": e, "fell": f}
+        for s, e, f in (("stand", 0.01, 0), ("walk", s2s_err, 0), ("push", 0.3, push_fell), ("payload", 0.2, 0))
+    ])
+    return str(tmp_path)
+
+
+def _criterion(verdict, name):
+    return next(c for c in verdict["criteria"] if c["name"] == name)
+
+
+def test_hybrid_policy_meeting_every_target_is_accepted(tmp_path):
+    v = judge_stage1(_checks(tmp_path))
+    assert v["hybrid"] and v["accepted"]
+    assert v["iteration"] == 300  # the newest checkpoint, whatever the CSV's row order
+    assert (v["first_walking_iteration"], v["first_walking_wall_time_s"]) == (200, 100.0)
+    assert _criterion(v, "stance_tau_ff_share")["value"] == pytest.approx(0.75)
+
+
+@pytest.mark.parametrize("bad, name", [
+    ({"walk_err": 0.15}, "walk_error_mps"),            # the target is strict: < 0.15
+    ({"tau_ff": 1.0, "tau_pd": 5.0}, "stance_tau_ff_share"),
+    ({"rms": 0.081}, "stance_rms_q_err_rad"),
+    ({"s2s_err": 0.2}, "sim2sim_walk_error_mps"),
+    ({"push_fell": 1}, "sim2sim_push_fell"),
+])
+def test_one_missed_target_fails_the_run_and_names_it(tmp_path, bad, name):
+    v = judge_stage1(_checks(tmp_path, **bad))
+    assert not v["accepted"]
+    assert [c["name"] for c in v["criteria"] if c["judged"] and not c["met"]] == [name]
+
+
+def test_position_policy_reports_but_is_not_judged_on_stance_terms(tmp_path):
+    v = judge_stage1(_checks(tmp_path, tau_ff=0.0, rms=0.4))
+    assert not v["hybrid"] and v["accepted"]
+    assert not _criterion(v, "stance_rms_q_err_rad")["judged"]
+    assert _criterion(v, "stance_rms_q_err_rad")["value"] == pytest.approx(0.4)
+
+
+def test_missing_csv_is_one_error_naming_it(tmp_path):
+    _checks(tmp_path)
+    os.remove(tmp_path / "joint_report.csv")
+    with pytest.raises(FileNotFoundError, match="joint_report.csv"):
+        judge_stage1(str(tmp_path))
