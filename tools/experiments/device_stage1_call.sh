@@ -19,7 +19,8 @@ T0=$(date +%s)
 elapsed() { echo $(( $(date +%s) - T0 )); }
 left() { echo $(( ${CALL_S:-590} - $(elapsed) - 5 )); }  # seconds this call has left, less a margin
 L=/tmp/call_logs; mkdir -p $L
-pack_logs() { tar -cf /tmp/call_logs.tar -C /tmp call_logs && mv /tmp/call_logs.tar $OUT/call_logs.tar; }
+# a temporary of its own per process: the first-iteration watcher below marks while the main loop packs
+pack_logs() { local t=/tmp/call_logs.$BASHPID.tar; tar -cf $t -C /tmp call_logs && mv $t $OUT/call_logs.tar; }
 mark() { echo "$* $(elapsed) s" >> $L/gpu.txt; pack_logs; }  # a timestamped line in gpu.txt
 . tools/gpu_setup.sh > $L/setup.txt 2>&1
 export PYTHONUNBUFFERED=1
