@@ -1,18 +1,11 @@
 """The stage-1 acceptance verdict on hand-made check CSVs (no physics)."""
 
-import csv
 import os
 
 import pytest
 
 from hfplp_newton.evaluation.acceptance import judge_stage1
-
-
-def _write(path, rows):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+from hfplp_newton.evaluation.common import save_csv as _write
 
 
 def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_fell=0):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import math
+import operator
 import os
 from dataclasses import asdict, dataclass
 
@@ -35,6 +36,7 @@ TARGETS = {
 """Criterion -> (comparison, threshold)."""
 
 _HYBRID_ONLY = ("stance_rms_q_err_rad", "stance_tau_ff_share")
+_COMPARE = {"<": operator.lt, "<=": operator.le, ">=": operator.ge}
 
 
 @dataclass(frozen=True)
@@ -48,8 +50,7 @@ class Criterion:
 
     @property
     def met(self) -> bool:
-        ok = {"<": self.value < self.target, "<=": self.value <= self.target, ">=": self.value >= self.target}
-        return not math.isnan(self.value) and ok[self.op]
+        return not math.isnan(self.value) and _COMPARE[self.op](self.value, self.target)
 
 
 def _rows(path: str) -> list[dict[str, str]]:
@@ -101,7 +102,7 @@ def judge_stage1(checks_dir: str) -> dict:
         "sim2sim_push_fell": float(s2s_push["fell"]),
     }
     criteria = [Criterion(n, values[n], op, t, hybrid or n not in _HYBRID_ONLY) for n, (op, t) in TARGETS.items()]
-    first = next((r for r in walk if r["walks"] in ("1", "True", "true")), None)
+    first = next((r for r in walk if int(r["walks"])), None)  # hfplp-play writes 0 / 1
     return {
         "hybrid": hybrid,
         "iteration": int(float(walk[-1]["iteration"])),
