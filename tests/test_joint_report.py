@@ -43,3 +43,16 @@ def test_damping_counts_in_the_pd_torque_and_an_empty_phase_is_nan():
     st, sw = rows[0], rows[1]
     assert st["tau_ff_share"] == pytest.approx(0.5)
     assert sw["samples"] == 0 and np.isnan(sw["rms_q_err_rad"])
+
+
+def test_the_feedforward_offset_is_reported_per_leg_beside_tau_ff():
+    stance = np.array([[1, 0], [1, 1]], dtype=bool)
+    offset = np.array([2.0, -4.0, 1.0, 3.0])  # per joint; the sign of the prior does not matter
+    zeros = np.zeros((2, 4))
+    rows = {(r["leg"], r["phase"]): r for r in joint_report(zeros, zeros, zeros, np.tile(offset, (2, 1)), zeros, zeros, stance,
+                                                            leg_of_joints(JOINTS, LEGS), LEGS, tau_offset=offset)}
+    assert rows[("FL", "stance")]["mean_abs_tau_offset_Nm"] == pytest.approx(3.0)
+    assert rows[("FR", "stance")]["mean_abs_tau_offset_Nm"] == pytest.approx(2.0)
+    assert rows[("all", "stance")]["mean_abs_tau_offset_Nm"] == pytest.approx((2 + 4) * 2 / 6 + (1 + 3) / 6)
+    assert rows[("FL", "stance")]["mean_abs_tau_ff_Nm"] == rows[("FL", "stance")]["mean_abs_tau_offset_Nm"]  # the policy adds nothing
+    assert np.isnan(rows[("FL", "swing")]["mean_abs_tau_offset_Nm"]) and rows[("FR", "swing")]["mean_abs_tau_offset_Nm"] == 2.0

@@ -233,12 +233,13 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
                 rec[key].append(value[up].cpu().numpy().copy())
     data = {k: np.concatenate(v) for k, v in rec.items()}
     legs = [name.rsplit("/", 1)[-1] for name in cfg.env.robot.foot_shapes]
-    rows = report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, legs), leg_names=legs)
+    rows = report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, legs), leg_names=legs,
+                  tau_offset=act.tau_offset.cpu().numpy())
     print(f"[hfplp-play] joint report of {ckpt} ({len(data['q'])} samples, {int((~up).sum())} of {base.num_envs} envs fell)")
-    print(f"  {'leg':5s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s}")
+    print(f"  {'leg':5s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} {'|offset|':>9s}")
     for r in rows:
         print(f"  {r['leg']:5s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
-              f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%}")
+              f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%} {r['mean_abs_tau_offset_Nm']:7.2f} Nm")
     return rows
 
 

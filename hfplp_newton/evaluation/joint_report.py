@@ -8,7 +8,10 @@ measures which one a checkpoint does, from a recorded walk:
 - ``rms_q_err_rad``: rms(q_ref - q) over the joints of the leg and the samples of the phase;
 - ``tau_ff_share``: sum |tau_ff| / (sum |tau_ff| + sum |tau_pd|), with
   tau_pd = Kp (q_ref - q) - Kd qd, the two parts of the commanded torque (Eq. 6); 0 for a
-  position-only policy (DreamWaQ).
+  position-only policy (DreamWaQ);
+- ``mean_abs_tau_offset_Nm``: the mean |tau_offset|, the fixed zero of tau_ff
+  (``env.actuator.feedforward_offset``, e.g. the stance torques): beside ``mean_abs_tau_ff_Nm`` it
+  tells how much of the feed-forward torque the policy adds to that prior.
 
 A leg is in stance while its foot touches the ground (contact force above 1 N).
 """
@@ -19,7 +22,8 @@ import numpy as np
 
 __all__ = ["JOINT_REPORT_COLUMNS", "joint_report", "leg_of_joints"]
 
-JOINT_REPORT_COLUMNS = ("leg", "phase", "samples", "rms_q_err_rad", "mean_abs_tau_ff_Nm", "mean_abs_tau_pd_Nm", "tau_ff_share")
+JOINT_REPORT_COLUMNS = ("leg", "phase", "samples", "rms_q_err_rad", "mean_abs_tau_ff_Nm", "mean_abs_tau_pd_Nm", "tau_ff_share",
+                        "mean_abs_tau_offset_Nm")
 
 
 def leg_of_joints(joint_names: list[str], leg_names: list[str]) -> np.ndarray:
@@ -47,6 +51,7 @@ def joint_report(
     stance: np.ndarray,
     leg_of_joint: np.ndarray,
     leg_names: list[str],
+    tau_offset: np.ndarray | None = None,
 ) -> list[dict]:
     """Rows of the report, per leg and for all legs, each for stance and swing.
 
@@ -56,6 +61,7 @@ def joint_report(
         stance: Foot contact per sample and leg, shape (..., legs).
         leg_of_joint: Leg index of each joint, shape (joints,) (:func:`leg_of_joints`).
         leg_names: Names of the legs, in ``stance``'s order.
+        tau_offset: The zero of tau_ff per joint, shape (joints,) [N·m]; None: 0.
 
     Returns:
         Dicts with the keys of ``JOINT_REPORT_COLUMNS``; a phase with no sample has NaN values.
@@ -66,6 +72,7 @@ def joint_report(
     stance_joint = np.asarray(stance, dtype=bool).reshape(-1, len(leg_names))[:, leg_of_joint]  # (samples, joints)
     err = q_ref - q
     ff = np.abs(tau_ff)
+    offset = np.broadcast_to(np.zeros(joints) if tau_offset is None else np.abs(np.asarray(tau_offset, dtype=float)), ff.shape)
     pd = np.abs(kp * err - kd * qd)
     rows = []
     groups = [(name, leg_of_joint == k) for k, name in enumerate(leg_names)] + [("all", np.ones(joints, dtype=bool))]
@@ -83,5 +90,6 @@ def joint_report(
                 "mean_abs_tau_ff_Nm": float(ff[sel].mean()),
                 "mean_abs_tau_pd_Nm": float(pd[sel].mean()),
                 "tau_ff_share": float(ff_sum / (ff_sum + pd_sum)) if ff_sum + pd_sum > 0 else float("nan"),
+                "mean_abs_tau_offset_Nm": float(offset[sel].mean()),
             })  # fmt: skip
     return rows
