@@ -15,20 +15,17 @@ done
 D=.device; mkdir -p $D/wheels $D/base
 for f in site.tar.xz install.sh; do [ -f $D/$f ] || cp "$SHARED/$f" $D/; done
 WHEEL_ARGS=(--no-deps --only-binary=:all: --python-version 3.12 --platform manylinux_2_28_x86_64)
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT   # removed on failure too
 if [ ! -f $D/usd.tar.xz ]; then   # usd-core as a tar.xz of its installed files: 18 MB instead of 30
-  tmp=$(mktemp -d)
   pip download -q "${WHEEL_ARGS[@]}" -d "$tmp" "usd-core>=25.5,<26.9"
   python -m zipfile -e "$tmp"/usd_core-*.whl "$tmp/usd"
   tar -cf - -C "$tmp/usd" . | xz -T0 -6 > $D/usd.tar.xz.part && mv $D/usd.tar.xz.part $D/usd.tar.xz
-  rm -rf "$tmp"
 fi
 ls $D/wheels/newton_usd_schemas-*.whl > /dev/null 2>&1 || pip download -q "${WHEEL_ARGS[@]}" -d $D/wheels newton-usd-schemas
 if [ ! -f $D/warp_cache.tar.xz ]; then
-  tmp=$(mktemp -d)
   version=$(python -c "import warp; print(warp.config.version)")
   hfplp-warmup --task hfplp --arch 90 --cache-dir "$tmp/warp/$version" --set env.disturbance.enabled=false
   tar -cJf $D/warp_cache.tar.xz.part -C "$tmp" warp && mv $D/warp_cache.tar.xz.part $D/warp_cache.tar.xz
-  rm -rf "$tmp"
 fi
 [ -d $D/base/hfplp_rough_dist ] || cp -r checkpoints/hfplp_rough_dist $D/base/
 du -sh $D
