@@ -212,12 +212,19 @@ def test_learning_curves_leave_out_episodes_cut_by_a_resume(tmp_path):
     from hfplp_newton.io import atomic_write_text
     from hfplp_newton.tools.curves import learning_curves
 
-    header = "iteration,wall_time_s,mean_reward,fall_rate,partial_episodes\n"
+    header = "iteration,wall_time_s,mean_reward,fall_rate,partial_episodes,reward_smoothness\n"
     rows = [(0, 5.0, 0.1, 0), (1, 0.2, 0.2, 1), (2, 5.5, 0.3, 0)]
-    atomic_write_text(tmp_path / "progress.csv", header + "".join(f"{i},0,{r},{f},{p}\n" for i, r, f, p in rows))
+    atomic_write_text(tmp_path / "progress.csv",
+                      header + "".join(f"{i},0,{r},{f},{p},{-r}\n" for i, r, f, p in rows))
     reward = learning_curves({"A": [str(tmp_path)]})["A"]["mean"]
     np.testing.assert_array_equal(np.isnan(reward), [False, True, False])
     np.testing.assert_allclose(learning_curves({"A": [str(tmp_path)]}, "fall_rate")["A"]["mean"], [0.1, 0.2, 0.3])
+    # a reward term's column is an episode average too; a term the run never logged is an error, not NaN
+    term = learning_curves({"A": [str(tmp_path)]}, "reward_smoothness")["A"]["mean"]
+    np.testing.assert_array_equal(np.isnan(term), [False, True, False])
+    np.testing.assert_array_equal(term[[0, 2]], [-5.0, -5.5])
+    with pytest.raises(ValueError, match="reward_feet_air_time"):
+        learning_curves({"A": [str(tmp_path)]}, "reward_feet_air_time")
 
 
 def test_plateau_refuses_a_slow_climb_and_a_decline_after_an_early_peak():

@@ -20,10 +20,11 @@ __all__ = ["learning_curves", "main", "plateau_iteration"]
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
     """Per group: iterations, the mean and std of ``metric`` and the mean wall time over its runs (up to the
     shortest run)."""
-    from hfplp_newton.rl.logging import EPISODE_COLUMNS, PROGRESS_COLUMNS, read_progress
+    from hfplp_newton.rl.logging import EPISODE_COLUMNS, PROGRESS_COLUMNS, REWARD_TERM_PREFIX, read_progress
 
-    if metric not in PROGRESS_COLUMNS:
-        raise ValueError(f"unknown metric {metric!r}; progress.csv has {', '.join(PROGRESS_COLUMNS)}")
+    if metric not in PROGRESS_COLUMNS and not metric.startswith(REWARD_TERM_PREFIX):
+        raise ValueError(f"unknown metric {metric!r}; progress.csv has {', '.join(PROGRESS_COLUMNS)}"
+                         f" and {REWARD_TERM_PREFIX}<term> per reward term")
     out = {}
     for name, runs in groups.items():
         series, walls = [], []
@@ -32,8 +33,11 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
             if not os.path.isfile(path):
                 raise FileNotFoundError(f"{name}: no progress.csv in {run!r}")
             rows = read_progress(path)
+            if metric.startswith(REWARD_TERM_PREFIX) and rows and metric not in rows[0]:
+                raise ValueError(f"{name}: {run!r} has no column {metric!r} in its progress.csv")
             values = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
-            if metric in EPISODE_COLUMNS:  # averages of episodes a resume cut short are left out
+            if metric in EPISODE_COLUMNS or metric.startswith(REWARD_TERM_PREFIX):
+                # averages of episodes a resume cut short are left out
                 values[np.array([r.get("partial_episodes", 0.0) == 1.0 for r in rows], dtype=bool)] = np.nan
             series.append(values)
             walls.append(np.array([r.get("wall_time_s", np.nan) for r in rows], dtype=float))

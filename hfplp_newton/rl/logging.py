@@ -17,7 +17,7 @@ from rsl_rl.utils.log_writer import LogWriter
 
 from ..io import atomic_write_text
 
-__all__ = ["EPISODE_COLUMNS", "PROGRESS_COLUMNS", "ProgressLogWriter", "read_progress"]
+__all__ = ["EPISODE_COLUMNS", "PROGRESS_COLUMNS", "REWARD_TERM_PREFIX", "ProgressLogWriter", "read_progress"]
 
 PROGRESS_COLUMNS = {
     "iteration": None,
@@ -43,6 +43,13 @@ iterations right after a resume, whose finished episodes were cut short (see ``P
 
 EPISODE_COLUMNS = ("mean_reward", "mean_episode_length")
 """Columns averaged over finished episodes: not comparable on rows with ``partial_episodes`` = 1."""
+
+REWARD_TERM_PREFIX = "reward_"
+"""Further columns, one per reward term: ``reward_<term>`` from the env's ``Episode_Reward/<term>``, the
+term's weighted sum over the finished episodes per second of episode, before the clip at zero
+(``env.rewards.only_positive``). They come after ``PROGRESS_COLUMNS`` in the order first logged and,
+like ``EPISODE_COLUMNS``, are only tails on rows with ``partial_episodes`` = 1."""
+_EPISODE_REWARD_TAG = "Episode_Reward/"
 
 
 def read_progress(path: str) -> list[dict[str, float]]:
@@ -83,6 +90,8 @@ class ProgressLogWriter(LogWriter):
         self.stream = stream or sys.__stdout__
         self.path = os.path.join(log_dir, "progress.csv")
         self.rows: list[dict[str, float]] = read_progress(self.path) if os.path.isfile(self.path) else []
+        self.columns = list(PROGRESS_COLUMNS) + [c for c in (self.rows[0] if self.rows else {})
+                                                 if c.startswith(REWARD_TERM_PREFIX)]
         self._time_offset = self.rows[-1]["wall_time_s"] if self.rows else 0.0
         self._start = time.monotonic()
         self._first_iteration: int | None = None
@@ -116,6 +125,11 @@ class ProgressLogWriter(LogWriter):
         for column, source in PROGRESS_COLUMNS.items():
             if source == tag:
                 self._pending[column] = float(scalar_value)
+        if tag.startswith(_EPISODE_REWARD_TAG):
+            column = REWARD_TERM_PREFIX + tag[len(_EPISODE_REWARD_TAG):]
+            if column not in self.columns:
+                self.columns.append(column)  # the file is rewritten whole at every row, header included
+            self._pending[column] = float(scalar_value)
         if tag == "Train/mean_episode_length":
             self._emit()
 
@@ -128,10 +142,10 @@ class ProgressLogWriter(LogWriter):
         row["wall_time_s"] = self._time_offset + elapsed
         self.rows = [r for r in self.rows if r["iteration"] < row["iteration"]] + [row]
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(PROGRESS_COLUMNS))
+        writer = csv.DictWriter(buf, fieldnames=self.columns)
         writer.writeheader()
         for r in self.rows:
-            writer.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in PROGRESS_COLUMNS})
+            writer.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in self.columns})
         atomic_write_text(self.path, buf.getvalue())
         self.stream.write(self._line(row, elapsed) + "\n")
         self.stream.flush()

@@ -1,10 +1,11 @@
 # The paper's training protocol as hfplp-train arguments; sourced by stage1_paper.sh and tools/reproduce.sh.
 #   PAPER_REWARDS  DreamWaQ's four further terms at their paper weights (every task)
-#   HFPLP_TERMS    the joint-tracking term at -0.2, on the policy's mean action, with tau_ff zeroed at the
-#                  stance torques (the HFPLP family: its DAAC bases and fine-tunes need the same tau_ff zero)
+#   HFPLP_TRACKING the joint-tracking term at -0.2, on the policy's mean action
+#   HFPLP_TERMS    HFPLP_TRACKING with tau_ff zeroed at the stance torques (the HFPLP family: its DAAC bases
+#                  and fine-tunes need the same tau_ff zero)
 # paper_args TASK prints the arguments of TASK.
 PAPER_REWARDS="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
                --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
-HFPLP_TERMS="--set env.rewards.weights.joint_tracking=-0.2 --set env.actuator.feedforward_offset=\"stance\"
-             --set env.rewards.joint_tracking_target=\"mean\""
+HFPLP_TRACKING="--set env.rewards.weights.joint_tracking=-0.2 --set env.rewards.joint_tracking_target=\"mean\""
+HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
 paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
