@@ -50,6 +50,22 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     assert "not a walk-test table" in capsys.readouterr().err
 
 
+def test_reward_report_charges_the_exploration_noise(run_dir, tmp_path, capsys):
+    import csv
+
+    from hfplp_newton.evaluation.reward_report import REWARD_REPORT_COLUMNS
+
+    out = tmp_path / "rewards.csv"
+    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.3", "--reward-report", str(out)]) == 0
+    reader = csv.DictReader(out.open())
+    rows = {r["term"]: r for r in reader}
+    assert tuple(reader.fieldnames) == REWARD_REPORT_COLUMNS and {"total", "clipped_steps", "action_rate"} <= set(rows)
+    # an untrained policy's mean action barely moves; its samples (std 1) jump every step
+    rate = rows["action_rate"]
+    assert float(rate["sampled_per_s"]) < 10 * float(rate["mean_action_per_s"]) < 0.0
+    assert "reward report of" in capsys.readouterr().out
+
+
 def test_export_matches_policy(run_dir, tmp_path):
     from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.rl.policy import load_policy, load_run_config

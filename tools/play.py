@@ -5,6 +5,7 @@ Examples:
     hfplp-play logs/hfplp/<run>/model_1499.pt --command 1.0 0.0 0.0 --usd walk.usda
     hfplp-play logs/hfplp/<run> --set env.terrain.kind=plane --mp4 walk.mp4
     hfplp-play logs/hfplp/<run> --joint-report joints.csv     # who carries the stance: tau_ff or the PD error
+    hfplp-play logs/hfplp/<run> --reward-report rewards.csv   # each reward term, and how often the clip binds
 """
 
 from __future__ import annotations
@@ -38,6 +39,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--joint-report", metavar="CSV", default=None,
                    help="walk on flat ground at --command (default 1 0 0) and report, per leg and for stance and swing, "
                         "rms(q_ref - q) and the share of the joint torque from tau_ff vs the PD term")
+    p.add_argument("--reward-report", metavar="CSV", default=None,
+                   help="under the run's own training conditions, each reward term per second with the policy's "
+                        "mean action and with sampled actions, and the share of steps the clip at zero binds")
     return p.parse_args(argv)
 
 
@@ -243,6 +247,44 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
     return rows
 
 
+def reward_report(args: argparse.Namespace) -> list[dict]:
+    """:func:`hfplp_newton.evaluation.reward_report.reward_breakdown` of ``args.checkpoint`` in its run's env
+    (terrain, commands, randomization and forces as trained; ``--set`` changes them), once with the
+    policy's mean action and once with actions sampled as PPO samples them. A weight curriculum
+    (``env.rewards.ramp_steps``) starts from zero in this fresh env."""
+    from tensordict import TensorDict
+
+    from hfplp_newton.device import resolve_device
+    from hfplp_newton.evaluation.reward_report import reward_breakdown
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
+
+    if args.num_envs < 1 or args.seconds <= 0:
+        raise ValueError(f"--num-envs and --seconds must be positive, got {args.num_envs} and {args.seconds}")
+    device = resolve_device(args.device)
+    cfg, ckpt = load_run_config(args.checkpoint, args.overrides, device)
+    cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        cfg.env.seed = args.seed
+    env = make_env(cfg, device)
+    policy, runner = load_policy(cfg, ckpt, env, device)
+    steps = int(round(args.seconds / env.dt))
+
+    def batch(obs):
+        return TensorDict(dict(obs), batch_size=[env.num_envs])
+
+    modes = {"mean_action": reward_breakdown(env, lambda obs: policy(batch(obs)), steps),
+             "sampled": reward_breakdown(env, lambda obs: runner.alg.actor(batch(obs), stochastic_output=True), steps)}
+    weights = cfg.env.rewards.weights
+    rows = [{"term": term, "weight": weights.get(term, float("nan")),
+             **{f"{mode}_per_s": values[term] for mode, values in modes.items()}} for term in modes["mean_action"]]
+    print(f"[hfplp-play] reward report of {ckpt} ({env.num_envs} envs x {steps * env.dt:.1f} s, per second of episode)")
+    print(f"  {'term':22s} {'weight':>9s} {'mean action':>12s} {'sampled':>10s}")
+    for r in rows:
+        print(f"  {r['term']:22s} {r['weight']:9.3g} {r['mean_action_per_s']:12.4f} {r['sampled_per_s']:10.4f}")
+    return rows
+
+
 WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks")
 
 
@@ -297,6 +339,12 @@ def main(argv: list[str] | None = None) -> int:
 
             save_csv(args.joint_report, joint_report(args))
             print(f"[hfplp-play] wrote {args.joint_report}")
+            return 0
+        if args.reward_report:
+            from hfplp_newton.evaluation.common import save_csv
+
+            save_csv(args.reward_report, reward_report(args))
+            print(f"[hfplp-play] wrote {args.reward_report}")
             return 0
         result = play(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as err:
