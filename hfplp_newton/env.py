@@ -138,8 +138,9 @@ class LocomotionEnv:
 
     def _bind_rewards(self):
         rcfg = self.cfg.rewards
-        if rcfg.joint_tracking_target not in ("sampled", "mean"):
-            raise ConfigError(f"env.rewards.joint_tracking_target must be 'sampled' or 'mean', got {rcfg.joint_tracking_target!r}")
+        for key in ("joint_tracking_target", "action_terms_target"):
+            if getattr(rcfg, key) not in ("sampled", "mean"):
+                raise ConfigError(f"env.rewards.{key} must be 'sampled' or 'mean', got {getattr(rcfg, key)!r}")
         terms = []
         for name, weight in rcfg.weights.items():
             if name not in REWARD_TERMS:
@@ -169,6 +170,8 @@ class LocomotionEnv:
         """The policy's mean action of this step (the applied action when none was given)."""
         self.last_actions = zeros(n, self.num_actions)
         self.last_last_actions = zeros(n, self.num_actions)
+        # the mean actions of this step and the two before (env.rewards.action_terms_target = "mean")
+        self.mean_actions, self.last_mean_actions, self.last_last_mean_actions = (zeros(n, self.num_actions) for _ in range(3))
         self.last_joint_vel = zeros(n, j)
         self.last_lin_vel_w = zeros(n, 3)
         self.last_ang_vel_w = zeros(n, 3)
@@ -196,6 +199,12 @@ class LocomotionEnv:
     @property
     def commands(self) -> torch.Tensor:
         return self.commands_manager.command
+
+    @property
+    def uses_action_mean(self) -> bool:
+        """Whether a reward term charges the policy's mean action (``step``'s ``action_mean``)."""
+        r = self.cfg.rewards
+        return "mean" in (r.joint_tracking_target, r.action_terms_target)
 
     def _refresh_state(self) -> None:
         sim, lay = self.sim, self.sim.layout
@@ -291,7 +300,8 @@ class LocomotionEnv:
         Args:
             actions: The sampled (applied) actions.
             action_mean: The policy's mean action, for terms that must not charge the exploration
-                noise (``env.rewards.joint_tracking_target = "mean"``); default: ``actions``.
+                noise (``env.rewards.joint_tracking_target`` or ``action_terms_target`` = "mean");
+                default: ``actions``.
 
         Returns:
             ``(obs, rewards, dones, extras)``: observation groups, reward (envs,), done flags (envs,)
@@ -301,7 +311,7 @@ class LocomotionEnv:
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
         if action_mean is not None and action_mean.shape != actions.shape:
             raise ValueError(f"action_mean must have the shape of actions {tuple(actions.shape)}, got {tuple(action_mean.shape)}")
-        if self.cfg.rewards.joint_tracking_target == "mean":  # the only reader, inside the (graphed) step
+        if self.uses_action_mean:  # read inside the (graphed) step only
             self.action_mean.copy_(actions if action_mean is None else action_mean)
         self._steps += 1
         check_capacity = self._steps % self.cfg.sim.overflow_check_interval == 0
@@ -323,6 +333,10 @@ class LocomotionEnv:
         self.last_last_actions.copy_(self.last_actions)
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
+        if self.cfg.rewards.action_terms_target == "mean":
+            self.last_last_mean_actions.copy_(self.last_mean_actions)
+            self.last_mean_actions.copy_(self.mean_actions)
+            self.mean_actions.copy_(self.action_mean.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
         self.last_joint_vel.copy_(self.joint_vel)
         lay = self.sim.layout
         self.last_lin_vel_w.copy_(self.sim.body_qd[:, lay.base_body, :3])
@@ -503,7 +517,8 @@ class LocomotionEnv:
         self.sim.disturbance.reset(mask)
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
         rows = mask[:, None]
-        for buf in (self.actions, self.last_actions, self.last_last_actions):
+        for buf in (self.actions, self.last_actions, self.last_last_actions,
+                    self.mean_actions, self.last_mean_actions, self.last_last_mean_actions):
             buf.masked_fill_(rows, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
         self.episode_steps.masked_fill_(mask, 0)

@@ -273,6 +273,32 @@ def test_joint_tracking_on_the_mean_action_leaves_out_the_exploration_noise():
     assert rewards["mean"] != rewards["sampled"]
 
 
+def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
+    from hfplp_newton.config import ConfigError
+
+    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
+                                               "orientation", "dof_acc", "collision", "joint_power",
+                                               "feet_air_time", "dof_pos_limits", "termination", "joint_tracking"))
+    for term, other in (("action_rate", "smoothness"), ("smoothness", "action_rate")):
+        weight = -1.0
+        weights = only + f", {other} = 0.0, {term} = {weight}}}"
+        env = make_env(1, overrides=[f"env.rewards.weights={weights}", "env.rewards.only_positive=false",
+                                     'env.rewards.action_terms_target="mean"'])
+        rng = torch.Generator().manual_seed(0)
+        means = [torch.full((1, env.num_actions), 0.1 * k) for k in range(4)]  # a ramp of mean actions
+        history = [torch.zeros(1, env.num_actions)] * 2  # the two actions before the first step: zeroed at reset
+        env.reset()
+        for m in means:
+            noisy = m + torch.randn(m.shape, generator=rng)  # exploration noise the term must not see
+            _, reward, _, _ = env.step(noisy, action_mean=m)
+            a2, a1 = history[-2], history[-1]
+            diff = (m - a1) if term == "action_rate" else (m - 2 * a1 + a2)
+            torch.testing.assert_close(reward, weight * diff.square().sum(dim=1) * env.dt)
+            history.append(m)
+    with pytest.raises(ConfigError, match="action_terms_target"):
+        make_env(1, overrides=['env.rewards.action_terms_target="noisy"'])
+
+
 def test_a_ramped_weight_charges_its_fraction_and_bad_ramps_are_refused():
     from hfplp_newton.config import ConfigError
 
@@ -300,16 +326,17 @@ def test_a_runner_passes_the_policy_mean_to_the_env():
 
     from .conftest import small_env_cfg
 
-    cfg = small_env_cfg(2, overrides=['env.rewards.joint_tracking_target="mean"', "train.num_steps_per_env=4"])
     from hfplp_newton.env import LocomotionEnv
 
-    env = LocomotionEnv(cfg.env, "cpu")
-    runner = make_runner(cfg, env, "cpu", tensorboard=False, verbose=False)
-    obs = runner.env.get_observations()
-    sampled = runner.alg.act(obs)
-    runner.env.step(sampled)
-    torch.testing.assert_close(env.action_mean, runner.alg.actor.output_mean)
-    assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only
+    for key in ("joint_tracking_target", "action_terms_target"):  # either term on the mean needs it
+        cfg = small_env_cfg(2, overrides=[f'env.rewards.{key}="mean"', "train.num_steps_per_env=4"])
+        env = LocomotionEnv(cfg.env, "cpu")
+        runner = make_runner(cfg, env, "cpu", tensorboard=False, verbose=False)
+        obs = runner.env.get_observations()
+        sampled = runner.alg.act(obs)
+        runner.env.step(sampled)
+        torch.testing.assert_close(env.action_mean, runner.alg.actor.output_mean)
+        assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only
 
 
 def test_joint_damping_friction_and_armature_are_randomized_per_world():

@@ -64,6 +64,11 @@ def test_reward_report_charges_the_exploration_noise(run_dir, tmp_path, capsys):
     rate = rows["action_rate"]
     assert float(rate["sampled_per_s"]) < 10 * float(rate["mean_action_per_s"]) < 0.0
     assert "reward report of" in capsys.readouterr().out
+    # charged on the mean action, the sampled rollout's action_rate loses the noise's share
+    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.3", "--reward-report", str(out),
+                      "--set", 'env.rewards.action_terms_target="mean"']) == 0
+    on_mean = {r["term"]: r for r in csv.DictReader(out.open())}["action_rate"]
+    assert float(rate["sampled_per_s"]) < 10 * float(on_mean["sampled_per_s"]) < 0.0
 
 
 def test_export_matches_policy(run_dir, tmp_path):

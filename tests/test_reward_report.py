@@ -14,7 +14,7 @@ def test_action_terms_match_a_hand_computed_constant_action():
     env = make_env(2, overrides=["env.disturbance.enabled=false", "env.rewards.weights.smoothness=-0.01"])
     a = torch.full((env.num_envs, env.num_actions), 0.1)
     steps = 10
-    out = reward_breakdown(env, lambda obs: a, steps)
+    out = reward_breakdown(env, lambda obs: (a, None), steps)
     w = env.cfg.rewards.weights
     per_step_sq = float(a[0].square().sum())
     assert out["action_rate"] == pytest.approx(w["action_rate"] * per_step_sq / steps, rel=1e-4)
@@ -25,7 +25,7 @@ def test_action_terms_match_a_hand_computed_constant_action():
 
 def test_a_penalty_larger_than_any_gain_clips_every_step():
     env = make_env(2, overrides=["env.disturbance.enabled=false", "env.rewards.weights.joint_tracking=-1000.0"])
-    out = reward_breakdown(env, lambda obs: torch.full((env.num_envs, env.num_actions), 0.5), 6)
+    out = reward_breakdown(env, lambda obs: (torch.full((env.num_envs, env.num_actions), 0.5), None), 6)
     assert out["joint_tracking"] < -1.0 and out["total"] < 0.0 and out["clipped_steps"] == 1.0
     with pytest.raises(ValueError, match="steps must be positive"):
         reward_breakdown(env, lambda obs: None, 0)

@@ -255,6 +255,7 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
     from tensordict import TensorDict
 
     from hfplp_newton.device import resolve_device
+    from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.evaluation.reward_report import reward_breakdown
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
@@ -273,8 +274,14 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
     def batch(obs):
         return TensorDict(dict(obs), batch_size=[env.num_envs])
 
-    modes = {"mean_action": reward_breakdown(env, lambda obs: policy(batch(obs)), steps),
-             "sampled": reward_breakdown(env, lambda obs: runner.alg.actor(batch(obs), stochastic_output=True), steps)}
+    passes_mean = isinstance(env, LocomotionEnv) and env.uses_action_mean  # as the runner does in training
+
+    def sample(obs):  # as rsl-rl's PPO.act, with the mean the terms on the mean action charge
+        actor = runner.alg.actor
+        return actor(batch(obs), stochastic_output=True), actor.output_mean if passes_mean else None
+
+    modes = {"mean_action": reward_breakdown(env, lambda obs: (policy(batch(obs)), None), steps),
+             "sampled": reward_breakdown(env, sample, steps)}
     weights = cfg.env.rewards.weights
     rows = [{"term": term, "weight": weights.get(term, float("nan")),
              **{f"{mode}_per_s": values[term] for mode, values in modes.items()}} for term in modes["mean_action"]]

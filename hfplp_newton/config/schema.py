@@ -290,6 +290,10 @@ class RewardCfg:
     joint_tracking_target: str = "sampled"
     """Which q_ref joint_tracking charges: "sampled" (the applied action, exploration noise
     included) or "mean" (the policy's mean action while training; the applied one otherwise)."""
+    action_terms_target: str = "sampled"
+    """Which actions action_rate and smoothness charge: "sampled" (the applied ones; the exploration
+    noise adds 2 sigma^2 per action to E|a_t - a_{t-1}|^2 and 6 sigma^2 to the second difference) or
+    "mean" (the policy's mean actions while training; the applied ones otherwise)."""
     base_height_target: float = 0.30
     foot_clearance_target: float = 0.08
     air_time_target: float = 0.5

@@ -28,7 +28,8 @@ def reward_breakdown(env, act: Callable, steps: int) -> dict[str, float]:
 
     Args:
         env: A :class:`~hfplp_newton.env.LocomotionEnv` (or a wrapper whose ``env`` is one); it is reset first.
-        act: obs -> actions, called once per step.
+        act: obs -> (actions, the policy's mean action or None), called once per step; the mean goes to
+            the terms that charge it (``env.rewards.joint_tracking_target``, ``action_terms_target``).
         steps: Policy steps to average over.
 
     Returns:
@@ -47,7 +48,8 @@ def reward_breakdown(env, act: Callable, steps: int) -> dict[str, float]:
     with torch.inference_mode():
         for _ in range(steps):
             before = {name: base.episode_sums[name].clone() for name in names}
-            obs, _, done, _ = env.step(act(obs))
+            actions, mean = act(obs)
+            obs, _, done, _ = env.step(actions) if mean is None else env.step(actions, action_mean=mean)
             kept = ~done
             total = torch.zeros(base.num_envs, device=base.device)
             for name in names:

@@ -73,8 +73,17 @@ def collision(env) -> torch.Tensor:
     return (env.sim.penalized_contact_force.norm(dim=-1) > 0.1).float().sum(dim=1)
 
 
-def action_rate(env) -> torch.Tensor:
-    return (env.actions - env.last_actions).square().sum(dim=1)
+def _action_history(env, action_terms_target: str) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(a_t, a_{t-1}, a_{t-2}): the applied actions, or the policy's mean actions for "mean"."""
+    if action_terms_target == "mean":
+        return env.mean_actions, env.last_mean_actions, env.last_last_mean_actions
+    return env.actions, env.last_actions, env.last_last_actions
+
+
+def action_rate(env, action_terms_target: str) -> torch.Tensor:
+    """|a_t - a_{t-1}|^2 (``env.rewards.action_terms_target``: of the applied or the mean actions)."""
+    a, a1, _ = _action_history(env, action_terms_target)
+    return (a - a1).square().sum(dim=1)
 
 
 def joint_power(env) -> torch.Tensor:
@@ -82,9 +91,10 @@ def joint_power(env) -> torch.Tensor:
     return (env.sim.actuator.tau_applied.abs() * env.joint_vel.abs()).sum(dim=1)
 
 
-def smoothness(env) -> torch.Tensor:
-    """Second difference of actions: |a_t - 2 a_{t-1} + a_{t-2}|^2."""
-    return (env.actions - 2.0 * env.last_actions + env.last_last_actions).square().sum(dim=1)
+def smoothness(env, action_terms_target: str) -> torch.Tensor:
+    """Second difference of actions: |a_t - 2 a_{t-1} + a_{t-2}|^2 (of the applied or the mean actions)."""
+    a, a1, a2 = _action_history(env, action_terms_target)
+    return (a - 2.0 * a1 + a2).square().sum(dim=1)
 
 
 def power_distribution(env) -> torch.Tensor:

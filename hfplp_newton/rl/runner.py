@@ -216,7 +216,7 @@ def make_runner(
         runner = AtomicCheckpointRunner(
             vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
         )
-    if cfg.env.rewards.joint_tracking_target == "mean" and isinstance(env, LocomotionEnv):
+    if isinstance(env, LocomotionEnv) and env.uses_action_mean:
         # rsl-rl samples from the actor's distribution in alg.act(); its mean is that of the step's observations
         vec_env.action_mean_source = lambda: runner.alg.actor.output_mean.detach()
     return runner

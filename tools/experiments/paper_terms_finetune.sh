@@ -7,8 +7,10 @@
 # Changing the reward set is the only difference from a fine-tune of the task as configured.
 #
 # Usage: tools/experiments/paper_terms_finetune.sh OUT_DIR
-#   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu
-#         CONTROL=1 also runs the same fine-tune with the task's rewards, EXTRA="...")
+#   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu EXTRA="..."
+#         CANDIDATES="paper_terms control noclip mean_actions": the paper's rewards; the task's own rewards
+#         (the control); the paper's rewards without the clip at zero (env.rewards.only_positive=false); the
+#         paper's rewards with action_rate and smoothness on the mean action (env.rewards.action_terms_target))
 set -euo pipefail
 OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
@@ -16,9 +18,20 @@ SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-128}; ITER=${ITER:-1001}; DEVICE=${DEVICE:-c
 [ -f "$CKPT" ] || { echo "paper_terms_finetune.sh: CKPT=$CKPT is not a file" >&2; exit 2; }
 . "$(dirname "$0")/paper_protocol.sh"
 mkdir -p "$OUT"
-candidates="paper_terms"; [ "${CONTROL:-0}" = 1 ] && candidates="paper_terms control"
-for cand in $candidates; do
-  args=""; [ "$cand" = paper_terms ] && args="$PAPER_REWARDS $HFPLP_TRACKING"
+args_of() {
+  case $1 in
+    paper_terms) echo "$PAPER_REWARDS $HFPLP_TRACKING" ;;
+    control) echo "" ;;
+    noclip) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.only_positive=false" ;;
+    mean_actions) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.action_terms_target=\"mean\"" ;;
+    *) echo "paper_terms_finetune.sh: unknown candidate $1 in CANDIDATES (paper_terms, control, noclip," \
+            "mean_actions)" >&2; return 2 ;;
+  esac
+}
+CANDIDATES=${CANDIDATES:-paper_terms}
+for cand in $CANDIDATES; do args_of "$cand" > /dev/null; done   # every name checked before a run starts
+for cand in $CANDIDATES; do
+  args=$(args_of "$cand")
   for seed in $SEEDS; do
     # one thread each: on a CPU the seeds run side by side on separate cores
     # shellcheck disable=SC2086
