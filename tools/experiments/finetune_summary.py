@@ -1,0 +1,100 @@
+"""The table of a fine-tune comparison (tools/experiments/paper_terms_finetune.sh): per candidate, mean +- std
+over its seeds at one iteration, from each run's folder of checks.
+
+A folder DIR/<candidate>_s<seed>/ holds the run's progress.csv and walk_test.csv (every kept checkpoint) and,
+of the checkpoint at --iteration, joint_report.csv, sim2sim.csv and, if made, reward_report.csv
+(hfplp-play --joint-report / --reward-report, hfplp-sim2sim --scenario walk push).
+
+Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--window 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import re
+import sys
+
+import numpy as np
+
+COLUMNS = (
+    ("walk_error", "walk test error [m/s]"),
+    ("stance_rms", "stance rms(q_ref - q) [rad]"),
+    ("tau_ff_share", "stance tau_ff share"),
+    ("sim2sim_walk", "sim2sim walk error [m/s]"),
+    ("sim2sim_push", "sim2sim push error [m/s]"),
+    ("action_std", "action std"),
+    ("reward", "training reward"),
+    ("terrain", "terrain level"),
+    ("clipped", "steps clipped at 0 (sampled)"),
+)
+
+
+def _rows(path: str) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
+    """The table's values of one run (NaN where a file is missing)."""
+    out = {key: float("nan") for key, _ in COLUMNS}
+    walk = {int(r["iteration"]): r for r in _rows(os.path.join(folder, "walk_test.csv"))}
+    if iteration not in walk:
+        raise ValueError(f"{folder}: walk_test.csv has no row for iteration {iteration} (has {sorted(walk)})")
+    out["walk_error"] = float(walk[iteration]["vel_tracking_error_mps"]) + (1e9 if int(walk[iteration]["falls"]) else 0)
+    joints = _rows(os.path.join(folder, "joint_report.csv"))
+    stance = next(r for r in joints if r["leg"] == "all" and r["phase"] == "stance")
+    out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
+    for r in _rows(os.path.join(folder, "sim2sim.csv")):
+        if r["scenario"] in ("walk", "push"):
+            out[f"sim2sim_{r['scenario']}"] = float(r["vel_tracking_error_mps"]) + (1e9 if int(r["fell"]) else 0)
+    progress = [r for r in _rows(os.path.join(folder, "progress.csv"))
+                if iteration - window < float(r["iteration"]) <= iteration]
+    for key, column in (("action_std", "action_std"), ("reward", "mean_reward"), ("terrain", "terrain_level")):
+        values = [float(r[column]) for r in progress if r.get(column) not in (None, "", "nan")]
+        out[key] = float(np.mean(values)) if values else float("nan")
+    report = os.path.join(folder, "reward_report.csv")
+    if os.path.isfile(report):
+        out["clipped"] = float(next(r for r in _rows(report) if r["term"] == "clipped_steps")["sampled_per_s"])
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dir")
+    p.add_argument("--iteration", type=int, default=600)
+    p.add_argument("--window", type=int, default=10, help="iterations of progress.csv averaged, ending at --iteration")
+    args = p.parse_args(argv)
+    runs: dict[str, list[dict[str, float]]] = {}
+    try:
+        for name in sorted(os.listdir(args.dir)):
+            m = re.fullmatch(r"(.+)_s(\d+)", name)
+            if m and os.path.isdir(os.path.join(args.dir, name)):
+                values = run_values(os.path.join(args.dir, name), args.iteration, args.window)
+                runs.setdefault(m.group(1), []).append(values)
+    except (OSError, ValueError, StopIteration, KeyError) as err:
+        print(f"finetune_summary.py: error: {err}", file=sys.stderr)
+        return 2
+    if not runs:
+        print(f"finetune_summary.py: error: no <candidate>_s<seed> folders in {args.dir!r}", file=sys.stderr)
+        return 2
+    print(f"iteration {args.iteration}; mean ± std over the (n) seeds; 'fell in k of n' where a run fell")
+    print("| candidate | " + " | ".join(label for _, label in COLUMNS) + " |")
+    print("| --- " * (len(COLUMNS) + 1) + "|")
+    for cand, values in runs.items():
+        cells = []
+        for key, _ in COLUMNS:
+            v = np.array([r[key] for r in values])
+            if np.any(v >= 1e9):
+                cells.append(f"fell in {int(np.sum(v >= 1e9))} of {len(v)}")
+            elif np.all(np.isnan(v)):
+                cells.append("-")
+            else:
+                cells.append(f"{np.nanmean(v):.3f} ± {np.nanstd(v):.3f}")
+        print(f"| {cand} ({len(values)}) | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
