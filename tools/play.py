@@ -94,9 +94,10 @@ class _Mp4Recorder:
         os.replace(self.tmp, self.path)
 
 
-def play(args: argparse.Namespace) -> dict:
-    import torch
-
+def _run_env_and_policy(args: argparse.Namespace):
+    """The env of ``args.checkpoint``'s run as trained (``--set`` changes it; ``--num-envs``, ``--seed``) and
+    its deterministic policy; a DAAC run plays on its frozen base policy. Returns
+    ``(cfg, checkpoint file, env, policy, runner)``."""
     from hfplp_newton.device import resolve_device
     from hfplp_newton.rl.policy import load_policy, load_run_config
     from hfplp_newton.tasks import make_env
@@ -108,8 +109,15 @@ def play(args: argparse.Namespace) -> dict:
     cfg.env.num_envs = args.num_envs
     if args.seed is not None:
         cfg.env.seed = args.seed
-    env = make_env(cfg, device)  # a DAAC run plays on its frozen base policy
-    policy, _ = load_policy(cfg, ckpt, env, device)
+    env = make_env(cfg, device)
+    policy, runner = load_policy(cfg, ckpt, env, device)
+    return cfg, ckpt, env, policy, runner
+
+
+def play(args: argparse.Namespace) -> dict:
+    import torch
+
+    _, ckpt, env, policy, _ = _run_env_and_policy(args)
     if args.command is not None:
         env.commands_manager.set_fixed(torch.tensor(args.command))
     steps = int(round(args.seconds / env.dt))
@@ -254,21 +262,10 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
     (``env.rewards.ramp_steps``) starts from zero in this fresh env."""
     from tensordict import TensorDict
 
-    from hfplp_newton.device import resolve_device
     from hfplp_newton.env import LocomotionEnv
     from hfplp_newton.evaluation.reward_report import reward_breakdown
-    from hfplp_newton.rl.policy import load_policy, load_run_config
-    from hfplp_newton.tasks import make_env
 
-    if args.num_envs < 1 or args.seconds <= 0:
-        raise ValueError(f"--num-envs and --seconds must be positive, got {args.num_envs} and {args.seconds}")
-    device = resolve_device(args.device)
-    cfg, ckpt = load_run_config(args.checkpoint, args.overrides, device)
-    cfg.env.num_envs = args.num_envs
-    if args.seed is not None:
-        cfg.env.seed = args.seed
-    env = make_env(cfg, device)
-    policy, runner = load_policy(cfg, ckpt, env, device)
+    cfg, ckpt, env, policy, runner = _run_env_and_policy(args)
     steps = int(round(args.seconds / env.dt))
 
     def batch(obs):
