@@ -18,6 +18,7 @@ import warp as wp
 from .config import ConfigError, EnvCfg
 from .math import quat_rotate, quat_rotate_inv
 from .mdp import terminations
+from .mdp.actions import ActionHistory
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
@@ -165,13 +166,14 @@ class LocomotionEnv:
         n, dev, j = self.num_envs, self.device, self.sim.num_joints
         self._gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=dev).expand(n, 3)
         zeros = lambda *shape: torch.zeros(*shape, device=dev)  # noqa: E731
-        self.actions = zeros(n, self.num_actions)
+        clip = self.cfg.actuator.clip_actions
+        self.applied_actions = ActionHistory(n, self.num_actions, clip, dev)
+        self.actions = self.applied_actions.now
+        """The applied (clipped) actions of this step."""
         self.action_mean = zeros(n, self.num_actions)
         """The policy's mean action of this step (the applied action when none was given)."""
-        self.last_actions = zeros(n, self.num_actions)
-        self.last_last_actions = zeros(n, self.num_actions)
-        # the mean actions of this step and the two before (env.rewards.action_terms_target = "mean")
-        self.mean_actions, self.last_mean_actions, self.last_last_mean_actions = (zeros(n, self.num_actions) for _ in range(3))
+        self.mean_actions = ActionHistory(n, self.num_actions, clip, dev)
+        """The mean actions' history, kept for env.rewards.action_terms_target = "mean"."""
         self.last_joint_vel = zeros(n, j)
         self.last_lin_vel_w = zeros(n, 3)
         self.last_ang_vel_w = zeros(n, 3)
@@ -330,13 +332,9 @@ class LocomotionEnv:
     def _step_body(self, actions: torch.Tensor, graphed: bool):
         """The device work of one step. ``graphed``: no host synchronization, so every env goes
         through the (masked) reset and the episode log divides by a device-side count."""
-        self.last_last_actions.copy_(self.last_actions)
-        self.last_actions.copy_(self.actions)
-        self.actions.copy_(actions.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
+        self.applied_actions.push(actions)
         if self.cfg.rewards.action_terms_target == "mean":
-            self.last_last_mean_actions.copy_(self.last_mean_actions)
-            self.last_mean_actions.copy_(self.mean_actions)
-            self.mean_actions.copy_(self.action_mean.clamp(-self.cfg.actuator.clip_actions, self.cfg.actuator.clip_actions))
+            self.mean_actions.push(self.action_mean)
         self.last_joint_vel.copy_(self.joint_vel)
         lay = self.sim.layout
         self.last_lin_vel_w.copy_(self.sim.body_qd[:, lay.base_body, :3])
@@ -379,7 +377,8 @@ class LocomotionEnv:
             from .step_graph import EnvStepGraph
 
             self._step_graph = None  # free the old graph's memory pool first
-            owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp]
+            owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp,
+                      self.applied_actions, self.mean_actions]
             if self.curriculum is not None:
                 owners.append(self.curriculum)
             hook = self.step_hook
@@ -517,9 +516,8 @@ class LocomotionEnv:
         self.sim.disturbance.reset(mask)
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
         rows = mask[:, None]
-        for buf in (self.actions, self.last_actions, self.last_last_actions,
-                    self.mean_actions, self.last_mean_actions, self.last_last_mean_actions):
-            buf.masked_fill_(rows, 0.0)
+        self.applied_actions.reset(rows)
+        self.mean_actions.reset(rows)
         self.episode_length_buf.masked_fill_(mask, 0)
         self.episode_steps.masked_fill_(mask, 0)
         self.low_base_steps.masked_fill_(mask, 0)

@@ -75,9 +75,8 @@ def collision(env) -> torch.Tensor:
 
 def _action_history(env, action_terms_target: str) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(a_t, a_{t-1}, a_{t-2}): the applied actions, or the policy's mean actions for "mean"."""
-    if action_terms_target == "mean":
-        return env.mean_actions, env.last_mean_actions, env.last_last_mean_actions
-    return env.actions, env.last_actions, env.last_last_actions
+    history = env.mean_actions if action_terms_target == "mean" else env.applied_actions
+    return history.now, history.last, history.last_last
 
 
 def action_rate(env, action_terms_target: str) -> torch.Tensor:
