@@ -172,8 +172,9 @@ class LocomotionEnv:
         """The applied (clipped) actions of this step."""
         self.action_mean = zeros(n, self.num_actions)
         """The policy's mean action of this step (the applied action when none was given)."""
-        self.mean_actions = ActionHistory(n, self.num_actions, clip, dev)
-        """The mean actions' history, kept for env.rewards.action_terms_target = "mean"."""
+        on_mean = self.cfg.rewards.action_terms_target == "mean"
+        self.mean_actions = ActionHistory(n, self.num_actions, clip, dev) if on_mean else None
+        """The mean actions' history, kept for env.rewards.action_terms_target = "mean" only (else None)."""
         self.last_joint_vel = zeros(n, j)
         self.last_lin_vel_w = zeros(n, 3)
         self.last_ang_vel_w = zeros(n, 3)
@@ -333,7 +334,7 @@ class LocomotionEnv:
         """The device work of one step. ``graphed``: no host synchronization, so every env goes
         through the (masked) reset and the episode log divides by a device-side count."""
         self.applied_actions.push(actions)
-        if self.cfg.rewards.action_terms_target == "mean":
+        if self.mean_actions is not None:
             self.mean_actions.push(self.action_mean)
         self.last_joint_vel.copy_(self.joint_vel)
         lay = self.sim.layout
@@ -378,9 +379,8 @@ class LocomotionEnv:
 
             self._step_graph = None  # free the old graph's memory pool first
             owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp,
-                      self.applied_actions, self.mean_actions]
-            if self.curriculum is not None:
-                owners.append(self.curriculum)
+                      self.applied_actions]
+            owners += [o for o in (self.mean_actions, self.curriculum) if o is not None]
             hook = self.step_hook
             self._step_graph = EnvStepGraph(
                 self.sim.device, owners, [self.generator], lambda a: self._step_body(a, graphed=True), actions,
@@ -517,7 +517,8 @@ class LocomotionEnv:
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
         rows = mask[:, None]
         self.applied_actions.reset(rows)
-        self.mean_actions.reset(rows)
+        if self.mean_actions is not None:
+            self.mean_actions.reset(rows)
         self.episode_length_buf.masked_fill_(mask, 0)
         self.episode_steps.masked_fill_(mask, 0)
         self.low_base_steps.masked_fill_(mask, 0)
