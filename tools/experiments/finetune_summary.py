@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import re
 import sys
@@ -37,18 +38,18 @@ def _rows(path: str) -> list[dict]:
 
 
 def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
-    """The table's values of one run (NaN where a file is missing)."""
+    """The table's values of one run (NaN where a file is missing; an error where the run fell is inf)."""
     out = {key: float("nan") for key, _ in COLUMNS}
     walk = {int(r["iteration"]): r for r in _rows(os.path.join(folder, "walk_test.csv"))}
     if iteration not in walk:
         raise ValueError(f"{folder}: walk_test.csv has no row for iteration {iteration} (has {sorted(walk)})")
-    out["walk_error"] = float(walk[iteration]["vel_tracking_error_mps"]) + (1e9 if int(walk[iteration]["falls"]) else 0)
+    out["walk_error"] = math.inf if int(walk[iteration]["falls"]) else float(walk[iteration]["vel_tracking_error_mps"])
     joints = _rows(os.path.join(folder, "joint_report.csv"))
     stance = next(r for r in joints if r["leg"] == "all" and r["phase"] == "stance")
     out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
     for r in _rows(os.path.join(folder, "sim2sim.csv")):
         if r["scenario"] in ("walk", "push"):
-            out[f"sim2sim_{r['scenario']}"] = float(r["vel_tracking_error_mps"]) + (1e9 if int(r["fell"]) else 0)
+            out[f"sim2sim_{r['scenario']}"] = math.inf if int(r["fell"]) else float(r["vel_tracking_error_mps"])
     progress = [r for r in _rows(os.path.join(folder, "progress.csv"))
                 if iteration - window < float(r["iteration"]) <= iteration]
     for key, column in (("action_std", "action_std"), ("reward", "mean_reward"), ("terrain", "terrain_level")):
@@ -86,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for key, _ in COLUMNS:
             v = np.array([r[key] for r in values])
-            if np.any(v >= 1e9):
-                cells.append(f"fell in {int(np.sum(v >= 1e9))} of {len(v)}")
+            if np.any(np.isinf(v)):
+                cells.append(f"fell in {int(np.sum(np.isinf(v)))} of {len(v)}")
             elif np.all(np.isnan(v)):
                 cells.append("-")
             else:
