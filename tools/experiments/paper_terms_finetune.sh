@@ -10,7 +10,10 @@
 #   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu EXTRA="..."
 #         CANDIDATES="paper_terms control noclip mean_actions": the paper's rewards; the task's own rewards
 #         (the control); the paper's rewards without the clip at zero (env.rewards.only_positive=false); the
-#         paper's rewards with action_rate and smoothness on the mean action (env.rewards.action_terms_target))
+#         paper's rewards with action_rate and smoothness on the mean action (env.rewards.action_terms_target);
+#         nodr: the control without the joint randomization (env.domain_rand joint_damping, joint_friction,
+#         armature_factor at the scene's values), which separates what the randomization costs on ideal
+#         joints from what the small batch costs)
 set -euo pipefail
 OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
@@ -24,8 +27,10 @@ args_of() {
     control) echo "" ;;
     noclip) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.only_positive=false" ;;
     mean_actions) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.action_terms_target=\"mean\"" ;;
+    nodr) echo "--set env.domain_rand.joint_damping=[0.0,0.0] --set env.domain_rand.joint_friction=[0.0,0.0]
+                --set env.domain_rand.armature_factor=[1.0,1.0]" ;;
     *) echo "paper_terms_finetune.sh: unknown candidate $1 in CANDIDATES (paper_terms, control, noclip," \
-            "mean_actions)" >&2; return 2 ;;
+            "mean_actions, nodr)" >&2; return 2 ;;
   esac
 }
 CANDIDATES=${CANDIDATES:-paper_terms}
