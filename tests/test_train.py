@@ -46,6 +46,21 @@ def test_two_iterations_checkpoint_and_reload(task, tmp_path):
     torch.testing.assert_close(_policy_actions(fresh, obs), expected, rtol=0, atol=0)
 
 
+def test_the_same_seed_gives_the_same_run(tmp_path):
+    """Initial weights, action noise and minibatch order all follow --seed: a run can be rerun exactly."""
+
+    def weights(name, seed):
+        summary, runner = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path / name), "--seed", seed, *TINY]))
+        rows = read_progress(os.path.join(summary["run_dir"], "progress.csv"))
+        return runner.alg.actor.state_dict(), [(r["learning_rate"], r["action_std"]) for r in rows]
+
+    (first, curve_first), (again, curve_again), (other, _) = weights("a", "3"), weights("b", "3"), weights("c", "4")
+    assert curve_first == curve_again
+    for key in first:
+        torch.testing.assert_close(again[key], first[key], rtol=0, atol=0)
+    assert any(not torch.equal(other[key], first[key]) for key in first)
+
+
 def test_resume_continues_the_run(tmp_path):
     summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY]))
     resumed, runner = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))

@@ -124,7 +124,7 @@ def train(args: argparse.Namespace):
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json
-    from hfplp_newton.rl.runner import make_runner
+    from hfplp_newton.rl.runner import make_runner, seed_rngs
     from hfplp_newton.tasks import make_env
 
     lead = rank == 0  # only the first process writes the run directory
@@ -139,10 +139,13 @@ def train(args: argparse.Namespace):
     t0 = time.monotonic()
     env = make_env(cfg, device)
     total = cfg.train.max_iterations
+    seed_rngs(cfg.env.seed)  # the same --seed gives the same run
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
     if resume_ckpt:
         runner.load(resume_ckpt, map_location=device)  # also the curricula's progress
         runner.current_learning_iteration += 1  # the saved iteration is complete
+        # a resumed segment draws its own noise, not a replay of the run's first iterations
+        seed_rngs(cfg.env.seed + runner.current_learning_iteration)
         print(f"[hfplp-train] resumed from {resume_ckpt} at iteration {runner.current_learning_iteration}", flush=True)
         # for one episode length the finished episodes are tails of ones cut by the resume: mark those rows
         warmup = math.ceil(runner.env.max_episode_length / cfg.train.num_steps_per_env)

@@ -21,6 +21,7 @@ __all__ = [
     "load_checkpoint",
     "make_runner",
     "runner_config",
+    "seed_rngs",
     "slim_checkpoint",
     "validate_train_config",
 ]
@@ -193,6 +194,19 @@ def slim_checkpoint(src: str, dst: str, keep_critic: bool = True) -> str:
     keep = {"actor_state_dict", "iter", "infos"} | ({"critic_state_dict"} if keep_critic else set())
     atomic_torch_save({k: v for k, v in data.items() if k in keep}, dst)
     return dst
+
+
+def seed_rngs(seed: int) -> None:
+    """Seed the global generators that rsl-rl draws from: the networks' initial weights, PPO's action
+    noise and minibatch order, the random episode lengths of a start (torch, CPU and CUDA), and numpy's
+    and Python's. rsl-rl seeds none of them; the env has its own generator (``env.seed``)."""
+    import random
+
+    import numpy as np
+
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
 
 
 def make_runner(
