@@ -265,10 +265,11 @@ def test_interrupt_saves_the_last_finished_iteration(tmp_path, monkeypatch):
 
 
 def test_fine_tune_refuses_a_checkpoint_of_another_action_mapping(tiny_hfplp_run, capsys):
-    argv = ["--device", "cpu", "--task", "hfplp_ft", "--fine-tune", tiny_hfplp_run, "--set", "env.actuator.torque_scale=2.0"]
+    # (another tau_ff scale is the same policy rescaled, tests/test_reparam.py; another q_ref scale is not)
+    argv = ["--device", "cpu", "--task", "hfplp_ft", "--fine-tune", tiny_hfplp_run, "--set", "env.actuator.position_scale=0.5"]
     assert train_main(argv) == 2
     err = capsys.readouterr().err
-    assert "env.actuator.torque_scale = 1.0 but this task has 2.0" in err and "--set env.actuator.torque_scale=1.0" in err
+    assert "env.actuator.position_scale = 0.25 but this task has 0.5" in err and "--set env.actuator.position_scale=0.25" in err
 
 
 def test_checkpoints_only_at_save_interval_and_the_end(tmp_path):

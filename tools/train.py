@@ -119,8 +119,19 @@ def train(args: argparse.Namespace):
             from hfplp_newton.tasks import check_base_compatible
 
             trained_cfg = load_run_config(fine_tune_path)[0]
+            fine_tune = load_checkpoint(fine_tune_path, "cpu")
+            mine, theirs = cfg.env.actuator, trained_cfg.env.actuator
+            if mine.mode == theirs.mode == "hybrid" and mine.torque_scale != theirs.torque_scale:
+                from hfplp_newton.rl.reparam import rescale_feedforward
+
+                # the same policy at the new tau_ff scale: only its reach in N·m per PPO step changes
+                fine_tune = rescale_feedforward(trained_cfg, fine_tune, mine.torque_scale, f"--fine-tune {args.fine_tune}")
+                print(f"[hfplp-train] rescaled {fine_tune_path} from tau_ff = {theirs.torque_scale:g} N·m x a to "
+                      f"{mine.torque_scale:g} N·m x a (the same policy)", flush=True)
+                theirs.torque_scale = mine.torque_scale
             check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
-        fine_tune = load_checkpoint(fine_tune_path, "cpu")
+        else:
+            fine_tune = load_checkpoint(fine_tune_path, "cpu")
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json
