@@ -61,6 +61,20 @@ def test_the_same_seed_gives_the_same_run(tmp_path):
     assert any(not torch.equal(other[key], first[key]) for key in first)
 
 
+def test_a_resumed_segment_repeats_too(tmp_path):
+    """Resuming the same checkpoint twice gives the same weights: a run split across calls can be rerun."""
+    import shutil
+
+    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path / "run"), "--seed", "5", *TINY]))
+    copy = shutil.copytree(summary["run_dir"], tmp_path / "copy")
+    weights = []
+    for run in (summary["run_dir"], str(copy)):
+        _, runner = train(parse_args(["--resume", run, *TINY, "--max-iterations", "3"]))
+        weights.append(runner.alg.actor.state_dict())
+    for key in weights[0]:
+        torch.testing.assert_close(weights[1][key], weights[0][key], rtol=0, atol=0)
+
+
 def test_resume_continues_the_run(tmp_path):
     summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY]))
     resumed, runner = train(parse_args(["--resume", summary["run_dir"], *TINY, "--max-iterations", "3"]))
