@@ -15,7 +15,8 @@
 #         armature_factor at the scene's values), which separates what the randomization costs on ideal
 #         joints from what the small batch costs; paper_terms_x5: paper_terms at tau_ff = 5 N·m x a, the
 #         checkpoint rescaled to act the same (hfplp_newton.rl.reparam), so that PPO's steps, its noise
-#         and the action terms reach 5x as far in N·m)
+#         and the action terms reach 5x as far in N·m; paper_terms_x5_mean: paper_terms_x5 with action_rate and
+#         smoothness on the mean action)
 set -euo pipefail
 OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
@@ -30,10 +31,13 @@ args_of() {
     noclip) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.only_positive=false" ;;
     mean_actions) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.rewards.action_terms_target=\"mean\"" ;;
     paper_terms_x5) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.actuator.torque_scale=5.0" ;;
+    paper_terms_x5_mean) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.actuator.torque_scale=5.0
+                               --set env.rewards.action_terms_target=\"mean\"" ;;
     nodr) echo "--set env.domain_rand.joint_damping=[0.0,0.0] --set env.domain_rand.joint_friction=[0.0,0.0]
                 --set env.domain_rand.armature_factor=[1.0,1.0]" ;;
     *) echo "paper_terms_finetune.sh: unknown candidate $1 in CANDIDATES (paper_terms, control, noclip," \
-            "mean_actions, nodr, paper_terms_x5)" >&2; return 2 ;;
+            "mean_actions, nodr, paper_terms_x5," \
+            "paper_terms_x5_mean)" >&2; return 2 ;;
   esac
 }
 CANDIDATES=${CANDIDATES:-paper_terms}
