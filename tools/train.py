@@ -114,12 +114,12 @@ def train(args: argparse.Namespace):
     fine_tune = None
     if args.fine_tune:
         fine_tune_path = find_checkpoint(args.fine_tune)
+        fine_tune = load_checkpoint(fine_tune_path, "cpu")
         if os.path.isfile(os.path.join(os.path.dirname(fine_tune_path), "config.json")):
             from hfplp_newton.rl.policy import load_run_config
             from hfplp_newton.tasks import check_base_compatible
 
             trained_cfg = load_run_config(fine_tune_path)[0]
-            fine_tune = load_checkpoint(fine_tune_path, "cpu")
             mine, theirs = cfg.env.actuator, trained_cfg.env.actuator
             if mine.mode == theirs.mode == "hybrid" and mine.torque_scale != theirs.torque_scale:
                 from hfplp_newton.rl.reparam import rescale_feedforward
@@ -130,8 +130,6 @@ def train(args: argparse.Namespace):
                       f"{mine.torque_scale:g} N·m x a (the same policy)", flush=True)
                 theirs.torque_scale = mine.torque_scale
             check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
-        else:
-            fine_tune = load_checkpoint(fine_tune_path, "cpu")
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json

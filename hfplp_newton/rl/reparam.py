@@ -46,12 +46,6 @@ def _last_linear(state: dict[str, torch.Tensor]) -> str:
     return max(layers, key=lambda k: int(k.split(".")[1]))
 
 
-def _read_inputs_scaled(state: dict[str, torch.Tensor], columns: list[int], factor: float) -> None:
-    """Make the first layer read ``factor * x`` in ``columns`` as it read ``x`` (x observed at 1/factor)."""
-    if columns:
-        state["mlp.0.weight"][:, columns] *= factor
-
-
 def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, source: str = "checkpoint") -> dict:
     """``checkpoint``'s policy (trained as ``cfg``) re-expressed at ``torque_scale``, acting the same.
 
@@ -88,7 +82,7 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
         actor["distribution.log_std_param"][tau] += torch.log(torch.tensor(r))
     else:
         raise ConfigError(f"{source}: the actor has no std parameter to rescale")
-    # the rescaled actions are observed back as r * a: read them as before
+    # the rescaled actions are observed back as r * a: the first layer reads them as before
     observed = last_action_columns(cfg, n)
     for name, state, group in (("actor", actor, "policy"), ("critic", critic, "critic")):
         if cfg.train.obs_groups.get(name) != [group]:
@@ -96,6 +90,6 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
         columns = observed[group]
         if columns and max(columns) >= state["mlp.0.weight"].shape[1]:
             raise ConfigError(f"{source}: the {name}'s input ({state['mlp.0.weight'].shape[1]}) does not hold the last actions")
-        _read_inputs_scaled(state, columns, 1.0 / r)
+        state["mlp.0.weight"][:, columns] *= 1.0 / r
     kept = {k: v for k, v in checkpoint.items() if not k.endswith("_state_dict")}
     return {**kept, "actor_state_dict": actor, "critic_state_dict": critic}
