@@ -250,6 +250,22 @@ class LocomotionEnv:
     # ------------------------------------------------------------------------------------------
     # observations
 
+    def observation_layout(self, group: str = "policy") -> list[tuple[str, int, int]]:
+        """(term, first column, width) of each term of one step of ``group``, in order.
+
+        ``group`` is ``"policy"`` (one step o_t; the actor's input holds ``history_length`` of them,
+        oldest first) or ``"privileged"`` (the terms the critic reads after one noise-free o_t).
+        """
+        if group not in self._obs_groups:
+            raise ConfigError(f"observation group {group!r} is unknown; available: {sorted(self._obs_groups)}")
+        terms, names = self._obs_groups[group]
+        layout, start = [], 0
+        for name, fn in zip(names, terms):
+            width = fn(self).shape[1]
+            layout.append((name, start, width))
+            start += width
+        return layout
+
     def _scaled_terms(self, group: str) -> torch.Tensor:
         """The terms of an observation group, concatenated and scaled (not yet clipped)."""
         ocfg = self.cfg.observations

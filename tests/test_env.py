@@ -18,6 +18,22 @@ def test_observation_shapes(plane_env):
     assert obs["estimator"].shape == (n, 3)
 
 
+def test_observation_layout_names_the_columns_of_one_step(plane_env):
+    env = plane_env
+    env.reset()
+    a = torch.linspace(-0.5, 0.5, env.num_actions).repeat(env.num_envs, 1)
+    obs, *_ = env.step(a)
+    layout = env.observation_layout("policy")
+    assert [(name, width) for name, _, width in layout][-1] == ("last_action", 24)
+    assert all(s1 == s0 + w0 for (_, s0, w0), (_, s1, _) in zip(layout, layout[1:])) and layout[0][1] == 0
+    assert layout[-1][1] + layout[-1][2] == obs["proprio"].shape[1]
+    _, start, width = layout[-1]
+    torch.testing.assert_close(obs["proprio"][:, start : start + width], a * env.cfg.observations.scales.get("last_action", 1.0))
+    assert sum(w for *_, w in env.observation_layout("privileged")) == obs["critic"].shape[1] - obs["proprio"].shape[1]
+    with pytest.raises(Exception, match="'labels'"):
+        env.observation_layout("labels")
+
+
 def test_history_is_a_sliding_window(plane_env):
     env = plane_env
     env.reset()

@@ -31,13 +31,12 @@ def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
     probe.num_envs, probe.terrain.kind, probe.disturbance.enabled = 1, "plane", False
     probe.sim.capture_env_step = False  # CUDA only; the layout is the same without it
     env = LocomotionEnv(probe, "cpu")
-    terms, names = env._obs_groups["policy"]
-    if "last_action" not in names:
+    layout = {name: (start, width) for name, start, width in env.observation_layout("policy")}
+    if "last_action" not in layout:
         return {"policy": [], "critic": []}
-    widths = [fn(env).shape[1] for fn in terms]
-    start = sum(widths[: names.index("last_action")]) + num_joints  # the q_ref half first, then tau_ff
+    start = layout["last_action"][0] + num_joints  # the q_ref half first, then tau_ff
     tau = list(range(start, start + num_joints))
-    step = sum(widths)
+    step = sum(width for _, width in layout.values())
     return {"policy": [h * step + c for h in range(cfg.env.observations.history_length) for c in tau], "critic": tau}
 
 
