@@ -139,9 +139,9 @@ class LocomotionEnv:
 
     def _bind_rewards(self):
         rcfg = self.cfg.rewards
-        for key in ("joint_tracking_target", "action_terms_target"):
-            if getattr(rcfg, key) not in ("sampled", "mean"):
-                raise ConfigError(f"env.rewards.{key} must be 'sampled' or 'mean', got {getattr(rcfg, key)!r}")
+        for key, allowed in (("joint_tracking_target", ("sampled", "mean", "centered")), ("action_terms_target", ("sampled", "mean"))):
+            if getattr(rcfg, key) not in allowed:
+                raise ConfigError(f"env.rewards.{key} must be one of {list(allowed)}, got {getattr(rcfg, key)!r}")
         terms = []
         for name, weight in rcfg.weights.items():
             if name not in REWARD_TERMS:
@@ -207,7 +207,7 @@ class LocomotionEnv:
     def uses_action_mean(self) -> bool:
         """Whether a reward term charges the policy's mean action (``step``'s ``action_mean``)."""
         r = self.cfg.rewards
-        return "mean" in (r.joint_tracking_target, r.action_terms_target)
+        return r.joint_tracking_target in ("mean", "centered") or r.action_terms_target == "mean"
 
     def _refresh_state(self) -> None:
         sim, lay = self.sim, self.sim.layout

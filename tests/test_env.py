@@ -289,6 +289,30 @@ def test_joint_tracking_on_the_mean_action_leaves_out_the_exploration_noise():
     assert rewards["mean"] != rewards["sampled"]
 
 
+def test_centered_joint_tracking_is_the_mean_charge_on_average_and_rewards_a_sample_nearer_q():
+    from types import SimpleNamespace
+
+    from hfplp_newton.mdp.rewards import joint_tracking
+
+    n, scale = 3, 0.25
+    actuator = SimpleNamespace(num_joints=n, default_joint_pos=torch.zeros(n),
+                               cfg=SimpleNamespace(clip_actions=100.0, position_scale=scale), q_ref=None)
+    mean = torch.tensor([[0.4, -0.8, 1.2, 9.0, 9.0, 9.0]])  # the tau_ff half must not matter
+    env = SimpleNamespace(sim=SimpleNamespace(actuator=actuator), action_mean=mean, joint_pos=torch.tensor([[0.0, 0.1, 0.2]]))
+    eps = torch.tensor([[0.3, -0.1, 0.5]])
+    charge = {}
+    for sign in (1.0, -1.0):  # an antithetic pair of samples around the mean
+        actuator.q_ref = scale * (mean[:, :n] + sign * eps)
+        for target in ("sampled", "mean", "centered"):
+            charge[target, sign] = joint_tracking(env, target)
+        torch.testing.assert_close(charge["sampled", sign] - charge["centered", sign], (scale * eps).square().sum(dim=1))
+    torch.testing.assert_close((charge["centered", 1.0] + charge["centered", -1.0]) / 2, charge["mean", 1.0])
+    # the sample whose q_ref lies nearer q is charged less; the "mean" charge cannot tell the two apart
+    nearer = 1.0 if (scale * (mean[:, :n] + eps) - env.joint_pos).square().sum() < (scale * (mean[:, :n] - eps) - env.joint_pos).square().sum() else -1.0
+    assert charge["centered", nearer] < charge["centered", -nearer]
+    assert torch.equal(charge["mean", 1.0], charge["mean", -1.0])
+
+
 def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
     from hfplp_newton.config import ConfigError
 
@@ -313,6 +337,8 @@ def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
             history.append(m)
     with pytest.raises(ConfigError, match="action_terms_target"):
         make_env(1, overrides=['env.rewards.action_terms_target="noisy"'])
+    with pytest.raises(ConfigError, match="action_terms_target.*'centered'"):  # a joint-tracking form only
+        make_env(1, overrides=['env.rewards.action_terms_target="centered"'])
 
 
 def test_a_ramped_weight_charges_its_fraction_and_bad_ramps_are_refused():
@@ -344,8 +370,9 @@ def test_a_runner_passes_the_policy_mean_to_the_env():
 
     from hfplp_newton.env import LocomotionEnv
 
-    for key in ("joint_tracking_target", "action_terms_target"):  # either term on the mean needs it
-        cfg = small_env_cfg(2, overrides=[f'env.rewards.{key}="mean"', "train.num_steps_per_env=4"])
+    # either term on the mean needs it, and so does the centered joint tracking
+    for key, target in (("joint_tracking_target", "mean"), ("action_terms_target", "mean"), ("joint_tracking_target", "centered")):
+        cfg = small_env_cfg(2, overrides=[f'env.rewards.{key}="{target}"', "train.num_steps_per_env=4"])
         env = LocomotionEnv(cfg.env, "cpu")
         runner = make_runner(cfg, env, "cpu", tensorboard=False, verbose=False)
         obs = runner.env.get_observations()

@@ -289,7 +289,10 @@ class RewardCfg:
     tracking_sigma: float = 0.25
     joint_tracking_target: str = "sampled"
     """Which q_ref joint_tracking charges: "sampled" (the applied action, exploration noise
-    included) or "mean" (the policy's mean action while training; the applied one otherwise)."""
+    included), "mean" (the policy's mean action while training; the applied one otherwise) or
+    "centered" (the sampled charge less the sample's own noise square, (q_ref - q)^2 - (q_ref -
+    q_ref_mean)^2: its mean over the noise is the "mean" charge, and each sample still tells PPO which
+    way q_ref should move, which the "mean" charge does not)."""
     action_terms_target: str = "sampled"
     """Which actions action_rate and smoothness charge: "sampled" (the applied ones; the exploration
     noise adds 2 sigma^2 per action to E|a_t - a_{t-1}|^2 and 6 sigma^2 to the second difference) or

@@ -132,14 +132,20 @@ def joint_tracking(env, joint_tracking_target: str) -> torch.Tensor:
 
     With ``joint_tracking_target = "mean"`` q_ref is that of the policy's mean action
     (:meth:`~hfplp_newton.env.LocomotionEnv.step`'s ``action_mean``), so the term does not charge
-    the exploration noise: E[(q_ref - q)^2] over the noise adds s_q^2 sigma^2 per joint.
+    the exploration noise: E[(q_ref - q)^2] over the noise adds s_q^2 sigma^2 per joint. But it then
+    depends on the sampled action only through q, and a sample whose q_ref lies nearer q earns nothing
+    for it. ``"centered"`` charges (q_ref - q)^2 - (q_ref - q_ref_mean)^2 = (q_ref_mean - q)(2 q_ref -
+    q_ref_mean - q): the "mean" charge on average over the noise, the sampled charge's signal per sample.
     """
     q_ref = env.sim.actuator.q_ref
+    if joint_tracking_target == "sampled":
+        return (q_ref - env.joint_pos).square().sum(dim=1)
+    act = env.sim.actuator
+    a = env.action_mean[:, : act.num_joints].clamp(-act.cfg.clip_actions, act.cfg.clip_actions)
+    q_mean = act.default_joint_pos + act.cfg.position_scale * a
     if joint_tracking_target == "mean":
-        act = env.sim.actuator
-        a = env.action_mean[:, : act.num_joints].clamp(-act.cfg.clip_actions, act.cfg.clip_actions)
-        q_ref = act.default_joint_pos + act.cfg.position_scale * a
-    return (q_ref - env.joint_pos).square().sum(dim=1)
+        return (q_mean - env.joint_pos).square().sum(dim=1)
+    return ((q_mean - env.joint_pos) * (2.0 * q_ref - q_mean - env.joint_pos)).sum(dim=1)
 
 
 REWARD_TERMS = {

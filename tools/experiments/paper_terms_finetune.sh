@@ -17,7 +17,10 @@
 #         checkpoint rescaled to act the same (hfplp_newton.rl.reparam), so that PPO's steps, its noise
 #         and the action terms reach 5x as far in N·m; paper_terms_x5_mean: paper_terms_x5 with action_rate and
 #         smoothness on the mean action; paper_terms_x5_mean_jt1: paper_terms_x5_mean with joint tracking at -1.0,
-#         five times the paper's weight: does the weight or the fine-tune's length cap the tau_ff share?)
+#         five times the paper's weight: does the weight or the fine-tune's length cap the tau_ff share?;
+#         paper_terms_x5_centered: paper_terms_x5_mean with joint tracking charged "centered" instead of on the
+#         mean action, so that each sample's q_ref is judged against q (env.rewards.joint_tracking_target);
+#         paper_terms_x5_sampled: the same with joint tracking on the sampled action, noise charged too)
 set -euo pipefail
 OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
@@ -35,11 +38,14 @@ args_of() {
     paper_terms_x5_mean) echo "$PAPER_REWARDS $HFPLP_TRACKING --set env.actuator.torque_scale=5.0
                                --set env.rewards.action_terms_target=\"mean\"" ;;
     paper_terms_x5_mean_jt1) echo "$(args_of paper_terms_x5_mean) --set env.rewards.weights.joint_tracking=-1.0" ;;
+    paper_terms_x5_centered) echo "$(args_of paper_terms_x5_mean) --set env.rewards.joint_tracking_target=\"centered\"" ;;
+    paper_terms_x5_sampled) echo "$(args_of paper_terms_x5_mean) --set env.rewards.joint_tracking_target=\"sampled\"" ;;
     nodr) echo "--set env.domain_rand.joint_damping=[0.0,0.0] --set env.domain_rand.joint_friction=[0.0,0.0]
                 --set env.domain_rand.armature_factor=[1.0,1.0]" ;;
     *) echo "paper_terms_finetune.sh: unknown candidate $1 in CANDIDATES (paper_terms, control, noclip," \
             "mean_actions, nodr, paper_terms_x5," \
-            "paper_terms_x5_mean, paper_terms_x5_mean_jt1)" >&2; return 2 ;;
+            "paper_terms_x5_mean, paper_terms_x5_mean_jt1, paper_terms_x5_centered," \
+            "paper_terms_x5_sampled)" >&2; return 2 ;;
   esac
 }
 CANDIDATES=${CANDIDATES:-paper_terms}
