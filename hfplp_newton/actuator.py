@@ -74,13 +74,18 @@ class HybridActuator:
         self.kd_nominal = self.kd.clone()
         """Per-env nominal gains; domain randomization scales them at each reset (a Kp sweep sets them)."""
 
+    def position_target(self, actions: torch.Tensor) -> torch.Tensor:
+        """q_ref = q_default + s_q a_q [rad] of (clipped) policy actions, without applying it."""
+        a = actions[:, : self.num_joints].clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
+        return self.default_joint_pos + self.cfg.position_scale * a
+
     def apply_actions(self, actions: torch.Tensor) -> None:
         """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = tau_offset + s_tau a_tau."""
-        a = actions.clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
-        n = self.num_joints
-        self.q_ref.copy_(self.default_joint_pos + self.cfg.position_scale * a[:, :n])
+        self.q_ref.copy_(self.position_target(actions))
         if self.cfg.mode == "hybrid":
-            self.tau_ff.copy_(self.tau_offset + self.cfg.torque_scale * a[:, n : 2 * n])
+            n = self.num_joints
+            a_tau = actions[:, n : 2 * n].clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
+            self.tau_ff.copy_(self.tau_offset + self.cfg.torque_scale * a_tau)
 
     def launch(self, joint_q: wp.array, joint_qd: wp.array, joint_f: wp.array) -> None:
         """Evaluate Eq. 6/9 for every env and joint, writing ``joint_f`` (one substep)."""

@@ -19,6 +19,8 @@ def test_observation_shapes(plane_env):
 
 
 def test_observation_layout_names_the_columns_of_one_step(plane_env):
+    from hfplp_newton.config import ConfigError
+
     env = plane_env
     env.reset()
     a = torch.linspace(-0.5, 0.5, env.num_actions).repeat(env.num_envs, 1)
@@ -30,7 +32,7 @@ def test_observation_layout_names_the_columns_of_one_step(plane_env):
     _, start, width = layout[-1]
     torch.testing.assert_close(obs["proprio"][:, start : start + width], a * env.cfg.observations.scales.get("last_action", 1.0))
     assert sum(w for *_, w in env.observation_layout("privileged")) == obs["critic"].shape[1] - obs["proprio"].shape[1]
-    with pytest.raises(Exception, match="'labels'"):
+    with pytest.raises(ConfigError, match="'labels'"):
         env.observation_layout("labels")
 
 
@@ -295,8 +297,7 @@ def test_centered_joint_tracking_is_the_mean_charge_on_average_and_rewards_a_sam
     from hfplp_newton.mdp.rewards import joint_tracking
 
     n, scale = 3, 0.25
-    actuator = SimpleNamespace(num_joints=n, default_joint_pos=torch.zeros(n),
-                               cfg=SimpleNamespace(clip_actions=100.0, position_scale=scale), q_ref=None)
+    actuator = SimpleNamespace(position_target=lambda a: scale * a[:, :n], q_ref=None)  # default pose 0
     mean = torch.tensor([[0.4, -0.8, 1.2, 9.0, 9.0, 9.0]])  # the tau_ff half must not matter
     env = SimpleNamespace(sim=SimpleNamespace(actuator=actuator), action_mean=mean, joint_pos=torch.tensor([[0.0, 0.1, 0.2]]))
     eps = torch.tensor([[0.3, -0.1, 0.5]])

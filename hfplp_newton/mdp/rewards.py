@@ -140,9 +140,7 @@ def joint_tracking(env, joint_tracking_target: str) -> torch.Tensor:
     q_ref = env.sim.actuator.q_ref
     if joint_tracking_target == "sampled":
         return (q_ref - env.joint_pos).square().sum(dim=1)
-    act = env.sim.actuator
-    a = env.action_mean[:, : act.num_joints].clamp(-act.cfg.clip_actions, act.cfg.clip_actions)
-    q_mean = act.default_joint_pos + act.cfg.position_scale * a
+    q_mean = env.sim.actuator.position_target(env.action_mean)
     if joint_tracking_target == "mean":
         return (q_mean - env.joint_pos).square().sum(dim=1)
     return ((q_mean - env.joint_pos) * (2.0 * q_ref - q_mean - env.joint_pos)).sum(dim=1)
