@@ -26,25 +26,44 @@ def test_play_records_usd(run_dir, tmp_path, capsys):
 def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     import csv
 
+    from hfplp_newton.tools.play import WALK_COLUMNS
+
     out = tmp_path / "walk.csv"
-    code = play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.2", "--settle", "0.1", "--walk-test", str(out)])
+    args = [run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.2", "--settle", "0.1"]
+    code = play_main([*args, "--walk-test", str(out)])
     assert code == 0
-    rows = list(csv.DictReader(out.open()))
+    reader = csv.DictReader(out.open())
+    rows = list(reader)
+    assert tuple(reader.fieldnames) == WALK_COLUMNS
     assert [int(r["iteration"]) for r in rows] == [0, 1]  # save_interval 1: model_0.pt and model_1.pt
     for r in rows:
         walks = float(r["vel_tracking_error_mps"]) < 0.2 and int(r["falls"]) == 0
         assert int(r["walks"]) == walks and float(r["wall_time_s"]) >= 0.0
+        assert float(r["stance_rms_q_err_rad"]) > 0.0 and 0.0 < float(r["stance_tau_ff_share"]) < 1.0
     # an untrained policy standing still at a 1 m/s command is about 1 m/s off
     assert float(rows[0]["vel_tracking_error_mps"]) > 0.5
     assert "no checkpoint walks yet" in capsys.readouterr().out
+    # the stance columns of the first checkpoint (its walk starts from a fresh env) are the joint report's
+    # all-legs stance row of the same walk
+    joints = tmp_path / "joints.csv"
+    assert play_main([f"{run_dir}/model_0.pt", *args[1:], "--joint-report", str(joints)]) == 0
+    stance = next(r for r in csv.DictReader(joints.open()) if r["leg"] == "all" and r["phase"] == "stance")
+    for col in ("rms_q_err_rad", "tau_ff_share"):
+        assert float(rows[0][f"stance_{col}"]) == pytest.approx(float(stance[col]), rel=1e-9)
     # again, with a row of a pruned checkpoint in the table: it stays, the tested ones are replaced
     with out.open("a") as f:
-        f.write("7,9.5,0.1,0,1\n")
-    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.2", "--settle", "0.1",
-                      "--walk-test", str(out)]) == 0
+        f.write("7,9.5,0.1,0,1,0.05,0.6\n")
+    assert play_main([*args, "--walk-test", str(out)]) == 0
     again = list(csv.DictReader(out.open()))
     assert [int(r["iteration"]) for r in again] == [0, 1, 7]
+    assert float(again[-1]["stance_tau_ff_share"]) == 0.6
     assert "walks from iteration 7 at 10 s" in capsys.readouterr().out
+    # a table written before the stance columns is still read: its kept rows get NaN there
+    old = tmp_path / "old.csv"
+    old.write_text(",".join(WALK_COLUMNS[:5]) + "\n7,9.5,0.1,0,1\n")
+    assert play_main([*args, "--walk-test", str(old)]) == 0
+    kept = list(csv.DictReader(old.open()))[-1]
+    assert int(kept["iteration"]) == 7 and kept["stance_rms_q_err_rad"] == "nan"
     (tmp_path / "other.csv").write_text("a,b\n1,2\n")
     assert play_main([run_dir, "--walk-test", str(tmp_path / "other.csv")]) == 2
     assert "not a walk-test table" in capsys.readouterr().err

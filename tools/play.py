@@ -33,7 +33,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--fps", type=int, default=50)
     p.add_argument("--walk-test", metavar="CSV", default=None,
                    help="evaluate every checkpoint of the run on flat ground at --command (default 1 0 0) "
-                        "and write the time-to-walk table")
+                        "and write the time-to-walk table, with the stance legs' rms(q_ref - q) and tau_ff share")
     p.add_argument("--walk-threshold", type=float, default=0.2, help="tracking error that counts as walking [m/s]")
     p.add_argument("--settle", type=float, default=1.0, help="walk and joint tests: seconds of start-up left out")
     p.add_argument("--joint-report", metavar="CSV", default=None,
@@ -140,8 +140,9 @@ def play(args: argparse.Namespace) -> dict:
     }
 
 
-def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0) -> tuple[float, int]:
-    """Roll ``policy`` out for ``steps`` from a reset.
+def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0, joints=None) -> tuple[float, int]:
+    """Roll ``policy`` out for ``steps`` from a reset; ``joints`` (a :class:`_JointSamples`) collects the
+    joint report's inputs over the steps after ``settle``.
 
     Returns:
         The mean of |v_cmd - v_xy| [m/s] over the steps after the first ``settle`` (the start from
@@ -157,13 +158,56 @@ def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int 
         for k in range(steps):
             actions = policy(TensorDict(dict(obs), batch_size=[env.num_envs]))
             obs, _, done, extras = env.step(actions)
+            fell = done & ~extras["time_outs"]
             if k >= settle:
                 err_sum += (env.commands[:, :2] - env.base_lin_vel[:, :2]).norm(dim=1)
-            falls += (done & ~extras["time_outs"]).long()
+            if joints is not None:
+                joints.add(fell, keep=k >= settle)
+            falls += fell.long()
             if k % every == 0:
                 for r in recorders:
                     r.frame(k * env.dt, env.sim.state)
     return float((err_sum / max(steps - settle, 1)).mean()), int(falls.sum())
+
+
+class _JointSamples:
+    """The inputs of :func:`hfplp_newton.evaluation.joint_report.joint_report` over a rollout: per kept
+    step, the envs that have not fallen yet. For a DAAC run the feed-forward torque includes DAAC's
+    compensation (Eq. 9)."""
+
+    KEYS = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance")
+
+    def __init__(self, env, cfg):
+        import torch
+
+        self.base = getattr(env, "env", env)  # a DAAC env wraps the locomotion env
+        self.legs = [name.rsplit("/", 1)[-1] for name in cfg.env.robot.foot_shapes]
+        self.up = torch.ones(self.base.num_envs, dtype=torch.bool, device=self.base.device)
+        self.rec = {k: [] for k in self.KEYS}
+
+    def add(self, fell, keep: bool) -> None:
+        self.up &= ~fell
+        if keep:
+            b, act = self.base, self.base.sim.actuator
+            values = (act.q_ref, b.joint_pos, b.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, b.foot_contact)
+            for key, value in zip(self.KEYS, values, strict=True):
+                self.rec[key].append(value[self.up].clone())  # on the device: no host sync per step
+
+    @property
+    def fallen(self) -> int:
+        return int((~self.up).sum())
+
+    def report(self) -> tuple[list[dict], int]:
+        """The report's rows and the number of samples they cover."""
+        import torch
+
+        from hfplp_newton.evaluation.joint_report import joint_report, leg_of_joints
+
+        data = {k: torch.cat(v).cpu().numpy() for k, v in self.rec.items()}
+        act = self.base.sim.actuator
+        rows = joint_report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, self.legs), leg_names=self.legs,
+                            tau_offset=act.tau_offset.cpu().numpy())
+        return rows, len(data["q"])
 
 
 def _flat_walk_env(args: argparse.Namespace):
@@ -190,7 +234,9 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances.
 
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
-    first ``--settle`` seconds, the start from standstill), falls, and whether it walks (error below ``--walk-threshold`` and no falls). Time-to-walk is the first such row.
+    first ``--settle`` seconds, the start from standstill), falls, whether it walks (error below
+    ``--walk-threshold`` and no falls), and the stance legs' rms(q_ref - q) and tau_ff share of the
+    same walk (the joint report's ``all`` / ``stance`` row). Time-to-walk is the first walking row.
     """
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.policy import load_policy
@@ -206,48 +252,31 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     rows = []
     for iteration, path in found:
         policy, _ = load_policy(cfg, path, env, device)
-        err, falls = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)))
+        joints = _JointSamples(env, cfg)
+        err, falls = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
+        stance = next(r for r in joints.report()[0] if r["leg"] == "all" and r["phase"] == "stance")
         walks = err < args.walk_threshold and falls == 0
         rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
-                     "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks)})
+                     "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks),
+                     "stance_rms_q_err_rad": stance["rms_q_err_rad"], "stance_tau_ff_share": stance["tau_ff_share"]})
         print(f"[hfplp-play] iteration {iteration:5d} ({rows[-1]['wall_time_s']:7.1f} s): "
-              f"error {err:.3f} m/s, {falls} falls{'  <- walks' if walks else ''}", flush=True)
+              f"error {err:.3f} m/s, {falls} falls, stance rms(q_ref-q) {stance['rms_q_err_rad']:.3f} rad, "
+              f"tau_ff share {stance['tau_ff_share']:.1%}{'  <- walks' if walks else ''}", flush=True)
     return rows
 
 
 def joint_report(args: argparse.Namespace) -> list[dict]:
     """:func:`hfplp_newton.evaluation.joint_report.joint_report` of a walk at ``--command`` on flat ground,
-    without disturbances, over the steps after ``--settle`` and before any fall. For a DAAC run the
-    feed-forward torque includes DAAC's compensation (Eq. 9)."""
-    import numpy as np
-    import torch
-    from tensordict import TensorDict
-
-    from hfplp_newton.evaluation.joint_report import joint_report as report, leg_of_joints
+    without disturbances, over the steps after ``--settle`` and before any fall (the walk test's rollout).
+    For a DAAC run the feed-forward torque includes DAAC's compensation (Eq. 9)."""
     from hfplp_newton.rl.policy import load_policy
 
     cfg, ckpt, env, device = _flat_walk_env(args)
     policy, _ = load_policy(cfg, ckpt, env, device)
-    base = getattr(env, "env", env)
-    act = base.sim.actuator
-    keys = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance")
-    rec = {k: [] for k in keys}
-    up = torch.ones(base.num_envs, dtype=torch.bool, device=base.device)
-    obs = env.reset()
-    with torch.inference_mode():
-        for k in range(int(round(args.seconds / base.dt))):
-            obs, _, done, extras = env.step(policy(TensorDict(dict(obs), batch_size=[env.num_envs])))
-            up &= ~(done & ~extras["time_outs"])
-            if k * base.dt < args.settle:
-                continue
-            values = (act.q_ref, base.joint_pos, base.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, base.foot_contact)
-            for key, value in zip(keys, values, strict=True):
-                rec[key].append(value[up].cpu().numpy().copy())
-    data = {k: np.concatenate(v) for k, v in rec.items()}
-    legs = [name.rsplit("/", 1)[-1] for name in cfg.env.robot.foot_shapes]
-    rows = report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, legs), leg_names=legs,
-                  tau_offset=act.tau_offset.cpu().numpy())
-    print(f"[hfplp-play] joint report of {ckpt} ({len(data['q'])} samples, {int((~up).sum())} of {base.num_envs} envs fell)")
+    joints = _JointSamples(env, cfg)
+    _rollout(env, policy, int(round(args.seconds / env.dt)), settle=int(round(args.settle / env.dt)), joints=joints)
+    rows, samples = joints.report()
+    print(f"[hfplp-play] joint report of {ckpt} ({samples} samples, {joints.fallen} of {joints.base.num_envs} envs fell)")
     print(f"  {'leg':5s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} {'|offset|':>9s}")
     for r in rows:
         print(f"  {r['leg']:5s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
@@ -289,11 +318,14 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
     return rows
 
 
-WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks")
+WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks", "stance_rms_q_err_rad",
+                "stance_tau_ff_share")
+_WALK_COLUMNS_BEFORE_STANCE = WALK_COLUMNS[:5]  # tables written before the stance columns (2026-12-18)
 
 
 def _read_walk_table(path: str) -> list[dict]:
-    """The rows of an earlier ``--walk-test`` table at ``path`` (none if there is no file).
+    """The rows of an earlier ``--walk-test`` table at ``path`` (none if there is no file); a table
+    without the stance columns gets NaN there.
 
     Raises:
         ValueError: If the file is not a walk-test table.
@@ -305,10 +337,10 @@ def _read_walk_table(path: str) -> list[dict]:
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
         rows = list(reader)
-        if tuple(reader.fieldnames or ()) != WALK_COLUMNS:
+        if tuple(reader.fieldnames or ()) not in (WALK_COLUMNS, _WALK_COLUMNS_BEFORE_STANCE):
             raise ValueError(f"--walk-test {path!r} exists with columns {reader.fieldnames}, not a walk-test table "
                              f"({', '.join(WALK_COLUMNS)}); give another path")
-    return rows
+    return [{c: r.get(c) or "nan" for c in WALK_COLUMNS} for r in rows]
 
 
 def _report_walk_test(args: argparse.Namespace, rows: list[dict], earlier: list[dict]) -> int:
