@@ -8,13 +8,19 @@ from hfplp_newton.evaluation.acceptance import judge_stage1
 from hfplp_newton.evaluation.common import save_csv as _write
 
 
-def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_fell=0):
-    _write(tmp_path / "walk_test.csv", [
-        {"iteration": 100, "wall_time_s": 50.0, "vel_tracking_error_mps": 0.9, "falls": 3, "walks": 0},
-        {"iteration": 300, "wall_time_s": 150.0, "vel_tracking_error_mps": walk_err, "falls": 0, "walks": int(walk_err < 0.2)},
-        {"iteration": 200, "wall_time_s": 100.0, "vel_tracking_error_mps": 0.15, "falls": 0, "walks": 1},
-    ])
+def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_fell=0, stance_columns=True):
     share = tau_ff / (tau_ff + tau_pd)
+    walk = [
+        {"iteration": 100, "wall_time_s": 50.0, "vel_tracking_error_mps": 0.9, "falls": 3, "walks": 0,
+         "stance_rms_q_err_rad": 0.3, "stance_tau_ff_share": 0.2},
+        {"iteration": 300, "wall_time_s": 150.0, "vel_tracking_error_mps": walk_err, "falls": 0, "walks": int(walk_err < 0.2),
+         "stance_rms_q_err_rad": rms, "stance_tau_ff_share": share},
+        {"iteration": 200, "wall_time_s": 100.0, "vel_tracking_error_mps": 0.12, "falls": 0, "walks": 1,
+         "stance_rms_q_err_rad": 0.07, "stance_tau_ff_share": 0.55},
+    ]
+    if not stance_columns:  # a walk test written before 2026-12-18
+        walk = [{k: v for k, v in r.items() if not k.startswith("stance_")} for r in walk]
+    _write(tmp_path / "walk_test.csv", walk)
     _write(tmp_path / "joint_report.csv", [
         {"leg": "FL", "phase": "stance", "samples": 10, "rms_q_err_rad": 0.5, "mean_abs_tau_ff_Nm": 0.0,
          "mean_abs_tau_pd_Nm": 9.0, "tau_ff_share": 0.0},
@@ -60,6 +66,18 @@ def test_position_policy_reports_but_is_not_judged_on_stance_terms(tmp_path):
     assert not v["hybrid"] and v["accepted"]
     assert not _criterion(v, "stance_rms_q_err_rad")["judged"]
     assert _criterion(v, "stance_rms_q_err_rad")["value"] == pytest.approx(0.4)
+
+
+def test_every_kept_checkpoint_is_judged_on_the_walk_and_stance_targets(tmp_path):
+    v = judge_stage1(_checks(tmp_path, rms=0.09))
+    assert [(c["iteration"], c["met"]) for c in v["checkpoints"]] == [(100, False), (200, True), (300, False)]
+    assert (v["first_accepted_iteration"], v["first_accepted_wall_time_s"]) == (200, 100.0)
+    assert v["checkpoints"][1]["stance_tau_ff_share"] == pytest.approx(0.55)
+    # a position policy is judged on the walk alone there too; an old walk table leaves the stance unjudged
+    position = judge_stage1(_checks(tmp_path, tau_ff=0.0))
+    assert [c["met"] for c in position["checkpoints"]] == [False, True, True]
+    old = judge_stage1(_checks(tmp_path, stance_columns=False))
+    assert [c["met"] for c in old["checkpoints"]] == [None, None, None] and old["first_accepted_iteration"] is None
 
 
 def test_missing_csv_is_one_error_naming_it(tmp_path):

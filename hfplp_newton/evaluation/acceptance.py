@@ -10,6 +10,9 @@
 :func:`judge_stage1` reads them and gives, per criterion, the measured value, the target and whether
 it is met. The stance criteria (rms(q_ref - q) and the tau_ff share) hold for a hybrid policy (HFPLP)
 only; a position policy (DreamWaQ, no tau_ff) gets the same numbers reported beside them, not judged.
+Where the walk test carries the stance columns (``hfplp-play --walk-test`` since 2026-12-18), the
+verdict also lists the walk and stance criteria at every kept checkpoint and the first checkpoint that
+meets them all: the time to acceptance.
 """
 
 from __future__ import annotations
@@ -36,6 +39,9 @@ TARGETS = {
 """Criterion -> (comparison, threshold)."""
 
 _HYBRID_ONLY = ("stance_rms_q_err_rad", "stance_tau_ff_share")
+_PER_CHECKPOINT = {"walk_error_mps": "vel_tracking_error_mps", "walk_falls": "falls",
+                   "stance_rms_q_err_rad": "stance_rms_q_err_rad", "stance_tau_ff_share": "stance_tau_ff_share"}
+"""The criteria the walk test measures at every kept checkpoint -> its column."""
 _COMPARE = {"<": operator.lt, "<=": operator.le, ">=": operator.ge}
 
 
@@ -71,6 +77,23 @@ def _one(rows: list[dict[str, str]], path: str, **match: str) -> dict[str, str]:
     return found[0]
 
 
+def _met(name: str, value: float) -> bool:
+    return Criterion(name, value, *TARGETS[name], judged=True).met
+
+
+def _per_checkpoint(walk: list[dict[str, str]], hybrid: bool) -> list[dict]:
+    """Per walk-tested checkpoint: its iteration, training time, the walk-test criteria's values and whether
+    all the judged ones are met (None where the table lacks the stance columns)."""
+    out = []
+    for r in walk:
+        values = {n: float(r.get(col) or "nan") for n, col in _PER_CHECKPOINT.items()}
+        judged = [n for n in values if hybrid or n not in _HYBRID_ONLY]
+        known = all(not math.isnan(values[n]) for n in judged)
+        out.append({"iteration": int(float(r["iteration"])), "wall_time_s": float(r["wall_time_s"]), **values,
+                    "met": all(_met(n, values[n]) for n in judged) if known else None})
+    return out
+
+
 def judge_stage1(checks_dir: str) -> dict:
     """Judge a run's check CSVs in ``checks_dir`` against :data:`TARGETS`.
 
@@ -78,7 +101,9 @@ def judge_stage1(checks_dir: str) -> dict:
         ``{"hybrid": bool, "iteration": newest walk-tested iteration, "first_walking_iteration" and
         "first_walking_wall_time_s": the first kept checkpoint whose walk test passed and its training
         time (None if none), "criteria": [Criterion as dict + "met"], "accepted": every judged
-        criterion met}``.
+        criterion met, "checkpoints": the walk-test criteria at every kept checkpoint
+        (:func:`_per_checkpoint`), "first_accepted_iteration" and "first_accepted_wall_time_s": the first
+        checkpoint meeting them all (None if none)}``.
 
     Raises:
         FileNotFoundError: If a CSV is missing.
@@ -103,6 +128,8 @@ def judge_stage1(checks_dir: str) -> dict:
     }
     criteria = [Criterion(n, values[n], op, t, hybrid or n not in _HYBRID_ONLY) for n, (op, t) in TARGETS.items()]
     first = next((r for r in walk if int(r["walks"])), None)  # hfplp-play writes 0 / 1
+    checkpoints = _per_checkpoint(walk, hybrid)
+    accepted_at = next((c for c in checkpoints if c["met"]), None)
     return {
         "hybrid": hybrid,
         "iteration": int(float(walk[-1]["iteration"])),
@@ -110,4 +137,7 @@ def judge_stage1(checks_dir: str) -> dict:
         "first_walking_wall_time_s": None if first is None else float(first["wall_time_s"]),
         "criteria": [asdict(c) | {"met": c.met} for c in criteria],
         "accepted": all(c.met for c in criteria if c.judged),
+        "checkpoints": checkpoints,
+        "first_accepted_iteration": None if accepted_at is None else accepted_at["iteration"],
+        "first_accepted_wall_time_s": None if accepted_at is None else accepted_at["wall_time_s"],
     }

@@ -28,6 +28,10 @@ def main(argv: list[str]) -> int:
         print(f"[acceptance] {c['name']:24s} {c['value']:8.3f}  target {c['op']} {c['target']:g}  {mark}")
     first, wall = verdict["first_walking_iteration"], verdict["first_walking_wall_time_s"]
     walked = "none" if first is None else f"{first} ({wall:.0f} s of training)"
+    at = verdict["first_accepted_iteration"]
+    if at is not None:
+        print(f"[acceptance] walk and stance targets first met at iteration {at} "
+              f"({verdict['first_accepted_wall_time_s']:.0f} s of training)")
     print(f"[acceptance] iteration {verdict['iteration']}, first walking iteration {walked}: "
           f"{'ACCEPTED' if verdict['accepted'] else 'not accepted'}")
     atomic_write_json(os.path.join(argv[0], "acceptance.json"), verdict)
