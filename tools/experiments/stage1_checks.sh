@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The acceptance checks of a stage-1 run (issue "HFPLP as the paper defines it", item 3, and the
-# sim2sim transfer target), on the CPU: the walk test of every kept checkpoint (flat, v_x = 1 m/s),
-# the joint report of the newest (stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
+# sim2sim transfer target), on the CPU: the walk test of every kept checkpoint (flat, v_x = 1 m/s, with
+# its stance rms(q_ref - q) and tau_ff share: acceptance.json names the first checkpoint meeting them),
+# the joint report of the newest (per leg, stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
 # the shipped Menagerie Go2 (stand, walk at 1 m/s, 40 N push at 0.5 m/s, 5 kg) of its export; then the
 # verdict against the issues' targets (tools/experiments/acceptance.py -> OUT_DIR/acceptance.json).
 #
