@@ -11,11 +11,13 @@ summary = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(summary)
 
 
-def _run(folder, walk_err, falls, rms, push_fell=0, std=0.8):
+def _run(folder, walk_err, falls, rms, push_fell=0, std=0.8, share=0.3):
     os.makedirs(folder)
     save_csv(os.path.join(folder, "walk_test.csv"), [
-        {"iteration": 0, "wall_time_s": 0.0, "vel_tracking_error_mps": 0.05, "falls": 0, "walks": 1},
-        {"iteration": 600, "wall_time_s": 9.0, "vel_tracking_error_mps": walk_err, "falls": falls, "walks": 0},
+        {"iteration": 0, "wall_time_s": 0.0, "vel_tracking_error_mps": 0.05, "falls": 0, "walks": 1,
+         "stance_rms_q_err_rad": 0.4, "stance_tau_ff_share": 0.2},
+        {"iteration": 600, "wall_time_s": 9.0, "vel_tracking_error_mps": walk_err, "falls": falls, "walks": 0,
+         "stance_rms_q_err_rad": rms, "stance_tau_ff_share": share},
     ])
     save_csv(os.path.join(folder, "joint_report.csv"), [
         {"leg": "all", "phase": "swing", "rms_q_err_rad": 9.0, "tau_ff_share": 0.9},
@@ -46,3 +48,21 @@ def test_candidates_get_mean_and_std_over_seeds_and_falls_are_counted(tmp_path, 
     assert ctl.count("fell in 1 of 1") == 2  # the walk test and the push
     assert summary.main([str(tmp_path), "--iteration", "700"]) == 2
     assert "no row for iteration 700" in capsys.readouterr().err
+
+
+def test_trend_gives_mean_and_std_over_seeds_at_every_shared_checkpoint(tmp_path, capsys):
+    import csv
+
+    _run(str(tmp_path / "paper_s1"), 0.2, 0, 0.3, share=0.4)
+    _run(str(tmp_path / "paper_s2"), 0.4, 0, 0.5, share=0.6)
+    out = str(tmp_path / "trend")
+    assert summary.main([str(tmp_path), "--trend", out]) == 0
+    rows = list(csv.DictReader(open(out + ".csv")))
+    assert [int(r["iteration"]) for r in rows] == [0, 600] and os.path.getsize(out + ".png") > 0
+    assert float(rows[1]["stance_tau_ff_share_mean"]) == 0.5 and abs(float(rows[1]["stance_tau_ff_share_std"]) - 0.1) < 1e-12
+    assert float(rows[0]["stance_rms_q_err_rad_std"]) == 0.0
+    # a walk table without the stance columns (written before 2026-12-18) is named
+    path = tmp_path / "paper_s2" / "walk_test.csv"
+    path.write_text("iteration,wall_time_s,vel_tracking_error_mps,falls,walks\n0,0,0.05,0,1\n600,9,0.4,0,0\n")
+    assert summary.main([str(tmp_path), "--trend", out]) == 2
+    assert "paper_s2: walk_test.csv has no stance columns" in capsys.readouterr().err

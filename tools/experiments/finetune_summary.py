@@ -5,7 +5,11 @@ A folder DIR/<candidate>_s<seed>/ holds the run's progress.csv and walk_test.csv
 of the checkpoint at --iteration, joint_report.csv, sim2sim.csv and, if made, reward_report.csv
 (hfplp-play --joint-report / --reward-report, hfplp-sim2sim --scenario walk push).
 
-Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--window 10]
+With --trend OUT it also writes OUT.png and OUT.csv: per candidate, mean +- std over its seeds at every
+walk-tested checkpoint of the walk error and the stance legs' rms(q_ref - q) and tau_ff share (the
+walk test's stance columns, hfplp-play --walk-test since 2026-12-18), beside the acceptance targets.
+
+Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--window 10] [--trend OUT]
 """
 
 from __future__ import annotations
@@ -61,19 +65,74 @@ def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
     return out
 
 
+TREND_COLUMNS = (("vel_tracking_error_mps", "walk test error [m/s]", "walk_error_mps"),
+                 ("stance_rms_q_err_rad", "stance rms(q_ref - q) [rad]", "stance_rms_q_err_rad"),
+                 ("stance_tau_ff_share", "stance tau_ff share", "stance_tau_ff_share"))
+"""walk_test.csv column, axis label, acceptance criterion (its target is drawn)."""
+
+
+def trend(folders: dict[str, list[str]]) -> list[dict]:
+    """Per candidate and walk-tested iteration that all its seeds share: mean and std over the seeds of
+    each :data:`TREND_COLUMNS` column (a fallen walk counts as it measured)."""
+    rows = []
+    for cand, runs in folders.items():
+        tables = []
+        for folder in runs:
+            walk = _rows(os.path.join(folder, "walk_test.csv"))
+            if walk and TREND_COLUMNS[1][0] not in walk[0]:
+                raise ValueError(f"{folder}: walk_test.csv has no stance columns (re-run hfplp-play --walk-test)")
+            tables.append({int(r["iteration"]): r for r in walk})
+        for it in sorted(set.intersection(*(set(t) for t in tables))):
+            row = {"candidate": cand, "iteration": it, "seeds": len(runs)}
+            for col, _, _ in TREND_COLUMNS:
+                v = np.array([float(t[it][col]) for t in tables])
+                row[f"{col}_mean"], row[f"{col}_std"] = float(np.mean(v)), float(np.std(v))
+            rows.append(row)
+    return rows
+
+
+def plot_trend(rows: list[dict], out: str) -> None:
+    from hfplp_newton.evaluation.acceptance import TARGETS
+    from hfplp_newton.evaluation.common import pyplot, save_csv, save_figure
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(TREND_COLUMNS), figsize=(4.2 * len(TREND_COLUMNS), 3.4))
+    for ax, (col, label, criterion) in zip(axes, TREND_COLUMNS, strict=True):
+        for cand in dict.fromkeys(r["candidate"] for r in rows):
+            mine = [r for r in rows if r["candidate"] == cand]
+            it = np.array([r["iteration"] for r in mine])
+            m, s = (np.array([r[f"{col}_{k}"] for r in mine]) for k in ("mean", "std"))
+            ax.plot(it, m, marker="o", ms=3, label=f"{cand} ({mine[0]['seeds']})")
+            ax.fill_between(it, m - s, m + s, alpha=0.2)
+        ax.axhline(TARGETS[criterion][1], color="k", ls="--", lw=1, label=f"target {TARGETS[criterion][0]} {TARGETS[criterion][1]:g}")
+        ax.set_xlabel("iteration")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, out + ".png")
+    save_csv(out + ".csv", rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dir")
     p.add_argument("--iteration", type=int, default=600)
     p.add_argument("--window", type=int, default=10, help="iterations of progress.csv averaged, ending at --iteration")
+    p.add_argument("--trend", metavar="OUT", default=None, help="also write OUT.png and OUT.csv: the walk test's columns "
+                   "at every checkpoint, mean +- std over seeds per candidate")
     args = p.parse_args(argv)
     runs: dict[str, list[dict[str, float]]] = {}
+    folders: dict[str, list[str]] = {}
     try:
         for name in sorted(os.listdir(args.dir)):
             m = re.fullmatch(r"(.+)_s(\d+)", name)
             if m and os.path.isdir(os.path.join(args.dir, name)):
                 values = run_values(os.path.join(args.dir, name), args.iteration, args.window)
                 runs.setdefault(m.group(1), []).append(values)
+                folders.setdefault(m.group(1), []).append(os.path.join(args.dir, name))
+        if args.trend and runs:
+            plot_trend(trend(folders), args.trend)
+            print(f"wrote {args.trend}.png and {args.trend}.csv")
     except (OSError, ValueError, StopIteration, KeyError) as err:
         print(f"finetune_summary.py: error: {err}", file=sys.stderr)
         return 2
