@@ -8,6 +8,9 @@
 #
 # Usage: tools/experiments/paper_terms_finetune.sh OUT_DIR
 #   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu EXTRA="..."
+#         RESUME_TO=N: then resume every run to N iterations before the checks, as a fine-tune cut by a call
+#         limit continues (a resumed segment draws its own noise, so ITER=501 RESUME_TO=1001 is one protocol
+#         and ITER=1001 another)
 #         CANDIDATES="paper_terms control noclip mean_actions": the paper's rewards; the task's own rewards
 #         (the control); the paper's rewards without the clip at zero (env.rewards.only_positive=false); the
 #         paper's rewards with action_rate and smoothness on the mean action (env.rewards.action_terms_target);
@@ -26,6 +29,9 @@ OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
 SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-128}; ITER=${ITER:-1001}; DEVICE=${DEVICE:-cpu}; EXTRA=${EXTRA:-}
 [ -f "$CKPT" ] || { echo "paper_terms_finetune.sh: CKPT=$CKPT is not a file" >&2; exit 2; }
+if [ -n "${RESUME_TO:-}" ] && ! { [[ $RESUME_TO =~ ^[0-9]+$ ]] && [ "$RESUME_TO" -gt "$ITER" ]; }; then
+  echo "paper_terms_finetune.sh: RESUME_TO=$RESUME_TO must be an iteration count above ITER=$ITER" >&2; exit 2
+fi
 . "$(dirname "$0")/paper_protocol.sh"
 mkdir -p "$OUT"
 args_of() {
@@ -62,6 +68,13 @@ for cand in $CANDIDATES; do
   done
 done
 wait
+if [ -n "${RESUME_TO:-}" ]; then
+  for run in "$OUT"/logs/hfplp/*_finetune_s*; do
+    OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 hfplp-train --resume "$run" --device "$DEVICE" --max-iterations "$RESUME_TO" \
+      --no-tensorboard > "$run.resume.log" 2>&1 &
+  done
+  wait
+fi
 for run in "$OUT"/logs/hfplp/*_finetune_s*; do
   "$(dirname "$0")/stage1_checks.sh" "$run" "$OUT/checks/$(basename "$run")"
 done
