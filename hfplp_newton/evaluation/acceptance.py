@@ -77,6 +77,11 @@ def _one(rows: list[dict[str, str]], path: str, **match: str) -> dict[str, str]:
     return found[0]
 
 
+def _judged(name: str, hybrid: bool) -> bool:
+    """Whether criterion ``name`` applies: the stance criteria to a hybrid policy only."""
+    return hybrid or name not in _HYBRID_ONLY
+
+
 def _met(name: str, value: float) -> bool:
     return Criterion(name, value, *TARGETS[name], judged=True).met
 
@@ -87,7 +92,7 @@ def _per_checkpoint(walk: list[dict[str, str]], hybrid: bool) -> list[dict]:
     out = []
     for r in walk:
         values = {n: float(r.get(col) or "nan") for n, col in _PER_CHECKPOINT.items()}
-        judged = [n for n in values if hybrid or n not in _HYBRID_ONLY]
+        judged = [n for n in values if _judged(n, hybrid)]
         known = all(not math.isnan(values[n]) for n in judged)
         out.append({"iteration": int(float(r["iteration"])), "wall_time_s": float(r["wall_time_s"]), **values,
                     "met": all(_met(n, values[n]) for n in judged) if known else None})
@@ -126,7 +131,7 @@ def judge_stage1(checks_dir: str) -> dict:
         "sim2sim_walk_fell": float(s2s_walk["fell"]),
         "sim2sim_push_fell": float(s2s_push["fell"]),
     }
-    criteria = [Criterion(n, values[n], op, t, hybrid or n not in _HYBRID_ONLY) for n, (op, t) in TARGETS.items()]
+    criteria = [Criterion(n, values[n], op, t, _judged(n, hybrid)) for n, (op, t) in TARGETS.items()]
     first = next((r for r in walk if int(r["walks"])), None)  # hfplp-play writes 0 / 1
     checkpoints = _per_checkpoint(walk, hybrid)
     accepted_at = next((c for c in checkpoints if c["met"]), None)

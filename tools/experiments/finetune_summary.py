@@ -79,8 +79,9 @@ def trend(folders: dict[str, list[str]]) -> list[dict]:
         tables = []
         for folder in runs:
             walk = _rows(os.path.join(folder, "walk_test.csv"))
-            if walk and TREND_COLUMNS[1][0] not in walk[0]:
-                raise ValueError(f"{folder}: walk_test.csv has no stance columns (re-run hfplp-play --walk-test)")
+            missing = [col for col, _, _ in TREND_COLUMNS if walk and col not in walk[0]]
+            if missing:
+                raise ValueError(f"{folder}: walk_test.csv has no stance columns {missing} (re-run hfplp-play --walk-test)")
             tables.append({int(r["iteration"]): r for r in walk})
         for it in sorted(set.intersection(*(set(t) for t in tables))):
             row = {"candidate": cand, "iteration": it, "seeds": len(runs)}
