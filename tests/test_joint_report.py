@@ -56,3 +56,55 @@ def test_the_feedforward_offset_is_reported_per_leg_beside_tau_ff():
     assert rows[("all", "stance")]["mean_abs_tau_offset_Nm"] == pytest.approx((2 + 4) * 2 / 6 + (1 + 3) / 6)
     assert rows[("FL", "stance")]["mean_abs_tau_ff_Nm"] == rows[("FL", "stance")]["mean_abs_tau_offset_Nm"]  # the policy adds nothing
     assert np.isnan(rows[("FL", "swing")]["mean_abs_tau_offset_Nm"]) and rows[("FR", "swing")]["mean_abs_tau_offset_Nm"] == 2.0
+
+
+def test_a_phase_counts_only_from_its_start_to_its_end():
+    from hfplp_newton.evaluation.joint_report import phase_position
+
+    in_phase = np.array([0, 1, 1, 1, 0, 1, 1, 0, 1, 0, 1], dtype=bool).reshape(-1, 1, 1)
+    valid = np.ones((11, 1), dtype=bool)
+    valid[9:] = False  # a fall at step 9: the one-sample phase at 8 is cut, the one at 10 is not counted
+    pos = phase_position(in_phase, valid)[:, 0, 0]
+    assert pos[1:4] == pytest.approx([1 / 6, 3 / 6, 5 / 6])
+    assert pos[5:7] == pytest.approx([0.25, 0.75])
+    assert np.isnan(pos[[0, 4, 7, 8, 9, 10]]).all()
+    first = phase_position(np.array([1, 1, 0], dtype=bool).reshape(-1, 1, 1), np.ones((3, 1), dtype=bool))
+    assert np.isnan(first).all()  # cut by the rollout's start
+
+
+def test_the_stance_error_splits_into_a_stride_locked_part_and_a_residual():
+    profile = np.array([0.1, 0.2, 0.3, 0.2, 0.1])  # the same error at each point of every stance
+    strides, swing = 6, 3
+    err, stance = [], []
+    for k in range(strides):
+        noise = 0.05 if k % 2 else -0.05  # averages out over strides at each point of the phase
+        err += [*(profile + noise), *np.zeros(swing)]
+        stance += [1] * len(profile) + [0] * swing
+    err = np.array([0.0, *err, 0.0])  # a swing sample first and last: every stance is complete
+    stance = np.array([0, *stance, 0], dtype=bool)
+    q_ref = np.stack([err, err], axis=1)  # the same error at two joints of one leg
+    zeros = np.zeros_like(q_ref)
+    rows = {(r["joint"], r["phase"]): r for r in joint_report(q_ref, zeros, zeros, zeros, zeros, zeros, stance[:, None],
+                                                              np.array([0, 0]), ["FL"], joint_type=["hip", "thigh"])}
+    st = rows[("all", "stance")]
+    assert st["phase_locked_rms_rad"] == pytest.approx(np.sqrt(np.mean(profile ** 2)))
+    assert st["residual_rms_rad"] == pytest.approx(0.05)
+    assert st["phase_locked_rms_rad"] ** 2 + st["residual_rms_rad"] ** 2 == pytest.approx(st["rms_q_err_rad"] ** 2)
+    assert rows[("hip", "stance")]["samples"] == rows[("thigh", "stance")]["samples"] == strides * len(profile)
+    assert rows[("all", "swing")]["phase_locked_rms_rad"] == 0.0
+
+
+def test_joint_types_drop_the_leg_prefix_and_the_joint_suffix():
+    from hfplp_newton.evaluation.joint_report import joint_types
+
+    assert joint_types(["FL_hip_joint", "FL_calf_joint", "RR_thigh_joint"], ["FL", "RR"]) == ["hip", "calf", "thigh"]
+
+
+def test_the_stance_row_is_found_in_old_and_new_reports():
+    from hfplp_newton.evaluation.joint_report import stance_row
+
+    old = [{"leg": "all", "phase": "stance", "rms_q_err_rad": "0.2"}, {"leg": "FL", "phase": "stance"}]
+    new = [{"leg": "all", "joint": "hip", "phase": "stance"}, {"leg": "all", "joint": "all", "phase": "stance", "rms_q_err_rad": "0.1"}]
+    assert stance_row(old)["rms_q_err_rad"] == "0.2" and stance_row(new)["rms_q_err_rad"] == "0.1"
+    with pytest.raises(ValueError, match="has 0"):
+        stance_row(new[:1], "joints.csv")

@@ -26,6 +26,7 @@ def test_play_records_usd(run_dir, tmp_path, capsys):
 def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     import csv
 
+    from hfplp_newton.evaluation.joint_report import stance_row
     from hfplp_newton.tools.play import WALK_COLUMNS
 
     out = tmp_path / "walk.csv"
@@ -47,7 +48,7 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     # all-legs stance row of the same walk
     joints = tmp_path / "joints.csv"
     assert play_main([f"{run_dir}/model_0.pt", *args[1:], "--joint-report", str(joints)]) == 0
-    stance = next(r for r in csv.DictReader(joints.open()) if r["leg"] == "all" and r["phase"] == "stance")
+    stance = stance_row(list(csv.DictReader(joints.open())))
     for col in ("rms_q_err_rad", "tau_ff_share"):
         assert float(rows[0][f"stance_{col}"]) == pytest.approx(float(stance[col]), rel=1e-9)
     # again, with a row of a pruned checkpoint in the table: it stays, the tested ones are replaced
@@ -172,7 +173,8 @@ def test_joint_report_writes_a_row_per_leg_and_phase(variant, tiny_variants, tmp
                       "--joint-report", str(out)]) == 0
     rows = list(csv.DictReader(out.open()))
     assert tuple(rows[0]) == JOINT_REPORT_COLUMNS
-    assert [(r["leg"], r["phase"]) for r in rows] == [(leg, p) for leg in ("FL", "FR", "RL", "RR", "all") for p in ("stance", "swing")]
+    groups = [(leg, "all") for leg in ("FL", "FR", "RL", "RR", "all")] + [("all", t) for t in ("hip", "thigh", "calf")]
+    assert [(r["leg"], r["joint"], r["phase"]) for r in rows] == [(*g, p) for g in groups for p in ("stance", "swing")]
     shares = [float(r["tau_ff_share"]) for r in rows if int(r["samples"])]
     if variant == "DreamWaQ-FT":
         assert shares and all(s == 0.0 for s in shares)  # position actions: the PD term is all

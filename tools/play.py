@@ -171,11 +171,11 @@ def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int 
 
 
 class _JointSamples:
-    """The inputs of :func:`hfplp_newton.evaluation.joint_report.joint_report` over a rollout: per kept
-    step, the envs that have not fallen yet. For a DAAC run the feed-forward torque includes DAAC's
-    compensation (Eq. 9)."""
+    """The inputs of :func:`hfplp_newton.evaluation.joint_report.joint_report` over a rollout: every env
+    at every kept step, valid until the env's first fall. For a DAAC run the feed-forward torque
+    includes DAAC's compensation (Eq. 9)."""
 
-    KEYS = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance")
+    KEYS = ("q_ref", "q", "qd", "tau_ff", "kp", "kd", "stance", "valid")
 
     def __init__(self, env, cfg):
         import torch
@@ -189,9 +189,9 @@ class _JointSamples:
         self.up &= ~fell
         if keep:
             b, act = self.base, self.base.sim.actuator
-            values = (act.q_ref, b.joint_pos, b.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, b.foot_contact)
+            values = (act.q_ref, b.joint_pos, b.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, b.foot_contact, self.up)
             for key, value in zip(self.KEYS, values, strict=True):
-                self.rec[key].append(value[self.up].clone())  # on the device: no host sync per step
+                self.rec[key].append(value.clone())  # on the device: no host sync per step
 
     @property
     def fallen(self) -> int:
@@ -201,13 +201,13 @@ class _JointSamples:
         """The report's rows and the number of samples they cover."""
         import torch
 
-        from hfplp_newton.evaluation.joint_report import joint_report, leg_of_joints
+        from hfplp_newton.evaluation.joint_report import joint_report, joint_types, leg_of_joints
 
-        data = {k: torch.cat(v).cpu().numpy() for k, v in self.rec.items()}
-        act = self.base.sim.actuator
-        rows = joint_report(**data, leg_of_joint=leg_of_joints(act.layout.joint_names, self.legs), leg_names=self.legs,
-                            tau_offset=act.tau_offset.cpu().numpy())
-        return rows, len(data["q"])
+        data = {k: torch.stack(v).cpu().numpy() for k, v in self.rec.items()}  # (steps, envs, ...)
+        act, names = self.base.sim.actuator, self.base.sim.actuator.layout.joint_names
+        rows = joint_report(**data, leg_of_joint=leg_of_joints(names, self.legs), leg_names=self.legs,
+                            tau_offset=act.tau_offset.cpu().numpy(), joint_type=joint_types(names, self.legs))
+        return rows, int(data["valid"].sum())
 
 
 def _flat_walk_env(args: argparse.Namespace):
@@ -240,6 +240,7 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     """
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.policy import load_policy
+    from hfplp_newton.evaluation.joint_report import stance_row
     from hfplp_newton.rl.runner import list_checkpoints
 
     run_dir = args.checkpoint
@@ -254,7 +255,7 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
         policy, _ = load_policy(cfg, path, env, device)
         joints = _JointSamples(env, cfg)
         err, falls = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
-        stance = next(r for r in joints.report()[0] if r["leg"] == "all" and r["phase"] == "stance")
+        stance = stance_row(joints.report()[0])
         walks = err < args.walk_threshold and falls == 0
         rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
                      "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks),
@@ -277,10 +278,12 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
     _rollout(env, policy, int(round(args.seconds / env.dt)), settle=int(round(args.settle / env.dt)), joints=joints)
     rows, samples = joints.report()
     print(f"[hfplp-play] joint report of {ckpt} ({samples} samples, {joints.fallen} of {joints.base.num_envs} envs fell)")
-    print(f"  {'leg':5s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} {'|offset|':>9s}")
+    print(f"  {'leg':5s} {'joint':6s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} "
+          f"{'|offset|':>9s} {'phase-locked':>12s} {'residual':>10s}")
     for r in rows:
-        print(f"  {r['leg']:5s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
-              f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%} {r['mean_abs_tau_offset_Nm']:7.2f} Nm")
+        print(f"  {r['leg']:5s} {r['joint']:6s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
+              f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%} {r['mean_abs_tau_offset_Nm']:7.2f} Nm "
+              f"{r['phase_locked_rms_rad']:8.3f} rad {r['residual_rms_rad']:6.3f} rad")
     return rows
 
 

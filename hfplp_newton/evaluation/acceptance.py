@@ -23,6 +23,8 @@ import operator
 import os
 from dataclasses import asdict, dataclass
 
+from .joint_report import stance_row
+
 __all__ = ["Criterion", "judge_stage1", "TARGETS"]
 
 TARGETS = {
@@ -117,7 +119,7 @@ def judge_stage1(checks_dir: str) -> dict:
     walk_path, joint_path, s2s_path = (os.path.join(checks_dir, n) for n in
                                        ("walk_test.csv", "joint_report.csv", "sim2sim.csv"))
     walk = sorted(_rows(walk_path), key=lambda r: float(r["iteration"]))
-    stance = _one(_rows(joint_path), joint_path, leg="all", phase="stance")
+    stance = stance_row(_rows(joint_path), f"acceptance: {joint_path}")
     s2s = _rows(s2s_path)
     s2s_walk, s2s_push = (_one(s2s, s2s_path, scenario=s) for s in ("walk", "push"))
     tau_ff = float(stance["mean_abs_tau_ff_Nm"])

@@ -23,6 +23,8 @@ import sys
 
 import numpy as np
 
+from hfplp_newton.evaluation.joint_report import stance_row
+
 COLUMNS = (
     ("walk_error", "walk test error [m/s]"),
     ("stance_rms", "stance rms(q_ref - q) [rad]"),
@@ -49,7 +51,7 @@ def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
         raise ValueError(f"{folder}: walk_test.csv has no row for iteration {iteration} (has {sorted(walk)})")
     out["walk_error"] = math.inf if int(walk[iteration]["falls"]) else float(walk[iteration]["vel_tracking_error_mps"])
     joints = _rows(os.path.join(folder, "joint_report.csv"))
-    stance = next(r for r in joints if r["leg"] == "all" and r["phase"] == "stance")
+    stance = stance_row(joints, os.path.join(folder, "joint_report.csv"))
     out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
     for r in _rows(os.path.join(folder, "sim2sim.csv")):
         if r["scenario"] in ("walk", "push"):
