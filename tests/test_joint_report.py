@@ -108,3 +108,17 @@ def test_the_stance_row_is_found_in_old_and_new_reports():
     assert stance_row(old)["rms_q_err_rad"] == "0.2" and stance_row(new)["rms_q_err_rad"] == "0.1"
     with pytest.raises(ValueError, match="has 0"):
         stance_row(new[:1], "joints.csv")
+
+
+def test_a_q_ref_running_ahead_of_the_motion_is_measured_as_a_lead():
+    t = np.linspace(0.0, 2.0, 201)
+    qd = np.cos(2 * np.pi * t)[:, None]  # rad/s
+    offset = np.where(np.arange(201) % 2, 0.01, -0.01)[:, None]  # independent of qd
+    q_ref = 0.1 * qd + 0.3 + offset  # 0.1 s ahead of the motion, on a constant offset
+    zeros = np.zeros_like(qd)
+    st = joint_report(q_ref, zeros, qd, zeros, zeros, zeros, np.ones((201, 1), dtype=bool), np.array([0]), ["FL"])[0]
+    assert st["lead_s"] == pytest.approx(0.1, abs=1e-3)
+    explained = np.var(0.1 * qd) / np.var(q_ref)
+    assert st["lead_r2"] == pytest.approx(explained, abs=5e-3) and 0.9 < st["lead_r2"] < 1.0
+    still = joint_report(q_ref, zeros, zeros, zeros, zeros, zeros, np.ones((201, 1), dtype=bool), np.array([0]), ["FL"])[0]
+    assert np.isnan(still["lead_s"])  # a joint that does not move has no lead

@@ -279,11 +279,11 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
     rows, samples = joints.report()
     print(f"[hfplp-play] joint report of {ckpt} ({samples} samples, {joints.fallen} of {joints.base.num_envs} envs fell)")
     print(f"  {'leg':5s} {'joint':6s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} "
-          f"{'|offset|':>9s} {'phase-locked':>12s} {'residual':>10s}")
+          f"{'|offset|':>9s} {'phase-locked':>12s} {'residual':>10s} {'lead (R2)':>12s}")
     for r in rows:
         print(f"  {r['leg']:5s} {r['joint']:6s} {r['phase']:6s} {r['rms_q_err_rad']:10.3f} rad {r['mean_abs_tau_ff_Nm']:7.2f} Nm "
               f"{r['mean_abs_tau_pd_Nm']:7.2f} Nm {r['tau_ff_share']:11.1%} {r['mean_abs_tau_offset_Nm']:7.2f} Nm "
-              f"{r['phase_locked_rms_rad']:8.3f} rad {r['residual_rms_rad']:6.3f} rad")
+              f"{r['phase_locked_rms_rad']:8.3f} rad {r['residual_rms_rad']:6.3f} rad {r['lead_s']:6.3f} s ({r['lead_r2']:.2f})")
     return rows
 
 

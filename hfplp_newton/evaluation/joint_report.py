@@ -18,7 +18,11 @@ measures which one a checkpoint does, from a recorded walk:
   start to its end, averaged over envs and strides); the residual is the rest, with
   phase_locked^2 + residual^2 = rms^2 over those samples. A phase-locked error is commanded
   stride after stride: the policy uses q_ref as a torque command there, which tau_ff could carry; the
-  residual is what the PD loop does not follow from step to step.
+  residual is what the PD loop does not follow from step to step;
+- ``lead_s`` and ``lead_r2``: the least-squares fit q_ref - q = lead_s * qd + c over the samples of
+  the phase, and the share of the error's variance it explains: a q_ref that runs ahead of the joint's
+  motion by ``lead_s`` seconds (a position command that moves the leg) rather than one offset to carry
+  a load (``lead_r2`` near 0, a constant c).
 
 Rows come per leg (``joint`` = ``all``), for all legs, and for all legs per joint type (``joint`` =
 ``hip``, ``thigh``, ...: a joint's name less its leg's prefix and a ``_joint`` suffix). A leg is in
@@ -32,7 +36,8 @@ import numpy as np
 __all__ = ["JOINT_REPORT_COLUMNS", "PHASE_BINS", "joint_report", "joint_types", "leg_of_joints", "phase_position", "stance_row"]
 
 JOINT_REPORT_COLUMNS = ("leg", "joint", "phase", "samples", "rms_q_err_rad", "mean_abs_tau_ff_Nm", "mean_abs_tau_pd_Nm",
-                        "tau_ff_share", "mean_abs_tau_offset_Nm", "phase_locked_rms_rad", "residual_rms_rad")
+                        "tau_ff_share", "mean_abs_tau_offset_Nm", "phase_locked_rms_rad", "residual_rms_rad", "lead_s",
+                        "lead_r2")
 PHASE_BINS = 5
 
 
@@ -112,6 +117,17 @@ def _phase_locked(err: np.ndarray, position: np.ndarray) -> np.ndarray:
     return out
 
 
+def _lead(err: np.ndarray, qd: np.ndarray) -> tuple[float, float]:
+    """Slope [s] and R^2 of the least-squares fit err = slope * qd + c; NaN where qd does not vary."""
+    dv = qd - qd.mean()
+    var_v = float(np.mean(dv**2))
+    if len(err) < 2 or var_v <= 1e-12:
+        return float("nan"), float("nan")
+    slope = float(np.mean(dv * (err - err.mean())) / var_v)
+    var_e = float(np.var(err))
+    return slope, (1.0 - float(np.var(err - slope * qd)) / var_e) if var_e > 0 else float("nan")
+
+
 def joint_report(
     q_ref: np.ndarray,
     q: np.ndarray,
@@ -182,5 +198,6 @@ def joint_report(
                 "mean_abs_tau_offset_Nm": float(offset[sel].mean()),
                 "phase_locked_rms_rad": split[0],
                 "residual_rms_rad": split[1],
+                **dict(zip(("lead_s", "lead_r2"), _lead(err[sel], qd[sel]), strict=True)),
             })  # fmt: skip
     return rows
