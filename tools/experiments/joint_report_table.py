@@ -1,0 +1,105 @@
+"""Where the stance error sits, per joint type: a Markdown table of joint reports (hfplp-play --joint-report),
+mean +- std over each policy's seeds.
+
+Each column of the table is one field of the report's all-legs rows of a phase (default stance), per
+joint type (hip, thigh, calf) and for all joints: rms(q_ref - q), its stride-locked part and residual,
+the tau_ff share and the velocity lead (lead_s, with its R^2).
+
+Usage: python tools/experiments/joint_report_table.py NAME=report.csv[,report2.csv...] ... [--phase stance] [--csv OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+
+import numpy as np
+
+FIELDS = (
+    ("rms_q_err_rad", "rms [rad]", "{:.3f}"),
+    ("phase_locked_rms_rad", "stride-locked [rad]", "{:.3f}"),
+    ("residual_rms_rad", "residual [rad]", "{:.3f}"),
+    ("tau_ff_share", "tau_ff share", "{:.1%}"),
+    ("lead_s", "lead [s]", "{:.3f}"),
+    ("lead_r2", "lead R^2", "{:.2f}"),
+)
+
+
+def _read(path: str) -> list[dict[str, str]]:
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"no joint report {path}")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    missing = [c for c in ("leg", "joint", "phase", *(k for k, _, _ in FIELDS)) if rows and c not in rows[0]]
+    if not rows or missing:
+        raise ValueError(f"{path} is not a joint report with per joint type rows (missing {missing or 'all rows'}; "
+                         "rerun hfplp-play --joint-report)")
+    return rows
+
+
+def table(groups: dict[str, list[str]], phase: str = "stance") -> list[dict]:
+    """Per policy and joint type, each field's mean and std over the policy's reports.
+
+    Raises:
+        ValueError: If the reports of a policy name different joint types, or lack the columns.
+    """
+    out = []
+    for name, paths in groups.items():
+        reports = [[r for r in _read(p) if r["leg"] == "all" and r["phase"] == phase] for p in paths]
+        joints = [r["joint"] for r in reports[0]]
+        if any([r["joint"] for r in rep] != joints for rep in reports):
+            raise ValueError(f"the reports of {name} name different joint types: {paths}")
+        for k, joint in enumerate(joints):
+            row = {"policy": name, "joint": joint, "seeds": len(paths)}
+            for field, _, _ in FIELDS:
+                v = np.array([float(rep[k][field]) for rep in reports])
+                row[f"{field}_mean"], row[f"{field}_std"] = float(np.mean(v)), float(np.std(v))
+            out.append(row)
+    return out
+
+
+def markdown(rows: list[dict]) -> str:
+    def cell(row, field, fmt):
+        m, s = row[f"{field}_mean"], row[f"{field}_std"]
+        if math.isnan(m):
+            return "-"
+        return fmt.format(m) if row["seeds"] == 1 else f"{fmt.format(m)} ± {fmt.format(s)}"
+
+    lines = ["| policy | joints | " + " | ".join(label for _, label, _ in FIELDS) + " |",
+             "| --- | --- | " + " | ".join("---" for _ in FIELDS) + " |"]
+    for r in rows:
+        lines.append(f"| {r['policy']} ({r['seeds']}) | {r['joint']} | " + " | ".join(cell(r, f, fmt) for f, _, fmt in FIELDS) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("groups", nargs="+", metavar="NAME=CSV[,CSV...]")
+    p.add_argument("--phase", choices=("stance", "swing"), default="stance")
+    p.add_argument("--csv", default=None, help="also write the table's numbers to this CSV")
+    args = p.parse_args(argv)
+    groups: dict[str, list[str]] = {}
+    for g in args.groups:
+        name, sep, paths = g.partition("=")
+        if not sep or not name or not paths:
+            print(f"joint_report_table.py: error: {g!r} is not NAME=CSV[,CSV...]", file=sys.stderr)
+            return 2
+        groups[name] = paths.split(",")
+    try:
+        rows = table(groups, args.phase)
+    except (OSError, ValueError) as err:
+        print(f"joint_report_table.py: error: {err}", file=sys.stderr)
+        return 2
+    print(markdown(rows))
+    if args.csv:
+        from hfplp_newton.evaluation.common import save_csv
+
+        save_csv(args.csv, rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
