@@ -78,6 +78,15 @@ def test_seed_tables_join_row_by_row_as_mean_and_std():
         join_seed_tables([s1, [{**s2[0], "variant": "B"}, s2[1]]])
 
 
+def test_seed_mean_std_reads_strings_and_keeps_a_missing_seed_visible():
+    from hfplp_newton.evaluation.seeds import seed_mean_std
+
+    rows = [{"rms": "0.2", "share": "0.4"}, {"rms": 0.4, "share": "nan"}]  # a CSV row and a computed one
+    out = seed_mean_std(rows, ["rms", "share"])
+    assert out["rms_mean"] == pytest.approx(0.3) and out["rms_std"] == pytest.approx(0.1)
+    assert np.isnan(out["share_mean"]) and np.isnan(out["share_std"])  # unlike join_seed_tables, NaN is not dropped
+
+
 def test_eval_over_training_seeds_writes_each_seed_and_the_joined_report(tiny_variants, tmp_path):
     import csv
 

@@ -14,10 +14,12 @@ import dataclasses
 import math
 import os
 
+import numpy as np
+
 from .common import Experiment, mean_std
 from .report import SEED_STD
 
-__all__ = ["join_seed_tables", "per_seed_experiments", "seed_rows"]
+__all__ = ["join_seed_tables", "per_seed_experiments", "seed_mean_std", "seed_rows"]
 
 
 def per_seed_experiments(exp: Experiment, seeds: dict[str, list[str]]) -> list[Experiment]:
@@ -88,3 +90,14 @@ def seed_rows(tables: list[list[dict]]) -> list[dict]:
         for row in table:
             keys += [k for k in row if k not in keys]
     return [{"seed": k + 1, **{key: row.get(key, "") for key in keys}} for k, table in enumerate(tables) for row in table]
+
+
+def seed_mean_std(rows: list[dict], fields) -> dict[str, float]:
+    """``<field>_mean`` and ``<field>_std`` over one row per seed, for each of ``fields`` (values read as
+    floats). Unlike :func:`join_seed_tables`, a NaN in any seed makes both NaN: a seed that lacks the
+    value shows as missing instead of the mean of the others."""
+    out = {}
+    for field in fields:
+        v = np.array([float(r[field]) for r in rows])
+        out[f"{field}_mean"], out[f"{field}_std"] = float(np.mean(v)), float(np.std(v))
+    return out

@@ -24,6 +24,7 @@ import sys
 import numpy as np
 
 from hfplp_newton.evaluation.joint_report import stance_row
+from hfplp_newton.evaluation.seeds import seed_mean_std
 
 COLUMNS = (
     ("walk_error", "walk test error [m/s]"),
@@ -86,11 +87,8 @@ def trend(folders: dict[str, list[str]]) -> list[dict]:
                 raise ValueError(f"{folder}: walk_test.csv has no stance columns {missing} (re-run hfplp-play --walk-test)")
             tables.append({int(r["iteration"]): r for r in walk})
         for it in sorted(set.intersection(*(set(t) for t in tables))):
-            row = {"candidate": cand, "iteration": it, "seeds": len(runs)}
-            for col, _, _ in TREND_COLUMNS:
-                v = np.array([float(t[it][col]) for t in tables])
-                row[f"{col}_mean"], row[f"{col}_std"] = float(np.mean(v)), float(np.std(v))
-            rows.append(row)
+            rows.append({"candidate": cand, "iteration": it, "seeds": len(runs),
+                         **seed_mean_std([t[it] for t in tables], (col for col, _, _ in TREND_COLUMNS))})
     return rows
 
 

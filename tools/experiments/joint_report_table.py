@@ -16,7 +16,7 @@ import math
 import os
 import sys
 
-import numpy as np
+from hfplp_newton.evaluation.seeds import seed_mean_std
 
 FIELDS = (
     ("rms_q_err_rad", "rms [rad]", "{:.3f}"),
@@ -53,11 +53,8 @@ def table(groups: dict[str, list[str]], phase: str = "stance") -> list[dict]:
         if any([r["joint"] for r in rep] != joints for rep in reports):
             raise ValueError(f"the reports of {name} name different joint types: {paths}")
         for k, joint in enumerate(joints):
-            row = {"policy": name, "joint": joint, "seeds": len(paths)}
-            for field, _, _ in FIELDS:
-                v = np.array([float(rep[k][field]) for rep in reports])
-                row[f"{field}_mean"], row[f"{field}_std"] = float(np.mean(v)), float(np.std(v))
-            out.append(row)
+            out.append({"policy": name, "joint": joint, "seeds": len(paths),
+                        **seed_mean_std([rep[k] for rep in reports], (f for f, _, _ in FIELDS))})
     return out
 
 
