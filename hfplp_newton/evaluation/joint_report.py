@@ -16,9 +16,10 @@ measures which one a checkpoint does, from a recorded walk:
   phases (a stance from touch-down to lift-off, a swing from lift-off to touch-down). The phase-locked
   part is, per joint, the mean error at the same point of the phase (``PHASE_BINS`` bins from its
   start to its end, averaged over envs and strides); the residual is the rest, with
-  phase_locked^2 + residual^2 = rms^2 over those samples. A phase-locked error is commanded
-  stride after stride: the policy uses q_ref as a torque command there, which tau_ff could carry; the
-  residual is what the PD loop does not follow from step to step;
+  phase_locked^2 + residual^2 = rms^2 over those samples. A phase-locked (stride-locked) error is
+  commanded stride after stride: an offset that carries a load, which tau_ff could carry instead, or a
+  q_ref that runs ahead of the motion (``lead_s``); the residual is what the PD loop does not follow
+  from step to step;
 - ``lead_s`` and ``lead_r2``: the least-squares fit q_ref - q = lead_s * qd + c over the samples of
   the phase, and the share of the error's variance it explains: a q_ref that runs ahead of the joint's
   motion by ``lead_s`` seconds (a position command that moves the leg) rather than one offset to carry
