@@ -97,9 +97,9 @@ def phase_position(in_phase: np.ndarray, valid: np.ndarray) -> np.ndarray:
     nxt = np.concatenate([m[1:], np.zeros_like(m[:1])])
     start = np.maximum.accumulate(np.where(m & ~prev, t, -1), axis=0)
     end = np.minimum.accumulate(np.where(m & ~nxt, t, steps)[::-1], axis=0)[::-1]
-    s_idx, e_idx = np.clip(start - 1, 0, steps - 1), np.clip(end + 1, 0, steps - 1)
-    before_ok = (start > 0) & np.take_along_axis(valid, s_idx, axis=0) & ~np.take_along_axis(m, s_idx, axis=0)
-    after_ok = (end < steps - 1) & np.take_along_axis(valid, e_idx, axis=0) & ~np.take_along_axis(m, e_idx, axis=0)
+    # the samples just outside a run are out of the phase by the run's definition: only their validity is checked
+    before_ok = (start > 0) & np.take_along_axis(valid, np.clip(start - 1, 0, steps - 1), axis=0)
+    after_ok = (end < steps - 1) & np.take_along_axis(valid, np.clip(end + 1, 0, steps - 1), axis=0)
     complete = m & before_ok & after_ok
     return np.where(complete, (t - start + 0.5) / (end - start + 1), np.nan)
 
