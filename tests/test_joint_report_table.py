@@ -43,6 +43,6 @@ def test_bad_groups_and_old_reports_get_one_error_naming_them(tmp_path, capsys):
     save_csv(str(old), [{"leg": "all", "phase": "stance", "rms_q_err_rad": 0.2}])
     assert jrt.main([f"x={old}"]) == 2
     err = capsys.readouterr().err
-    assert "missing" in err and str(old) in err
+    assert "lacks the columns" in err and "joint" in err and str(old) in err
     assert jrt.main([f"x={tmp_path / 'none.csv'}"]) == 2
     assert "none.csv" in capsys.readouterr().err

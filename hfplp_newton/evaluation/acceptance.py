@@ -17,12 +17,12 @@ meets them all: the time to acceptance.
 
 from __future__ import annotations
 
-import csv
 import math
 import operator
 import os
 from dataclasses import asdict, dataclass
 
+from ..io import read_csv_rows
 from .joint_report import stance_row
 
 __all__ = ["Criterion", "judge_stage1", "TARGETS"]
@@ -62,14 +62,7 @@ class Criterion:
 
 
 def _rows(path: str) -> list[dict[str, str]]:
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"acceptance: no {os.path.basename(path)} in {os.path.dirname(path) or '.'} "
-                                "(run tools/experiments/stage1_checks.sh first)")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        raise ValueError(f"acceptance: {path} has no rows")
-    return rows
+    return read_csv_rows(path, hint="run tools/experiments/stage1_checks.sh first")
 
 
 def _one(rows: list[dict[str, str]], path: str, **match: str) -> dict[str, str]:

@@ -15,7 +15,6 @@ Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--win
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import re
@@ -24,6 +23,7 @@ import sys
 import numpy as np
 
 from hfplp_newton.evaluation.joint_report import stance_row
+from hfplp_newton.io import read_csv_rows
 from hfplp_newton.evaluation.seeds import seed_mean_std
 
 COLUMNS = (
@@ -39,32 +39,27 @@ COLUMNS = (
 )
 
 
-def _rows(path: str) -> list[dict]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
     """The table's values of one run (NaN where a file is missing; an error where the run fell is inf)."""
     out = {key: float("nan") for key, _ in COLUMNS}
-    walk = {int(r["iteration"]): r for r in _rows(os.path.join(folder, "walk_test.csv"))}
+    walk = {int(r["iteration"]): r for r in read_csv_rows(os.path.join(folder, "walk_test.csv"))}
     if iteration not in walk:
         raise ValueError(f"{folder}: walk_test.csv has no row for iteration {iteration} (has {sorted(walk)})")
     out["walk_error"] = math.inf if int(walk[iteration]["falls"]) else float(walk[iteration]["vel_tracking_error_mps"])
-    joints = _rows(os.path.join(folder, "joint_report.csv"))
+    joints = read_csv_rows(os.path.join(folder, "joint_report.csv"))
     stance = stance_row(joints, os.path.join(folder, "joint_report.csv"))
     out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
-    for r in _rows(os.path.join(folder, "sim2sim.csv")):
+    for r in read_csv_rows(os.path.join(folder, "sim2sim.csv")):
         if r["scenario"] in ("walk", "push"):
             out[f"sim2sim_{r['scenario']}"] = math.inf if int(r["fell"]) else float(r["vel_tracking_error_mps"])
-    progress = [r for r in _rows(os.path.join(folder, "progress.csv"))
+    progress = [r for r in read_csv_rows(os.path.join(folder, "progress.csv"))
                 if iteration - window < float(r["iteration"]) <= iteration]
     for key, column in (("action_std", "action_std"), ("reward", "mean_reward"), ("terrain", "terrain_level")):
         values = [float(r[column]) for r in progress if r.get(column) not in (None, "", "nan")]
         out[key] = float(np.mean(values)) if values else float("nan")
     report = os.path.join(folder, "reward_report.csv")
     if os.path.isfile(report):
-        out["clipped"] = float(next(r for r in _rows(report) if r["term"] == "clipped_steps")["sampled_per_s"])
+        out["clipped"] = float(next(r for r in read_csv_rows(report) if r["term"] == "clipped_steps")["sampled_per_s"])
     return out
 
 
@@ -81,7 +76,7 @@ def trend(folders: dict[str, list[str]]) -> list[dict]:
     for cand, runs in folders.items():
         tables = []
         for folder in runs:
-            walk = _rows(os.path.join(folder, "walk_test.csv"))
+            walk = read_csv_rows(os.path.join(folder, "walk_test.csv"))
             missing = [col for col, _, _ in TREND_COLUMNS if walk and col not in walk[0]]
             if missing:
                 raise ValueError(f"{folder}: walk_test.csv has no stance columns {missing} (re-run hfplp-play --walk-test)")

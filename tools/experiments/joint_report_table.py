@@ -11,12 +11,12 @@ Usage: python tools/experiments/joint_report_table.py NAME=report.csv[,report2.c
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
 
 from hfplp_newton.evaluation.seeds import seed_mean_std
+from hfplp_newton.io import read_csv_rows
 
 FIELDS = (
     ("rms_q_err_rad", "rms [rad]", "{:.3f}"),
@@ -29,15 +29,8 @@ FIELDS = (
 
 
 def _read(path: str) -> list[dict[str, str]]:
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"no joint report {path}")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    missing = [c for c in ("leg", "joint", "phase", *(k for k, _, _ in FIELDS)) if rows and c not in rows[0]]
-    if not rows or missing:
-        raise ValueError(f"{path} is not a joint report with per joint type rows (missing {missing or 'all rows'}; "
-                         "rerun hfplp-play --joint-report)")
-    return rows
+    return read_csv_rows(path, ("leg", "joint", "phase", *(k for k, _, _ in FIELDS)),
+                         hint="a joint report with per joint type rows: hfplp-play --joint-report")
 
 
 def table(groups: dict[str, list[str]], phase: str = "stance") -> list[dict]:

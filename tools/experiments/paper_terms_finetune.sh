@@ -7,7 +7,8 @@
 # Changing the reward set is the only difference from a fine-tune of the task as configured.
 #
 # Usage: tools/experiments/paper_terms_finetune.sh OUT_DIR
-#   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu EXTRA="..."
+#   (env: CKPT=checkpoints/hfplp_rough_dist/model_2999.pt (a "{seed}" in it becomes each seed's number, so that
+#         each seed fine-tunes its own earlier run: a second phase) SEEDS="1 2" ENVS=128 ITER=1001 DEVICE=cpu EXTRA="..."
 #         RESUME_TO=N: then resume every run to N iterations before the checks, as a fine-tune cut by a call
 #         limit continues (a resumed segment draws its own noise, so ITER=501 RESUME_TO=1001 is one protocol
 #         and ITER=1001 another)
@@ -28,7 +29,9 @@ set -euo pipefail
 OUT=${1:?usage: paper_terms_finetune.sh OUT_DIR}
 CKPT=${CKPT:-checkpoints/hfplp_rough_dist/model_2999.pt}
 SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-128}; ITER=${ITER:-1001}; DEVICE=${DEVICE:-cpu}; EXTRA=${EXTRA:-}
-[ -f "$CKPT" ] || { echo "paper_terms_finetune.sh: CKPT=$CKPT is not a file" >&2; exit 2; }
+for seed in $SEEDS; do
+  [ -f "${CKPT//\{seed\}/$seed}" ] || { echo "paper_terms_finetune.sh: CKPT=${CKPT//\{seed\}/$seed} is not a file" >&2; exit 2; }
+done
 if [ -n "${RESUME_TO:-}" ] && ! { [[ $RESUME_TO =~ ^[0-9]+$ ]] && [ "$RESUME_TO" -gt "$ITER" ]; }; then
   echo "paper_terms_finetune.sh: RESUME_TO=$RESUME_TO must be an iteration count above ITER=$ITER" >&2; exit 2
 fi
@@ -62,7 +65,7 @@ for cand in $CANDIDATES; do
     # one thread each: on a CPU the seeds run side by side on separate cores
     # shellcheck disable=SC2086
     OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 hfplp-train --task hfplp --device "$DEVICE" --num-envs "$ENVS" \
-      --max-iterations "$ITER" --seed "$seed" --fine-tune "$CKPT" --run-name "${cand}_finetune_s$seed" \
+      --max-iterations "$ITER" --seed "$seed" --fine-tune "${CKPT//\{seed\}/$seed}" --run-name "${cand}_finetune_s$seed" \
       --logdir "$OUT/logs" --no-tensorboard --set train.save_interval=100 \
       --set env.disturbance.enabled=false $args $EXTRA > "$OUT/${cand}_s$seed.log" 2>&1 &
   done

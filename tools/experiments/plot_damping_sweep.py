@@ -6,10 +6,11 @@ Prints one Markdown row per label (mean ± std at every damping) and writes the 
 
 from __future__ import annotations
 
-import csv
 import sys
 
 import numpy as np
+
+from hfplp_newton.io import read_csv_rows
 
 
 def read_sweeps(spec: str) -> tuple[str, np.ndarray, np.ndarray]:
@@ -19,7 +20,7 @@ def read_sweeps(spec: str) -> tuple[str, np.ndarray, np.ndarray]:
         raise ValueError(f"expected LABEL=CSV[,CSV...], got {spec!r}")
     curves = []
     for path in files.split(","):
-        rows = list(csv.DictReader(open(path)))
+        rows = read_csv_rows(path, ("joint_damping_nms_per_rad", "vel_tracking_error_mps"))
         curves.append({float(r["joint_damping_nms_per_rad"]): float(r["vel_tracking_error_mps"]) for r in rows})
     dampings = sorted(curves[0])
     if any(sorted(c) != dampings for c in curves):
