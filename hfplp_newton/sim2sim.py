@@ -164,7 +164,8 @@ class Rollout:
     observations: np.ndarray
     """The policy's o_t at each step (after the step), scaled as in training."""
     torque_limit_share: float
-    """Share of joint-substeps whose torque was clamped at its motor limit (the env counts the same way)."""
+    """Share of joint-substeps up to the fall whose torque was clamped at its motor limit (the env counts the
+    same way: its episode ends at the fall)."""
     fell: bool
     fell_at: float
 
@@ -207,8 +208,9 @@ def rollout(
         for _ in range(spec.decimation):
             q, qd = robot.joints(data)
             tau = controller.torque(q, qd)
-            at_limit += int((np.abs(tau) >= controller.tau_max).sum())
-            total += tau.size
+            if np.isnan(fell_at):  # as in the env, whose episode ends at the fall: not the robot on the ground
+                at_limit += int((np.abs(tau) >= controller.tau_max).sum())
+                total += tau.size
             robot.apply(data, tau)
             mujoco.mj_step(model, data)
         observe(t + spec.policy_dt)

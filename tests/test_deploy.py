@@ -124,6 +124,31 @@ def test_spec_round_trips_and_refuses_unmeasurable_terms(tmp_path):
         DeployController(_spec(), lambda x: x, compensation=(_spec(), lambda x: x))
 
 
+def test_sim2sim_counts_the_torque_limit_only_until_the_fall():
+    """A robot that has fallen thrashes against its limits: the share, like the env's, stops at the fall."""
+    import mujoco
+
+    from hfplp_newton.deploy import DeployController
+    from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground, rollout
+
+    legs = [f"{leg}_{joint}_joint" for leg in ("FL", "FR", "RL", "RR") for joint in ("hip", "thigh", "calf")]
+    spec = _spec(joint_names=legs, default_joint_pos=[0.0, 0.9, -1.8] * 4, torque_limits=[23.7, 23.7, 45.43] * 4,
+                 tau_offset=[0.0] * 12, obs_terms=["projected_gravity"], history_length=1)
+    calls = []
+
+    def policy(x):  # at rest for its first step, then full feed-forward torque on every joint
+        calls.append(1)
+        return np.zeros((1, 24)) if len(calls) == 1 else np.concatenate([np.zeros((1, 12)), np.full((1, 12), 50.0)], 1)
+
+    model = load_mjcf_with_ground(os.path.join(os.path.dirname(__file__), "..", "scenes", "go2_mjcf", "go2.xml"))
+    data = mujoco.MjData(model)
+    robot = MujocoRobot(model, legs)
+    robot.set_state(data, [0.0, 0.0, 0.5], [0.0, 1.0, 0.0, 0.0], spec.default_joint_pos)  # upside down: fallen at once
+    trace = rollout(model, data, robot, DeployController(spec, policy), 1.0, lambda t: (0.0, 0.0, 0.0))
+    assert trace.fell and trace.fell_at == pytest.approx(spec.policy_dt)
+    assert len(calls) == 50 and trace.torque_limit_share == 0.0  # 49 steps at the limit, all after the fall
+
+
 def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp_path, capsys):
     import csv
 
