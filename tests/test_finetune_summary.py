@@ -66,3 +66,20 @@ def test_trend_gives_mean_and_std_over_seeds_at_every_shared_checkpoint(tmp_path
     path.write_text("iteration,wall_time_s,vel_tracking_error_mps,falls,walks\n0,0,0.05,0,1\n600,9,0.4,0,0\n")
     assert summary.main([str(tmp_path), "--trend", out]) == 2
     assert "paper_s2: walk_test.csv has no stance columns" in capsys.readouterr().err
+
+
+def test_a_second_phase_counts_its_iterations_from_its_start(tmp_path, capsys):
+    import csv
+
+    _run(str(tmp_path / "phase2_s1"), 0.25, 0, 0.3)
+    out = str(tmp_path / "trend")
+    assert summary.main([str(tmp_path), "--start", "phase2=600", "--iteration", "1200", "--trend", out]) == 0
+    assert "0.250 ± 0.000" in next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| phase2"))
+    assert [int(r["iteration"]) for r in csv.DictReader(open(out + ".csv"))] == [600, 1200]
+    assert summary.main([str(tmp_path), "--start", "phase2"]) == 2
+    assert "--start expects CANDIDATE=ITERATION (an iteration count), got 'phase2'" in capsys.readouterr().err
+    assert summary.main([str(tmp_path), "--start", "nope=5", "--iteration", "605"]) == 2
+    assert "no row for iteration 605" in capsys.readouterr().err
+    assert summary.main([str(tmp_path), "--start", "nope=5"]) == 2
+    err = capsys.readouterr().err
+    assert "--start names no candidate" in err and "['nope']" in err

@@ -86,7 +86,9 @@ def test_fine_tune_at_another_torque_scale_starts_from_the_same_policy(tiny_hfpl
                        "--max-iterations", "1", "--set", "env.actuator.torque_scale=4.0"])
     summary, _ = train(args)
     assert "rescaled" in capsys.readouterr().out
-    assert load_run_config(summary["run_dir"])[0].env.actuator.torque_scale == 4.0
+    trained = load_run_config(summary["run_dir"])[0]
+    assert trained.env.actuator.torque_scale == 4.0
+    assert trained.train.fine_tuned_from == os.path.abspath(load_run_config(tiny_hfplp_run)[1])  # its provenance
     # one small PPO update later, the tau_ff noise is still the trained one in N·m: std / 4 per action unit
     old = load_checkpoint(load_run_config(tiny_hfplp_run)[1], "cpu")["actor_state_dict"]["distribution.std_param"]
     new = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["distribution.std_param"]

@@ -115,6 +115,7 @@ def train(args: argparse.Namespace):
     if args.fine_tune:
         fine_tune_path = find_checkpoint(args.fine_tune)
         fine_tune = load_checkpoint(fine_tune_path, "cpu")
+        cfg.train.fine_tuned_from = os.path.abspath(fine_tune_path)
         if os.path.isfile(os.path.join(os.path.dirname(fine_tune_path), "config.json")):
             from hfplp_newton.rl.policy import load_run_config
             from hfplp_newton.tasks import check_base_compatible

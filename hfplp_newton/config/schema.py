@@ -373,6 +373,9 @@ class TrainCfg:
     experiment_name: str = "hfplp"
     run_name: str = ""
     logdir: str = "logs"
+    fine_tuned_from: str = ""
+    """Set by ``hfplp-train --fine-tune``: the checkpoint the run started from (absolute path, so a second
+    phase names its first); "" for a run from scratch."""
     torch_compile_mode: str = ""
     """``torch.compile`` for the actor and critic (rsl-rl's ``torch_compile_mode``): "" (off), "default"
     or "max-autotune-no-cudagraphs"."""

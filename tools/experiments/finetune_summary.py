@@ -9,7 +9,12 @@ With --trend OUT it also writes OUT.png and OUT.csv: per candidate, mean +- std 
 walk-tested checkpoint of the walk error and the stance legs' rms(q_ref - q) and tau_ff share (the
 walk test's stance columns, hfplp-play --walk-test since 2026-12-18), beside the acceptance targets.
 
+A candidate whose runs are a second phase (fine-tuned from iteration N of another run) takes --start CAND=N:
+its iterations then count from N, so that both phases are compared at the same total (--iteration and the
+trend's x axis).
+
 Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--window 10] [--trend OUT]
+                                                     [--start CANDIDATE=ITERATION ...]
 """
 
 from __future__ import annotations
@@ -37,6 +42,16 @@ COLUMNS = (
     ("terrain", "terrain level"),
     ("clipped", "steps clipped at 0 (sampled)"),
 )
+
+
+def _starts(specs: list[str]) -> dict[str, int]:
+    out = {}
+    for spec in specs:
+        cand, sep, it = spec.partition("=")
+        if not sep or not cand or not it.isdigit():
+            raise ValueError(f"--start expects CANDIDATE=ITERATION (an iteration count), got {spec!r}")
+        out[cand] = int(it)
+    return out
 
 
 def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
@@ -69,9 +84,11 @@ TREND_COLUMNS = (("vel_tracking_error_mps", "walk test error [m/s]", "walk_error
 """walk_test.csv column, axis label, acceptance criterion (its target is drawn)."""
 
 
-def trend(folders: dict[str, list[str]]) -> list[dict]:
+def trend(folders: dict[str, list[str]], starts: dict[str, int] | None = None) -> list[dict]:
     """Per candidate and walk-tested iteration that all its seeds share: mean and std over the seeds of
-    each :data:`TREND_COLUMNS` column (a fallen walk counts as it measured)."""
+    each :data:`TREND_COLUMNS` column (a fallen walk counts as it measured). ``starts[cand]`` is added to
+    a second phase's iterations."""
+    starts = starts or {}
     rows = []
     for cand, runs in folders.items():
         tables = []
@@ -82,7 +99,7 @@ def trend(folders: dict[str, list[str]]) -> list[dict]:
                 raise ValueError(f"{folder}: walk_test.csv has no stance columns {missing} (re-run hfplp-play --walk-test)")
             tables.append({int(r["iteration"]): r for r in walk})
         for it in sorted(set.intersection(*(set(t) for t in tables))):
-            rows.append({"candidate": cand, "iteration": it, "seeds": len(runs),
+            rows.append({"candidate": cand, "iteration": it + starts.get(cand, 0), "seeds": len(runs),
                          **seed_mean_std([t[it] for t in tables], (col for col, _, _ in TREND_COLUMNS))})
     return rows
 
@@ -116,18 +133,25 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--window", type=int, default=10, help="iterations of progress.csv averaged, ending at --iteration")
     p.add_argument("--trend", metavar="OUT", default=None, help="also write OUT.png and OUT.csv: the walk test's columns "
                    "at every checkpoint, mean +- std over seeds per candidate")
+    p.add_argument("--start", metavar="CANDIDATE=ITERATION", action="append", default=[],
+                   help="CANDIDATE's runs are a second phase begun at ITERATION: count its iterations from there")
     args = p.parse_args(argv)
     runs: dict[str, list[dict[str, float]]] = {}
     folders: dict[str, list[str]] = {}
     try:
+        starts = _starts(args.start)
         for name in sorted(os.listdir(args.dir)):
             m = re.fullmatch(r"(.+)_s(\d+)", name)
             if m and os.path.isdir(os.path.join(args.dir, name)):
-                values = run_values(os.path.join(args.dir, name), args.iteration, args.window)
+                own = args.iteration - starts.get(m.group(1), 0)
+                values = run_values(os.path.join(args.dir, name), own, args.window)
                 runs.setdefault(m.group(1), []).append(values)
                 folders.setdefault(m.group(1), []).append(os.path.join(args.dir, name))
+        unknown = sorted(set(starts) - set(runs))
+        if unknown:
+            raise ValueError(f"--start names no candidate of {args.dir}: {unknown} (has {sorted(runs)})")
         if args.trend and runs:
-            plot_trend(trend(folders), args.trend)
+            plot_trend(trend(folders, starts), args.trend)
             print(f"wrote {args.trend}.png and {args.trend}.csv")
     except (OSError, ValueError, StopIteration, KeyError) as err:
         print(f"finetune_summary.py: error: {err}", file=sys.stderr)
