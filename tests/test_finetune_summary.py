@@ -76,6 +76,12 @@ def test_a_second_phase_counts_its_iterations_from_its_start(tmp_path, capsys):
     assert summary.main([str(tmp_path), "--start", "phase2=600", "--iteration", "1200", "--trend", out]) == 0
     assert "0.250 ± 0.000" in next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| phase2"))
     assert [int(r["iteration"]) for r in csv.DictReader(open(out + ".csv"))] == [600, 1200]
+    # pooled with a first phase kept in another folder, both on one axis of total iterations
+    _run(str(tmp_path / "first" / "paper_s1"), 0.4, 0, 0.3)
+    assert summary.main([str(tmp_path / "first"), str(tmp_path), "--start", "phase2=600", "--trend", out]) == 0
+    assert "| phase2 (1) | 0.050 ± 0.000" in capsys.readouterr().out  # its own iteration 0 is the total 600
+    assert [(r["candidate"], int(r["iteration"])) for r in csv.DictReader(open(out + ".csv"))] == [
+        ("paper", 0), ("paper", 600), ("phase2", 600), ("phase2", 1200)]
     assert summary.main([str(tmp_path), "--start", "phase2"]) == 2
     assert "--start expects CANDIDATE=ITERATION (an iteration count), got 'phase2'" in capsys.readouterr().err
     assert summary.main([str(tmp_path), "--start", "nope=5", "--iteration", "605"]) == 2

@@ -13,8 +13,8 @@ A candidate whose runs are a second phase (fine-tuned from iteration N of anothe
 its iterations then count from N, so that both phases are compared at the same total (--iteration and the
 trend's x axis).
 
-Usage: python tools/experiments/finetune_summary.py DIR [--iteration 600] [--window 10] [--trend OUT]
-                                                     [--start CANDIDATE=ITERATION ...]
+Usage: python tools/experiments/finetune_summary.py DIR [DIR ...] [--iteration 600] [--window 10] [--trend OUT]
+                                                              [--start CANDIDATE=ITERATION ...]
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ def plot_trend(rows: list[dict], out: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("dir")
+    p.add_argument("dir", nargs="+", help="folders of <candidate>_s<seed> check folders (their candidates are pooled)")
     p.add_argument("--iteration", type=int, default=600)
     p.add_argument("--window", type=int, default=10, help="iterations of progress.csv averaged, ending at --iteration")
     p.add_argument("--trend", metavar="OUT", default=None, help="also write OUT.png and OUT.csv: the walk test's columns "
@@ -140,16 +140,15 @@ def main(argv: list[str] | None = None) -> int:
     folders: dict[str, list[str]] = {}
     try:
         starts = _starts(args.start)
-        for name in sorted(os.listdir(args.dir)):
-            m = re.fullmatch(r"(.+)_s(\d+)", name)
-            if m and os.path.isdir(os.path.join(args.dir, name)):
+        for folder in (os.path.join(d, name) for d in args.dir for name in sorted(os.listdir(d))):
+            m = re.fullmatch(r"(.+)_s(\d+)", os.path.basename(folder))
+            if m and os.path.isdir(folder):
                 own = args.iteration - starts.get(m.group(1), 0)
-                values = run_values(os.path.join(args.dir, name), own, args.window)
-                runs.setdefault(m.group(1), []).append(values)
-                folders.setdefault(m.group(1), []).append(os.path.join(args.dir, name))
+                runs.setdefault(m.group(1), []).append(run_values(folder, own, args.window))
+                folders.setdefault(m.group(1), []).append(folder)
         unknown = sorted(set(starts) - set(runs))
         if unknown:
-            raise ValueError(f"--start names no candidate of {args.dir}: {unknown} (has {sorted(runs)})")
+            raise ValueError(f"--start names no candidate of {' '.join(args.dir)}: {unknown} (has {sorted(runs)})")
         if args.trend and runs:
             plot_trend(trend(folders, starts), args.trend)
             print(f"wrote {args.trend}.png and {args.trend}.csv")
@@ -157,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"finetune_summary.py: error: {err}", file=sys.stderr)
         return 2
     if not runs:
-        print(f"finetune_summary.py: error: no <candidate>_s<seed> folders in {args.dir!r}", file=sys.stderr)
+        print(f"finetune_summary.py: error: no <candidate>_s<seed> folders in {' '.join(args.dir)!r}", file=sys.stderr)
         return 2
     print(f"iteration {args.iteration}; mean ± std over the (n) seeds; 'fell in k of n' where a run fell")
     print("| candidate | " + " | ".join(label for _, label in COLUMNS) + " |")

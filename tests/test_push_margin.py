@@ -1,0 +1,31 @@
+"""The push-margin tool (tools/experiments/push_margin.py): its ideal-joint MJCF and the margin it reads."""
+
+import importlib.util
+import os
+
+import numpy as np
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "push_margin.py")
+_spec = importlib.util.spec_from_file_location("push_margin", _PATH)
+push_margin = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(push_margin)
+SHIPPED = os.path.join(os.path.dirname(__file__), "..", "scenes", "go2_mjcf", "go2.xml")
+
+
+def test_ideal_joints_differ_from_the_shipped_mjcf_only_in_joint_damping_and_friction_loss(tmp_path):
+    import mujoco
+
+    shipped = mujoco.MjModel.from_xml_path(SHIPPED)
+    ideal = mujoco.MjModel.from_xml_path(push_margin.ideal_joints_mjcf(SHIPPED, str(tmp_path / "ideal.xml")))
+    assert shipped.dof_damping[6:].min() > 0 and shipped.dof_frictionloss[6:].min() > 0
+    assert not ideal.dof_damping.any() and not ideal.dof_frictionloss.any()
+    for field in ("dof_armature", "body_mass", "geom_friction", "geom_solimp", "jnt_range", "key_qpos"):
+        np.testing.assert_array_equal(getattr(ideal, field), getattr(shipped, field), err_msg=field)
+    assert (ideal.opt.cone, ideal.opt.impratio) == (shipped.opt.cone, shipped.opt.impratio)
+
+
+def test_the_margin_is_the_largest_push_below_the_first_fall():
+    rows = [{"value": v, "fell": f} for v, f in ((40.0, "1"), (0.0, "0"), (20.0, "0"), (60.0, "0"), (80.0, "1"))]
+    assert push_margin.margin(rows) == 20.0  # 60 N held, but 40 N did not: the margin stops at the first fall
+    assert push_margin.margin([{"value": 0.0, "fell": "1"}]) == 0.0
+    assert push_margin.margin([{"value": v, "fell": "0"} for v in (0.0, 50.0, 100.0)]) == 100.0
