@@ -238,9 +238,9 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     ``--walk-threshold`` and no falls), and the stance legs' rms(q_ref - q) and tau_ff share of the
     same walk (the joint report's ``all`` / ``stance`` row). Time-to-walk is the first walking row.
     """
+    from hfplp_newton.evaluation.joint_report import stance_row
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.policy import load_policy
-    from hfplp_newton.evaluation.joint_report import stance_row
     from hfplp_newton.rl.runner import list_checkpoints
 
     run_dir = args.checkpoint

@@ -28,8 +28,8 @@ import sys
 import numpy as np
 
 from hfplp_newton.evaluation.joint_report import stance_row
-from hfplp_newton.io import read_csv_rows
 from hfplp_newton.evaluation.seeds import seed_mean_std
+from hfplp_newton.io import read_csv_rows
 
 COLUMNS = (
     ("walk_error", "walk test error [m/s]"),
@@ -61,8 +61,8 @@ def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
     if iteration not in walk:
         raise ValueError(f"{folder}: walk_test.csv has no row for iteration {iteration} (has {sorted(walk)})")
     out["walk_error"] = math.inf if int(walk[iteration]["falls"]) else float(walk[iteration]["vel_tracking_error_mps"])
-    joints = read_csv_rows(os.path.join(folder, "joint_report.csv"))
-    stance = stance_row(joints, os.path.join(folder, "joint_report.csv"))
+    joint_path = os.path.join(folder, "joint_report.csv")
+    stance = stance_row(read_csv_rows(joint_path), joint_path)
     out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
     for r in read_csv_rows(os.path.join(folder, "sim2sim.csv")):
         if r["scenario"] in ("walk", "push"):
@@ -94,7 +94,7 @@ def trend(folders: dict[str, list[str]], starts: dict[str, int] | None = None) -
         tables = []
         for folder in runs:
             walk = read_csv_rows(os.path.join(folder, "walk_test.csv"))
-            missing = [col for col, _, _ in TREND_COLUMNS if walk and col not in walk[0]]
+            missing = [col for col, _, _ in TREND_COLUMNS if col not in walk[0]]  # read_csv_rows: never empty
             if missing:
                 raise ValueError(f"{folder}: walk_test.csv has no stance columns {missing} (re-run hfplp-play --walk-test)")
             tables.append({int(r["iteration"]): r for r in walk})

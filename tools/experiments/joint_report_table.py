@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 
 from hfplp_newton.evaluation.seeds import seed_mean_std
