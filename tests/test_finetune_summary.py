@@ -83,7 +83,7 @@ def test_a_second_phase_counts_its_iterations_from_its_start(tmp_path, capsys):
     assert [(r["candidate"], int(r["iteration"])) for r in csv.DictReader(open(out + ".csv"))] == [
         ("paper", 0), ("paper", 600), ("phase2", 600), ("phase2", 1200)]
     assert summary.main([str(tmp_path), "--start", "phase2"]) == 2
-    assert "--start expects CANDIDATE=ITERATION (an iteration count), got 'phase2'" in capsys.readouterr().err
+    assert "expected --start CANDIDATE=ITERATION (an iteration count), got 'phase2'" in capsys.readouterr().err
     assert summary.main([str(tmp_path), "--start", "nope=5", "--iteration", "605"]) == 2
     assert "no row for iteration 605" in capsys.readouterr().err
     assert summary.main([str(tmp_path), "--start", "nope=5"]) == 2

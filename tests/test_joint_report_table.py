@@ -38,7 +38,7 @@ def test_table_gives_mean_and_std_over_seeds_per_joint_type(tmp_path, capsys):
 
 def test_bad_groups_and_old_reports_get_one_error_naming_them(tmp_path, capsys):
     assert jrt.main(["nogroup.csv"]) == 2
-    assert "'nogroup.csv' is not NAME=CSV" in capsys.readouterr().err
+    assert "expected NAME=CSV[,CSV...], got 'nogroup.csv'" in capsys.readouterr().err
     old = tmp_path / "old.csv"
     save_csv(str(old), [{"leg": "all", "phase": "stance", "rms_q_err_rad": 0.2}])
     assert jrt.main([f"x={old}"]) == 2

@@ -14,6 +14,8 @@ import warnings
 
 import numpy as np
 
+from hfplp_newton.tools.cli import parse_named
+
 __all__ = ["learning_curves", "main", "plateau_iteration"]
 
 
@@ -112,10 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         groups = {}
         for item in args.group:
-            if "=" not in item:
-                raise ValueError(f"--group {item!r} must be NAME=RUN[,RUN...]")
-            name, runs = item.split("=", 1)
-            groups[name] = [r for r in runs.split(",") if r]
+            name, runs = parse_named(item, "--group NAME=RUN[,RUN...]")
+            groups[name] = runs
         if not groups:
             raise ValueError("give at least one --group NAME=RUN[,RUN...]")
         curves = learning_curves(groups, args.metric)

@@ -50,18 +50,15 @@ def _parse_policies(items: list[str]) -> dict[str, list[str]]:
     """``NAME=CKPT[,CKPT...]`` -> {variant: checkpoints}, one checkpoint per training seed."""
     from hfplp_newton.evaluation.common import VARIANTS
     from hfplp_newton.rl.runner import find_checkpoint
+    from hfplp_newton.tools.cli import parse_named
 
     policies = {}
     for item in items:
-        if "=" not in item:
-            raise ValueError(f"--policy {item!r} must be NAME=CHECKPOINT[,CHECKPOINT...]")
-        name, paths = item.split("=", 1)
+        name, paths = parse_named(item, "--policy NAME=CHECKPOINT[,CHECKPOINT...]")
         if name not in VARIANTS:
             raise ValueError(f"--policy: unknown variant {name!r}; variants are {', '.join(VARIANTS)}")
-        policies[name] = [p for p in paths.split(",") if p]
-        if not policies[name]:
-            raise ValueError(f"--policy {item!r} names no checkpoint")
-        for path in policies[name]:
+        policies[name] = paths
+        for path in paths:
             find_checkpoint(path)  # fail now, not after an hour of other scenarios
     if not policies:
         raise ValueError("give at least one --policy NAME=CHECKPOINT")

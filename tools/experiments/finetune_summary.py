@@ -30,6 +30,7 @@ import numpy as np
 from hfplp_newton.evaluation.joint_report import stance_row
 from hfplp_newton.evaluation.seeds import seed_mean_std
 from hfplp_newton.io import read_csv_rows
+from hfplp_newton.tools.cli import parse_named
 
 COLUMNS = (
     ("walk_error", "walk test error [m/s]"),
@@ -47,10 +48,11 @@ COLUMNS = (
 def _starts(specs: list[str]) -> dict[str, int]:
     out = {}
     for spec in specs:
-        cand, sep, it = spec.partition("=")
-        if not sep or not cand or not it.isdigit():
-            raise ValueError(f"--start expects CANDIDATE=ITERATION (an iteration count), got {spec!r}")
-        out[cand] = int(it)
+        form = "--start CANDIDATE=ITERATION (an iteration count)"
+        cand, values = parse_named(spec, form)
+        if len(values) != 1 or not values[0].isdigit():
+            raise ValueError(f"expected {form}, got {spec!r}")
+        out[cand] = int(values[0])
     return out
 
 

@@ -16,6 +16,7 @@ import sys
 
 from hfplp_newton.evaluation.seeds import seed_mean_std
 from hfplp_newton.io import read_csv_rows
+from hfplp_newton.tools.cli import parse_named
 
 FIELDS = (
     ("rms_q_err_rad", "rms [rad]", "{:.3f}"),
@@ -72,11 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     groups: dict[str, list[str]] = {}
     for g in args.groups:
-        name, sep, paths = g.partition("=")
-        if not sep or not name or not paths:
-            print(f"joint_report_table.py: error: {g!r} is not NAME=CSV[,CSV...]", file=sys.stderr)
+        try:
+            name, paths = parse_named(g, "NAME=CSV[,CSV...]")
+        except ValueError as err:
+            print(f"joint_report_table.py: error: {err}", file=sys.stderr)
             return 2
-        groups[name] = paths.split(",")
+        groups[name] = paths
     try:
         rows = table(groups, args.phase)
     except (OSError, ValueError) as err:

@@ -11,20 +11,19 @@ import sys
 import numpy as np
 
 from hfplp_newton.io import read_csv_rows
+from hfplp_newton.tools.cli import parse_named
 
 
 def read_sweeps(spec: str) -> tuple[str, np.ndarray, np.ndarray]:
     """``LABEL=a.csv,b.csv`` -> (label, dampings, errors of shape (seeds, dampings))."""
-    label, sep, files = spec.partition("=")
-    if not sep or not files:
-        raise ValueError(f"expected LABEL=CSV[,CSV...], got {spec!r}")
+    label, files = parse_named(spec, "LABEL=CSV[,CSV...]")
     curves = []
-    for path in files.split(","):
+    for path in files:
         rows = read_csv_rows(path, ("joint_damping_nms_per_rad", "vel_tracking_error_mps"))
         curves.append({float(r["joint_damping_nms_per_rad"]): float(r["vel_tracking_error_mps"]) for r in rows})
     dampings = sorted(curves[0])
     if any(sorted(c) != dampings for c in curves):
-        raise ValueError(f"{label}: the CSVs {files!r} do not sweep the same dampings")
+        raise ValueError(f"{label}: the CSVs {','.join(files)!r} do not sweep the same dampings")
     return label, np.array(dampings), np.array([[c[d] for d in dampings] for c in curves])
 
 

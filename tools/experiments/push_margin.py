@@ -62,6 +62,7 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str) -> list[dict
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
+    from hfplp_newton.tools.cli import parse_named
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     if len(argv) < 2:
@@ -70,8 +71,12 @@ def main(argv: list[str]) -> int:
     out, specs = argv[0], argv[1:]
     runs = {}
     for spec in specs:
-        name, sep, run = spec.partition("=")
-        if not sep or not name or not os.path.exists(run):
+        try:
+            name, (run,) = parse_named(spec, "NAME=RUN with an existing run folder or checkpoint")
+        except ValueError as err:
+            print(f"push_margin.py: error: {err}", file=sys.stderr)
+            return 2
+        if not os.path.exists(run):
             print(f"push_margin.py: error: expected NAME=RUN with an existing run folder or checkpoint, got {spec!r}",
                   file=sys.stderr)
             return 2
