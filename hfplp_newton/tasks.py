@@ -29,11 +29,13 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
         pairs["env.actuator.feedforward_offset"] = (cfg.env.actuator.feedforward_offset, base.env.actuator.feedforward_offset)
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
-            hint = (
-                f"pass --set {key}={theirs!r} or fine-tune with the task it was trained as ({base.name})"
-                if fine_tune
-                else "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
-            )
+            daac_task = "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"
+            if fine_tune:
+                hint = f"pass --set {key}={theirs!r} or fine-tune with the task it was trained as ({base.name})"
+            elif key == "env.actuator.mode":
+                hint = daac_task
+            else:  # the right family, another setting: the base's own value makes the env act as it learned
+                hint = f"pass --set {key}={theirs!r} or {daac_task}"
             raise ConfigError(f"{source} was trained with {key} = {theirs!r} but this task has {mine!r}; {hint}")
 
 

@@ -147,7 +147,7 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
     check_base_compatible(load_task("dreamwaq_daac"), position_base)
     hybrid_base = load_task("hfplp")
     hybrid_base.env.actuator.torque_scale = 5.0
-    with pytest.raises(ConfigError, match="env.actuator.torque_scale = 5.0"):
+    with pytest.raises(ConfigError, match=r"env.actuator.torque_scale = 5.0 but this task has 1.0; pass --set env.actuator.torque_scale=5.0"):
         check_base_compatible(load_task("hfplp_daac"), hybrid_base)
     # a base whose tau_ff is zeroed at the stance torques acts on another torque than one zeroed at 0
     stance_base = load_task("hfplp")
