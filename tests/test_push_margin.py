@@ -29,3 +29,11 @@ def test_the_margin_is_the_largest_push_below_the_first_fall():
     assert push_margin.margin(rows) == 20.0  # 60 N held, but 40 N did not: the margin stops at the first fall
     assert push_margin.margin([{"value": 0.0, "fell": "1"}]) == 0.0
     assert push_margin.margin([{"value": v, "fell": "0"} for v in (0.0, 50.0, 100.0)]) == 100.0
+
+
+def test_a_bad_policy_argument_is_refused_by_name_before_any_rollout(tmp_path, capsys):
+    out = str(tmp_path / "margin.csv")
+    for spec in ("nosign", f"two={tmp_path},{tmp_path}", f"gone={tmp_path / 'missing_run'}"):
+        assert push_margin.main([out, spec]) == 2
+        assert f"expected NAME=RUN with an existing run folder or checkpoint, got {spec!r}" in capsys.readouterr().err
+    assert not os.path.exists(out)

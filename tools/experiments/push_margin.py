@@ -71,16 +71,16 @@ def main(argv: list[str]) -> int:
     out, specs = argv[0], argv[1:]
     runs = {}
     for spec in specs:
+        form = "NAME=RUN with an existing run folder or checkpoint"
         try:
-            name, (run,) = parse_named(spec, "NAME=RUN with an existing run folder or checkpoint")
+            name, values = parse_named(spec, form)
         except ValueError as err:
             print(f"push_margin.py: error: {err}", file=sys.stderr)
             return 2
-        if not os.path.exists(run):
-            print(f"push_margin.py: error: expected NAME=RUN with an existing run folder or checkpoint, got {spec!r}",
-                  file=sys.stderr)
+        if len(values) != 1 or not os.path.exists(values[0]):
+            print(f"push_margin.py: error: expected {form}, got {spec!r}", file=sys.stderr)
             return 2
-        runs[name] = run
+        runs[name] = values[0]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         mjcfs = {"shipped": DEFAULT_MJCF, "ideal joints": ideal_joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, "go2_ideal.xml"))}
