@@ -30,7 +30,7 @@ import numpy as np
 from hfplp_newton.evaluation.joint_report import stance_row
 from hfplp_newton.evaluation.seeds import seed_mean_std
 from hfplp_newton.io import read_csv_rows
-from hfplp_newton.tools.cli import parse_named
+from hfplp_newton.tools.cli import parse_named_value
 
 COLUMNS = (
     ("walk_error", "walk test error [m/s]"),
@@ -49,10 +49,10 @@ def _starts(specs: list[str]) -> dict[str, int]:
     out = {}
     for spec in specs:
         form = "--start CANDIDATE=ITERATION (an iteration count)"
-        cand, values = parse_named(spec, form)
-        if len(values) != 1 or not values[0].isdigit():
+        cand, iteration = parse_named_value(spec, form)
+        if not iteration.isdigit():
             raise ValueError(f"expected {form}, got {spec!r}")
-        out[cand] = int(values[0])
+        out[cand] = int(iteration)
     return out
 
 

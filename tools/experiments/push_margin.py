@@ -62,7 +62,7 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str) -> list[dict
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
-    from hfplp_newton.tools.cli import parse_named
+    from hfplp_newton.tools.cli import parse_named_value
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     if len(argv) < 2:
@@ -73,14 +73,13 @@ def main(argv: list[str]) -> int:
     for spec in specs:
         form = "NAME=RUN with an existing run folder or checkpoint"
         try:
-            name, values = parse_named(spec, form)
+            name, run = parse_named_value(spec, form)
+            if not os.path.exists(run):
+                raise ValueError(f"expected {form}, got {spec!r}")
         except ValueError as err:
             print(f"push_margin.py: error: {err}", file=sys.stderr)
             return 2
-        if len(values) != 1 or not os.path.exists(values[0]):
-            print(f"push_margin.py: error: expected {form}, got {spec!r}", file=sys.stderr)
-            return 2
-        runs[name] = values[0]
+        runs[name] = run
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         mjcfs = {"shipped": DEFAULT_MJCF, "ideal joints": ideal_joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, "go2_ideal.xml"))}
