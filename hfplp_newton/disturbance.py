@@ -59,7 +59,7 @@ class DisturbanceGenerator:
         self.wp_base_body = base_body
         """Base body index of each env in the model."""
         self.wp_force_scale = wp.ones(1, dtype=wp.float32, device=device)
-        """Share of the random force range in use (the curriculum's progress, 1 = full)."""
+        """Multiplier of the random force range (the curriculum's progress, 1 = full; an evaluation may go above)."""
 
         self.disturbed = wp.to_torch(self.wp_disturbed)
         self.pull = wp.to_torch(self.wp_pull)

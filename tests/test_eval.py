@@ -3,6 +3,7 @@
 import os
 
 import numpy as np
+import torch
 import pytest
 
 from hfplp_newton.evaluation.analysis import knn_accuracy, tsne
@@ -20,7 +21,7 @@ def test_all_scenarios_write_csv_png_and_report(tiny_variants, tmp_path):
     assert eval_main(argv) == 0
     files = os.listdir(tmp_path)
     for stem in ("joint_tracking", "disturbance_adaptation", "ablation_ate", "actuator_mismatch", "payload_sweep",
-                 "impact", "tsne", "terrain_traversal", "evaluation_return"):
+                 "impact", "tsne", "terrain_traversal", "evaluation_return", "random_forces"):
         assert f"{stem}.csv" in files, stem
         assert any(f.startswith(stem) and f.endswith(".png") for f in files), stem
     import csv
@@ -309,3 +310,29 @@ def test_evaluation_return_is_deterministic_and_counts_each_episode_once(tiny_va
     row = first[0]
     assert row["episodes"] == 8 and 0.0 < row["episode_length_s"] <= 20 * 0.02 + 1e-6
     assert np.isfinite(row["return"]) and 0.0 <= row["fall_rate"] <= 1.0
+
+
+def test_random_forces_scenario_disturbs_every_trial_within_the_scaled_paper_range(tiny_hfplp_run, tmp_path):
+    from hfplp_newton.evaluation.common import Experiment
+    from hfplp_newton.evaluation.random_forces import PAPER_FORCES
+
+    exp = Experiment({"HFPLP": tiny_hfplp_run}, str(tmp_path))
+    # short holds (the first force comes after a calm of up to one hold) so that a few steps see several draws
+    ev = exp.load("HFPLP", 6, extra=[*PAPER_FORCES, "env.disturbance.duration_s=[0.04, 0.1]"])
+    dist = ev.base.sim.disturbance
+    assert dist.active
+    for scale in (0.5, 1.5):  # above 1 too: the scenario probes beyond the training range
+        dist.force_scale.fill_(scale)
+        obs = ev.env.reset()
+        seen = []
+        with torch.inference_mode():
+            for _ in range(15):
+                obs, *_ = ev.env.step(ev.act(obs))
+                seen.append(dist.force_ext.clone())
+        f = torch.stack(seen)
+        assert bool(dist.disturbed.all())  # disturbed_fraction 1: no undisturbed trial dilutes the success rate
+        assert (f.norm(dim=-1) > 0).any(dim=0).all()  # every trial met a force
+        lim = torch.tensor([100.0, 100.0, 200.0]) * scale
+        assert (f[..., :2].abs() <= lim[:2] + 1e-4).all() and (f[..., 2] <= 1e-4).all() and (f[..., 2] >= -lim[2] - 1e-4).all()
+        # at 1.5 the draws reach beyond the training range itself: the multiplier is in effect
+        assert scale < 1.0 or float(f[..., :2].abs().max()) > 100.0

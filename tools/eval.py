@@ -9,7 +9,9 @@ with every seed's rows in ``<scenario>_seeds.csv``:
     hfplp-eval --policy "HFPLP-DAAC=runs/hfplp_daac/s1,runs/hfplp_daac/s2,runs/hfplp_daac/s3" ...
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
 payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), return (the deterministic
-episode return beside Fig. 4: every variant's policy mean on one seed and one set of commands), or all.
+episode return beside Fig. 4: every variant's policy mean on one seed and one set of commands),
+random_forces (success rate and ATE walking under the training's random forces, at 0.5, 1 and 1.5 times
+their range: what stage 2 is trained for), or all.
 
 Each finished scenario also leaves ``<scenario>.result.json`` in the output folder, so scenarios can run
 in separate processes (side by side on one GPU) and ``--report-only`` joins them into one report.
@@ -28,7 +30,7 @@ __all__ = ["SCENARIOS", "main"]
 
 
 def _scenarios():
-    from hfplp_newton.evaluation import analysis, experiments, impact, returns
+    from hfplp_newton.evaluation import analysis, experiments, impact, random_forces, returns
 
     return {
         "joint_tracking": experiments.joint_tracking,
@@ -40,10 +42,12 @@ def _scenarios():
         "tsne": analysis.tsne_actions,
         "terrain": analysis.terrain_traversal,
         "return": returns.evaluation_return,
+        "random_forces": random_forces.random_forces,
     }
 
 
-SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain", "return")
+SCENARIOS = ("joint_tracking", "disturbance", "ablation", "kp", "payload", "impact", "tsne", "terrain", "return",
+             "random_forces")
 
 
 def _parse_policies(items: list[str]) -> dict[str, list[str]]:
