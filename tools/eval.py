@@ -10,7 +10,7 @@ with every seed's rows in ``<scenario>_seeds.csv``:
 Scenarios: joint_tracking (Fig. 1), disturbance (Figs. 2-3), ablation (Fig. 6), kp (Fig. 7),
 payload (Figs. 8-9), impact (Table I), tsne (Fig. 10), terrain (Fig. 11), return (the deterministic
 episode return beside Fig. 4: every variant's policy mean on one seed and one set of commands),
-random_forces (success rate and ATE walking under the training's random forces, at 0.5, 1 and 1.5 times
+random_forces (success rate and ATE walking under the training's random forces, at 0, 0.5, 1 and 1.5 times
 their range: what stage 2 is trained for), or all.
 
 Each finished scenario also leaves ``<scenario>.result.json`` in the output folder, so scenarios can run

@@ -20,8 +20,9 @@ from .rollout import run_trial
 
 __all__ = ["FORCE_SCALES", "SPEED", "TRIALS_PER_UNIT", "random_forces"]
 
-FORCE_SCALES = (0.5, 1.0, 1.5)
-"""Multiples of the paper's random force range; 1.5 probes the margin beyond training."""
+FORCE_SCALES = (0.0, 0.5, 1.0, 1.5)
+"""Multiples of the paper's random force range: 0 is the policy's own falls at ``SPEED`` (the reference),
+1.5 probes the margin beyond training."""
 SPEED = 0.5
 """Forward command [m/s] (the speed of issue 21's lateral push)."""
 TRIALS_PER_UNIT = 8
