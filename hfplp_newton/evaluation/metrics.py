@@ -49,7 +49,7 @@ def success_rate(fell: np.ndarray) -> float:
     fell = np.asarray(fell, dtype=bool)
     if fell.size == 0:
         raise ValueError("success_rate needs at least one trial")
-    return float(1.0 - fell.mean())
+    return float((~fell).mean())  # the count of survivors over trials: 0.8, not 1 - 0.2 = 0.7999...
 
 
 def lateral_displacement(positions: np.ndarray, start: np.ndarray, direction: np.ndarray) -> np.ndarray:
