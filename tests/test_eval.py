@@ -3,8 +3,8 @@
 import os
 
 import numpy as np
-import torch
 import pytest
+import torch
 
 from hfplp_newton.evaluation.analysis import knn_accuracy, tsne
 from hfplp_newton.evaluation.impact import swing_time

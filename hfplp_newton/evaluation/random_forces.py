@@ -46,10 +46,12 @@ def random_forces(exp: Experiment) -> dict:
     n = exp.trials * TRIALS_PER_UNIT
     seconds = exp.seconds(10.0)
     table = []
+    fig, (ax_sr, ax_ate) = plt.subplots(1, 2, figsize=(10, 4))
     for name in exp.available():
         ev = exp.load(name, n, extra=PAPER_FORCES)
         sim = ev.base.sim
         names = sim.actuator.layout.joint_names
+        block = []
         for scale in FORCE_SCALES:
             sim.disturbance.force_scale.fill_(scale)
             start = sim.actuator.limit_substeps.cpu().numpy().copy()
@@ -58,15 +60,13 @@ def random_forces(exp: Experiment) -> dict:
                                    "force": lambda e: e.base.sim.disturbance.force_ext})
             ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
             force = np.linalg.norm(tr.extra["force"], axis=-1)[tr.alive]
-            table.append({"variant": name, "force_scale": scale, "trials": n, "falls": int(tr.fell.sum()),
+            block.append({"variant": name, "force_scale": scale, "trials": n, "falls": int(tr.fell.sum()),
                           **block_stats(ate, tr.fell, 0, n),
                           "force_mean_n": round(float(force.mean()), 1) if force.size else float("nan"),
                           **torque_limit_shares(tr.extra["limit_substeps"], start, tr.alive, names, sim.decimation)})
-    fig, (ax_sr, ax_ate) = plt.subplots(1, 2, figsize=(10, 4))
-    for name in exp.available():
-        rows = [r for r in table if r["variant"] == name]
-        ax_sr.plot([r["force_scale"] for r in rows], [r["success_rate"] for r in rows], "o-", label=name)
-        ax_ate.plot([r["force_scale"] for r in rows], [r["ate_mean_mps"] for r in rows], "o-", label=name)
+        table += block
+        ax_sr.plot(FORCE_SCALES, [r["success_rate"] for r in block], "o-", label=name)
+        ax_ate.plot(FORCE_SCALES, [r["ate_mean_mps"] for r in block], "o-", label=name)
     for ax, label in ((ax_sr, "success rate"), (ax_ate, "ATE [m/s]")):
         ax.set_xlabel("random force range [x training range]")
         ax.set_ylabel(label)
