@@ -8,7 +8,7 @@ from hfplp_newton.evaluation.acceptance import judge_stage1
 from hfplp_newton.evaluation.common import save_csv as _write
 
 
-def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_fell=0, stance_columns=True):
+def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err=0.1, push_falls=(0,) * 8, stance_columns=True):
     share = tau_ff / (tau_ff + tau_pd)
     walk = [
         {"iteration": 100, "wall_time_s": 50.0, "vel_tracking_error_mps": 0.9, "falls": 3, "walks": 0,
@@ -29,9 +29,10 @@ def _checks(tmp_path, *, walk_err=0.1, tau_ff=6.0, tau_pd=2.0, rms=0.05, s2s_err
         {"leg": "all", "phase": "stance", "samples": 40, "rms_q_err_rad": rms, "mean_abs_tau_ff_Nm": tau_ff,
          "mean_abs_tau_pd_Nm": tau_pd, "tau_ff_share": share},
     ])
+    pushes = [("push", 0.3, f) for f in push_falls]  # one row per push trial (hfplp-sim2sim --push-trials)
     _write(tmp_path / "sim2sim.csv", [
         {"scenario": s, "vel_tracking_error_mps": e, "fell": f}
-        for s, e, f in (("stand", 0.01, 0), ("walk", s2s_err, 0), ("push", 0.3, push_fell), ("payload", 0.2, 0))
+        for s, e, f in (("stand", 0.01, 0), ("walk", s2s_err, 0), *pushes, ("payload", 0.2, 0))
     ])
     return str(tmp_path)
 
@@ -53,7 +54,8 @@ def test_hybrid_policy_meeting_every_target_is_accepted(tmp_path):
     ({"tau_ff": 1.0, "tau_pd": 5.0}, "stance_tau_ff_share"),
     ({"rms": 0.081}, "stance_rms_q_err_rad"),
     ({"s2s_err": 0.2}, "sim2sim_walk_error_mps"),
-    ({"push_fell": 1}, "sim2sim_push_fell"),
+    ({"push_falls": (0, 0, 0, 0, 0, 1, 0, 0)}, "sim2sim_push_falls"),  # one trial of eight is a miss
+    ({"push_falls": (1,)}, "sim2sim_push_falls"),                      # a check with the single push
 ])
 def test_one_missed_target_fails_the_run_and_names_it(tmp_path, bad, name):
     v = judge_stage1(_checks(tmp_path, **bad))
@@ -84,4 +86,10 @@ def test_missing_csv_is_one_error_naming_it(tmp_path):
     _checks(tmp_path)
     os.remove(tmp_path / "joint_report.csv")
     with pytest.raises(FileNotFoundError, match="joint_report.csv"):
+        judge_stage1(str(tmp_path))
+
+
+def test_a_sim2sim_check_without_a_push_is_refused_by_name(tmp_path):
+    _checks(tmp_path, push_falls=())
+    with pytest.raises(ValueError, match="sim2sim.csv needs at least one row with {'scenario': 'push'}"):
         judge_stage1(str(tmp_path))

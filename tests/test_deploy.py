@@ -158,7 +158,7 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     out = tmp_path / "exported"
     export(tiny_hfplp_run, str(out), ["jit"])
     table = tmp_path / "s2s.csv"
-    assert main([str(out), "--scenario", "all", "--seconds", "1.5", "--csv", str(table)]) == 0
+    assert main([str(out), "--scenario", "all", "--seconds", "1.5", "--push-at", "1.0", "--csv", str(table)]) == 0
     rows = list(csv.DictReader(table.open()))
     assert [r["scenario"] for r in rows] == list(SCENARIOS)
     for r in rows:
@@ -171,6 +171,8 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     assert main([str(tmp_path / "nothing")]) == 2
     assert "deploy.json" in capsys.readouterr().err
     assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2
+    assert main([str(out), "--scenario", "push", "--seconds", "1.5"]) == 2  # the default push at 3 s would never come
+    assert "--push-at must start the push after the 1.0 s start-up and before --seconds (1.5 s), got 3.0" in capsys.readouterr().err
 
 
 def test_rough_patch_heightfield_matches_the_generated_terrain():

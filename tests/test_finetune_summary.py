@@ -11,7 +11,7 @@ summary = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(summary)
 
 
-def _run(folder, walk_err, falls, rms, push_fell=0, std=0.8, share=0.3):
+def _run(folder, walk_err, falls, rms, push_fell=(0,), std=0.8, share=0.3):
     os.makedirs(folder)
     save_csv(os.path.join(folder, "walk_test.csv"), [
         {"iteration": 0, "wall_time_s": 0.0, "vel_tracking_error_mps": 0.05, "falls": 0, "walks": 1,
@@ -25,8 +25,8 @@ def _run(folder, walk_err, falls, rms, push_fell=0, std=0.8, share=0.3):
     ])
     save_csv(os.path.join(folder, "sim2sim.csv"), [
         {"scenario": "walk", "vel_tracking_error_mps": 0.2, "fell": 0},
-        {"scenario": "push", "vel_tracking_error_mps": 0.3, "fell": push_fell},
-    ])
+        *({"scenario": "push", "vel_tracking_error_mps": 0.3 + 0.1 * k, "fell": f} for k, f in enumerate(push_fell)),
+    ])  # one push row per trial (hfplp-sim2sim --push-trials)
     # iterations 591-600 are averaged (window 10); 590 is not
     save_csv(os.path.join(folder, "progress.csv"), [
         {"iteration": it, "mean_reward": 100.0 if it == 590 else 2.0, "action_std": std, "terrain_level": ""}
@@ -37,15 +37,17 @@ def _run(folder, walk_err, falls, rms, push_fell=0, std=0.8, share=0.3):
 def test_candidates_get_mean_and_std_over_seeds_and_falls_are_counted(tmp_path, capsys):
     _run(str(tmp_path / "paper_s1"), 0.2, 0, 0.3, std=0.7)
     _run(str(tmp_path / "paper_s2"), 0.4, 0, 0.5, std=0.9)
-    _run(str(tmp_path / "ctl_s1"), 0.1, 1, 0.4, push_fell=1)
+    _run(str(tmp_path / "ctl_s1"), 0.1, 1, 0.4, push_fell=(0, 1, 0, 0))
     values = summary.run_values(str(tmp_path / "paper_s1"), 600, 10)
     assert values["reward"] == 2.0 and values["stance_rms"] == 0.3  # the 'all' stance row, the window's mean
+    _run(str(tmp_path / "trials" / "x_s1"), 0.1, 0, 0.4, push_fell=(0, 0))
+    assert abs(summary.run_values(str(tmp_path / "trials" / "x_s1"), 600, 10)["sim2sim_push"] - 0.35) < 1e-12  # the trials' mean
     assert summary.main([str(tmp_path)]) == 0
     lines = {line.split(" |")[0]: line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")}
     paper, ctl = lines["| paper (2)"], lines["| ctl (1)"]
     assert "0.300 ± 0.100" in paper and "0.400 ± 0.100" in paper and "0.800 ± 0.100" in paper  # walk, rms, std
     assert paper.rstrip(" |").endswith("-")  # no reward report, no terrain level: shown as '-'
-    assert ctl.count("fell in 1 of 1") == 2  # the walk test and the push
+    assert ctl.count("fell in 1 of 1") == 2  # the walk test and the push (one trial of four fell)
     assert summary.main([str(tmp_path), "--iteration", "700"]) == 2
     assert "no row for iteration 700" in capsys.readouterr().err
 

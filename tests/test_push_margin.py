@@ -4,6 +4,7 @@ import importlib.util
 import os
 
 import numpy as np
+import pytest
 
 _PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "push_margin.py")
 _spec = importlib.util.spec_from_file_location("push_margin", _PATH)
@@ -31,9 +32,21 @@ def test_the_margin_is_the_largest_push_below_the_first_fall():
     assert push_margin.margin([{"value": v, "fell": "0"} for v in (0.0, 50.0, 100.0)]) == 100.0
 
 
+def test_with_several_trials_per_push_one_fall_ends_the_margin_whatever_the_row_order():
+    """Trials at one push come from different starts and sides: one fall among them is a fall at that push."""
+    rows = [{"value": v, "fell": f} for v, f in ((20.0, "0"), (40.0, "0"), (40.0, "1"), (40.0, "0"), (20.0, "0"), (60.0, "0"))]
+    assert push_margin.falls_per_push(rows) == {20.0: (0, 2), 40.0: (1, 3), 60.0: (0, 1)}
+    assert push_margin.margin(rows) == 20.0
+    assert push_margin.margin(rows[::-1]) == 20.0
+
+
 def test_a_bad_policy_argument_is_refused_by_name_before_any_rollout(tmp_path, capsys):
     out = str(tmp_path / "margin.csv")
     for spec in ("nosign", f"two={tmp_path},{tmp_path}", f"gone={tmp_path / 'missing_run'}"):
         assert push_margin.main([out, spec]) == 2
         assert f"expected NAME=RUN with an existing run folder or checkpoint, got {spec!r}" in capsys.readouterr().err
+    assert not os.path.exists(out)
+    with pytest.raises(SystemExit):
+        push_margin.main(["--trials", "5", out, f"a={tmp_path}"])
+    assert "--trials must be 1..4, got 5" in capsys.readouterr().err
     assert not os.path.exists(out)

@@ -15,7 +15,9 @@ Examples:
 Scenarios (each from the MJCF's "home" keyframe, or the policy's default pose):
     stand    zero command for --seconds
     walk     --command (default v_x = 1 m/s)
-    push     v_x = 0.5 m/s, a lateral force of --push N on the base for 1 s from t = 3 s
+    push     v_x = 0.5 m/s, a lateral force of --push N (+y: to the robot's left) on the base for 1 s from
+             t = --push-at (3 s); --push-trials K pushes from both sides at K starts 0.1 s apart (2K rows),
+             as the stance a push meets decides what it does
     payload  --command with --payload kg added to the base
 """
 
@@ -25,7 +27,8 @@ import argparse
 import os
 import sys
 
-__all__ = ["SCENARIOS", "SWEEPS", "main", "run_scenario", "run_sweep"]
+__all__ = ["MAX_PUSH_TRIALS", "PUSH_AT_S", "PUSH_S", "PUSH_TRIAL_STEP_S", "SCENARIOS", "SWEEPS", "main", "push_trials",
+           "run_scenario", "run_sweep"]
 
 SCENARIOS = ("stand", "walk", "push", "payload")
 SWEEPS = {
@@ -35,6 +38,12 @@ SWEEPS = {
 }
 """Sweep -> (the scenario it varies, its values: payload [kg], Kp [N·m/rad], push [N])."""
 DEFAULT_MJCF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scenes", "go2_mjcf", "go2.xml")
+PUSH_AT_S = 3.0
+"""When the push scenario's 1-s push starts [s]."""
+PUSH_S = 1.0
+PUSH_TRIAL_STEP_S = 0.1
+"""Seconds between the starts of ``--push-trials``: 4 trials span 0.4 s, about one stride at 0.5 m/s."""
+MAX_PUSH_TRIALS = 4
 SETTLE_S = 1.0
 """Seconds of start-up left out of the tracking error."""
 
@@ -47,7 +56,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--scenario", nargs="+", default=["walk"], choices=[*SCENARIOS, "all"])
     p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "YAW"), default=[1.0, 0.0, 0.0])
     p.add_argument("--seconds", type=float, default=10.0)
-    p.add_argument("--push", type=float, default=40.0, help="push scenario: lateral force on the base [N]")
+    p.add_argument("--push", type=float, default=40.0,
+                   help="push scenario: lateral force on the base [N], + to the robot's left, - to its right")
+    p.add_argument("--push-at", type=float, default=PUSH_AT_S, help="push scenario: when the push starts [s]")
+    p.add_argument("--push-trials", type=int, default=1,
+                   help=f"push scenario and sweep: push from both sides at this many starts (1-{MAX_PUSH_TRIALS}), "
+                        f"{PUSH_TRIAL_STEP_S} s apart from --push-at; 1: the one push of --push")
     p.add_argument("--payload", type=float, default=5.0, help="payload scenario: mass added to the base [kg]")
     p.add_argument("--kp", type=float, default=None, help="deploy with this Kp [N·m/rad] instead of the trained one")
     p.add_argument("--sweep", choices=sorted(SWEEPS), default=None,
@@ -85,8 +99,25 @@ def _start(model, data, robot, spec) -> None:
         robot.set_state(data, [0.0, 0.0, 0.35], [1.0, 0.0, 0.0, 0.0], np.asarray(spec.default_joint_pos))
 
 
+def push_trials(args: argparse.Namespace) -> list[argparse.Namespace]:
+    """The push scenario's trials: ``args`` itself for ``--push-trials 1``, else a copy per start and side
+    (``args.push`` from the left, then from the right, at each start)."""
+    import copy
+
+    if args.push_trials == 1:
+        return [args]
+    trials = []
+    for k in range(args.push_trials):
+        for side in (1.0, -1.0):
+            a = copy.copy(args)
+            a.push, a.push_at = side * abs(args.push), round(args.push_at + k * PUSH_TRIAL_STEP_S, 6)
+            trials.append(a)
+    return trials
+
+
 def run_sweep(args: argparse.Namespace, sweep: str, spec, policy) -> list[dict]:
-    """One row per value of ``sweep`` (:data:`SWEEPS`), each a fresh scenario run."""
+    """One row per value of ``sweep`` (:data:`SWEEPS`) and, for the push, per trial
+    (:func:`push_trials`), each a fresh scenario run."""
     import copy
 
     scenario, values = SWEEPS[sweep]
@@ -94,7 +125,8 @@ def run_sweep(args: argparse.Namespace, sweep: str, spec, policy) -> list[dict]:
     for value in values:
         a = copy.copy(args)
         setattr(a, sweep, value)  # --payload, --kp or --push
-        rows.append({"sweep": sweep, "value": value, **run_scenario(a, scenario, spec, policy)})
+        for trial in push_trials(a) if scenario == "push" else [a]:
+            rows.append({"sweep": sweep, "value": value, **run_scenario(trial, scenario, spec, policy)})
     return rows
 
 
@@ -137,7 +169,7 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
 
     def on_step(d, t):
         if scenario == "push":
-            d.xfrc_applied[robot.base_body, 1] = args.push if 3.0 <= t < 4.0 else 0.0
+            d.xfrc_applied[robot.base_body, 1] = args.push if args.push_at <= t < args.push_at + PUSH_S else 0.0
         if frames is not None:
             frames(d, t)
 
@@ -152,6 +184,7 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
         "fell": int(tr.fell), "fell_at_s": round(float(tr.fell_at), 2) if tr.fell else "",
         "torque_limit_share": round(tr.torque_limit_share, 5),
         "distance_m": round(float(np.linalg.norm(tr.base_pos[-1, :2] - tr.base_pos[0, :2])), 3),
+        "push_n": args.push if scenario == "push" else 0.0, "push_at_s": args.push_at if scenario == "push" else "",
     }  # fmt: skip
 
 
@@ -198,6 +231,13 @@ def main(argv: list[str] | None = None) -> int:
             raise FileNotFoundError(f"{spec_path!r} not found: give the folder hfplp-export wrote")
         if args.seconds <= SETTLE_S:
             raise ValueError(f"--seconds must be above the {SETTLE_S} s start-up, got {args.seconds}")
+        if not 1 <= args.push_trials <= MAX_PUSH_TRIALS:
+            raise ValueError(f"--push-trials must be 1..{MAX_PUSH_TRIALS}, got {args.push_trials}")
+        last_push = args.push_at + (args.push_trials - 1) * PUSH_TRIAL_STEP_S
+        pushed = args.sweep == "push" or bool({"push", "all"} & set(args.scenario))
+        if pushed and not (SETTLE_S <= args.push_at and last_push < args.seconds):
+            raise ValueError(f"--push-at must start every push after the {SETTLE_S} s start-up and before --seconds "
+                             f"({args.seconds} s), got {args.push_at} (last start {last_push:g} s)")
         if args.mjcf and not os.path.isfile(args.mjcf):
             raise FileNotFoundError(f"--mjcf {args.mjcf!r} not found")
         spec = DeploySpec.load(spec_path)
@@ -208,19 +248,20 @@ def main(argv: list[str] | None = None) -> int:
             scenarios = []
             rows = run_sweep(args, args.sweep, spec, policy)
             for r in rows:
-                print(f"[hfplp-sim2sim] {args.sweep} {r['value']:6.1f}: error {r['vel_tracking_error_mps']:.3f} m/s, "
+                at = f" ({r['push_n']:+g} N at {r['push_at_s']:g} s)" if args.sweep == "push" and args.push_trials > 1 else ""
+                print(f"[hfplp-sim2sim] {args.sweep} {r['value']:6.1f}{at}: error {r['vel_tracking_error_mps']:.3f} m/s, "
                       f"{'FELL' if r['fell'] else 'no fall'}, torque at limit {100 * r['torque_limit_share']:.2f} %", flush=True)
         for k, scenario in enumerate(scenarios):
-            frames = None
-            if k == 0 and (args.mp4 or args.viewer):
-                frames = _recorder(args)
-            rows.append(run_scenario(args, scenario, spec, policy, frames))
-            if frames is not None and hasattr(frames, "close"):
-                frames.close()
-            r = rows[-1]
-            print(f"[hfplp-sim2sim] {scenario:8s} error {r['vel_tracking_error_mps']:.3f} m/s, "
-                  f"{'FELL at ' + str(r['fell_at_s']) + ' s' if r['fell'] else 'no fall'}, "
-                  f"torque at limit {100 * r['torque_limit_share']:.2f} % of joint-substeps, {r['distance_m']:.2f} m", flush=True)
+            for j, trial in enumerate(push_trials(args) if scenario == "push" else [args]):
+                frames = _recorder(args) if k == 0 and j == 0 and (args.mp4 or args.viewer) else None
+                rows.append(run_scenario(trial, scenario, spec, policy, frames))
+                if frames is not None and hasattr(frames, "close"):
+                    frames.close()
+                r = rows[-1]
+                what = f"{scenario} {trial.push:+g} N at {trial.push_at:g} s" if scenario == "push" else scenario
+                print(f"[hfplp-sim2sim] {what:8s} error {r['vel_tracking_error_mps']:.3f} m/s, "
+                      f"{'FELL at ' + str(r['fell_at_s']) + ' s' if r['fell'] else 'no fall'}, "
+                      f"torque at limit {100 * r['torque_limit_share']:.2f} % of joint-substeps, {r['distance_m']:.2f} m", flush=True)
         if args.csv:
             from hfplp_newton.evaluation.common import save_csv
 

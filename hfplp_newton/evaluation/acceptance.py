@@ -5,7 +5,8 @@
 - ``walk_test.csv`` (``hfplp-play --walk-test``): every kept checkpoint on flat ground at v_x = 1 m/s;
 - ``joint_report.csv`` (``hfplp-play --joint-report``): the newest checkpoint's stance and swing
   rms(q_ref - q) and the share of the joint torque that comes from tau_ff;
-- ``sim2sim.csv`` (``hfplp-sim2sim --scenario all``): the export in CPU MuJoCo on the shipped Go2 MJCF.
+- ``sim2sim.csv`` (``hfplp-sim2sim --scenario all --push-trials 4``): the export in CPU MuJoCo on the
+  shipped Go2 MJCF, the 40 N push from both sides at four starts over a stride (one row per trial).
 
 :func:`judge_stage1` reads them and gives, per criterion, the measured value, the target and whether
 it is met. The stance criteria (rms(q_ref - q) and the tau_ff share) hold for a hybrid policy (HFPLP)
@@ -36,7 +37,7 @@ TARGETS = {
     # issue "Sim-to-sim and deployment", item 3 (the shipped Menagerie MJCF)
     "sim2sim_walk_error_mps": ("<=", 0.15),
     "sim2sim_walk_fell": ("<=", 0),
-    "sim2sim_push_fell": ("<=", 0),
+    "sim2sim_push_falls": ("<=", 0),  # over the 40 N push trials (both sides, several starts: --push-trials)
 }
 """Criterion -> (comparison, threshold)."""
 
@@ -114,7 +115,10 @@ def judge_stage1(checks_dir: str) -> dict:
     walk = sorted(_rows(walk_path), key=lambda r: float(r["iteration"]))
     stance = stance_row(_rows(joint_path), f"acceptance: {joint_path}")
     s2s = _rows(s2s_path)
-    s2s_walk, s2s_push = (_one(s2s, s2s_path, scenario=s) for s in ("walk", "push"))
+    s2s_walk = _one(s2s, s2s_path, scenario="walk")
+    s2s_pushes = [r for r in s2s if r.get("scenario") == "push"]
+    if not s2s_pushes:
+        raise ValueError(f"acceptance: {s2s_path} needs at least one row with {{'scenario': 'push'}}, has none")
     tau_ff = float(stance["mean_abs_tau_ff_Nm"])
     hybrid = not math.isnan(tau_ff) and tau_ff > 0.0
     values = {
@@ -124,7 +128,7 @@ def judge_stage1(checks_dir: str) -> dict:
         "stance_tau_ff_share": float(stance["tau_ff_share"]),
         "sim2sim_walk_error_mps": float(s2s_walk["vel_tracking_error_mps"]),
         "sim2sim_walk_fell": float(s2s_walk["fell"]),
-        "sim2sim_push_fell": float(s2s_push["fell"]),
+        "sim2sim_push_falls": float(sum(int(r["fell"]) for r in s2s_pushes)),
     }
     criteria = [Criterion(n, values[n], op, t, _judged(n, hybrid)) for n, (op, t) in TARGETS.items()]
     first = next((r for r in walk if int(r["walks"])), None)  # hfplp-play writes 0 / 1

@@ -66,9 +66,12 @@ def run_values(folder: str, iteration: int, window: int) -> dict[str, float]:
     joint_path = os.path.join(folder, "joint_report.csv")
     stance = stance_row(read_csv_rows(joint_path), joint_path)
     out["stance_rms"], out["tau_ff_share"] = float(stance["rms_q_err_rad"]), float(stance["tau_ff_share"])
-    for r in read_csv_rows(os.path.join(folder, "sim2sim.csv")):
-        if r["scenario"] in ("walk", "push"):
-            out[f"sim2sim_{r['scenario']}"] = math.inf if int(r["fell"]) else float(r["vel_tracking_error_mps"])
+    s2s = read_csv_rows(os.path.join(folder, "sim2sim.csv"))
+    for scenario in ("walk", "push"):  # the push: one row per trial (hfplp-sim2sim --push-trials)
+        mine = [r for r in s2s if r["scenario"] == scenario]
+        if mine:
+            fell = any(int(r["fell"]) for r in mine)
+            out[f"sim2sim_{scenario}"] = math.inf if fell else float(np.mean([float(r["vel_tracking_error_mps"]) for r in mine]))
     progress = [r for r in read_csv_rows(os.path.join(folder, "progress.csv"))
                 if iteration - window < float(r["iteration"]) <= iteration]
     for key, column in (("action_std", "action_std"), ("reward", "mean_reward"), ("terrain", "terrain_level")):

@@ -3,20 +3,25 @@ MJCF with ideal joints (joint damping and friction loss at 0, as in the training
 told apart from the shipped MJCF's joints.
 
 Each run (a run folder or checkpoint) is exported and driven through the deploy loop in CPU MuJoCo
-(``hfplp-sim2sim --sweep push``: a lateral 0-100 N on the base for 1 s while walking at 0.5 m/s; MuJoCo is
-deterministic, so one trial per value). The margin is the largest push below which none falls.
+(``hfplp-sim2sim --sweep push``: a lateral push on the base for 1 s while walking at 0.5 m/s, 0-100 N).
+MuJoCo is deterministic, so a trial is one push start and one side: ``--trials K`` pushes from both sides at
+K starts 0.1 s apart from 3 s (``--push-trials``: over a stride, as the stance a push meets decides what it
+does), 2K trials per push. The margin is the largest push at and below which no trial falls; ``--trials 1``
+is the single push from the left at 3 s.
 
-Usage: python tools/experiments/push_margin.py OUT_CSV NAME=RUN [NAME=RUN ...]
-Prints a Markdown table (margin per MJCF, and the pushes that felled it) and writes every row to OUT_CSV.
+Usage: python tools/experiments/push_margin.py [--trials K] OUT_CSV NAME=RUN [NAME=RUN ...]
+Prints a Markdown table (per MJCF: the margin, the pushes that felled it with their fall counts, and the falls
+over the whole sweep) and writes every trial to OUT_CSV.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import tempfile
 
-__all__ = ["ideal_joints_mjcf", "margin", "push_rows"]
+__all__ = ["falls_per_push", "ideal_joints_mjcf", "margin", "push_rows"]
 
 MJCFS = ("shipped", "ideal joints")
 
@@ -33,18 +38,29 @@ def ideal_joints_mjcf(path: str, out: str) -> str:
     return out
 
 
+def falls_per_push(rows: list[dict]) -> dict[float, tuple[int, int]]:
+    """Push [N] -> (falls, trials) over ``rows`` (one policy on one MJCF, any order)."""
+    counts: dict[float, tuple[int, int]] = {}
+    for r in rows:
+        falls, trials = counts.get(float(r["value"]), (0, 0))
+        counts[float(r["value"])] = (falls + int(r["fell"]), trials + 1)
+    return dict(sorted(counts.items()))
+
+
 def margin(rows: list[dict]) -> float:
-    """The largest push [N] of ``rows`` (one sweep, any order) with no fall at it or below."""
+    """The largest push [N] of ``rows`` (one sweep, any order, any trials per push) at and below which no
+    trial fell."""
     held = 0.0
-    for r in sorted(rows, key=lambda r: float(r["value"])):
-        if int(r["fell"]):
+    for value, (falls, _) in falls_per_push(rows).items():
+        if falls:
             break
-        held = float(r["value"])
+        held = value
     return held
 
 
-def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str) -> list[dict]:
-    """The push sweep of ``run`` on each MJCF of ``mjcfs`` (label -> path), one row per push."""
+def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str, trials: int = 1) -> list[dict]:
+    """The push sweep of ``run`` on each MJCF of ``mjcfs`` (label -> path): one row per push and trial
+    (``hfplp-sim2sim --sweep push --push-trials trials``)."""
     from hfplp_newton.deploy import DeploySpec, load_exported_policy
     from hfplp_newton.tools.export import export
     from hfplp_newton.tools.sim2sim import parse_args, run_sweep
@@ -55,7 +71,7 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str) -> list[dict
     policy = load_exported_policy(os.path.join(exported, "policy.pt"))
     rows = []
     for label, mjcf in mjcfs.items():
-        args = parse_args([exported, "--mjcf", mjcf])
+        args = parse_args([exported, "--mjcf", mjcf, "--push-trials", str(trials)])
         rows += [{"policy": name, "mjcf": label, **r} for r in run_sweep(args, "push", spec, policy)]
     return rows
 
@@ -63,12 +79,16 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str) -> list[dict
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.tools.cli import parse_named_value
-    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF, MAX_PUSH_TRIALS
 
-    if len(argv) < 2:
-        print(__doc__, file=sys.stderr)
-        return 2
-    out, specs = argv[0], argv[1:]
+    p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
+    p.add_argument("out", metavar="OUT_CSV")
+    p.add_argument("specs", nargs="+", metavar="NAME=RUN")
+    args = p.parse_args(argv)
+    if not 1 <= args.trials <= MAX_PUSH_TRIALS:
+        p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
+    out, specs, trials = args.out, args.specs, args.trials
     runs = {}
     for spec in specs:
         form = "NAME=RUN with an existing run folder or checkpoint"
@@ -84,17 +104,19 @@ def main(argv: list[str]) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         mjcfs = {"shipped": DEFAULT_MJCF, "ideal joints": ideal_joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, "go2_ideal.xml"))}
         for name, run in runs.items():
-            rows += push_rows(name, run, mjcfs, tmp)
+            rows += push_rows(name, run, mjcfs, tmp, trials)
             print(f"[push-margin] {name}: done", flush=True)
     save_csv(out, rows)
-    print("| policy | " + " | ".join(f"margin, {m} [N] (falls at)" for m in MJCFS) + " |")
-    print("| --- " * (len(MJCFS) + 1) + "|")
+    print("| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in MJCFS) + " |")
+    print("| --- " * (2 * len(MJCFS) + 1) + "|")
     for name in runs:
         cells = []
         for label in MJCFS:
             mine = [r for r in rows if r["policy"] == name and r["mjcf"] == label]
-            falls = [f"{float(r['value']):g}" for r in mine if int(r["fell"])]
+            counts = falls_per_push(mine)
+            falls = [f"{v:g}" + (f": {f}/{n}" if n > 1 else "") for v, (f, n) in counts.items() if f]
             cells.append(f"{margin(mine):g} ({', '.join(falls) or 'none'})")
+            cells.append(f"{sum(f for f, _ in counts.values())}/{len(mine)}")
         print(f"| {name} | " + " | ".join(cells) + " |")
     return 0
 

@@ -3,7 +3,8 @@
 # sim2sim transfer target), on the CPU: the walk test of every kept checkpoint (flat, v_x = 1 m/s, with
 # its stance rms(q_ref - q) and tau_ff share: acceptance.json names the first checkpoint meeting them),
 # the joint report of the newest (per leg, stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
-# the shipped Menagerie Go2 (stand, walk at 1 m/s, 40 N push at 0.5 m/s, 5 kg) of its export; then the
+# the shipped Menagerie Go2 (stand, walk at 1 m/s, the 40 N push at 0.5 m/s from both sides at four starts over a
+# stride, 5 kg) of its export; then the
 # verdict against the issues' targets (tools/experiments/acceptance.py -> OUT_DIR/acceptance.json).
 #
 # Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10)
@@ -15,7 +16,7 @@ $PLAY "$RUN" --walk-test "$OUT/walk_test.csv" --num-envs 16 --seconds "$S" > "$O
 $PLAY "$RUN" --joint-report "$OUT/joint_report.csv" --num-envs 16 --seconds "$S" > "$OUT/joint_report.log" 2>&1 &
 exported=$(mktemp -d)
 hfplp-export "$RUN" --out "$exported" --format jit > /dev/null
-hfplp-sim2sim "$exported" --scenario all --seconds "$S" --csv "$OUT/sim2sim.csv" > "$OUT/sim2sim.log" 2>&1
+hfplp-sim2sim "$exported" --scenario all --push-trials 4 --seconds "$S" --csv "$OUT/sim2sim.csv" > "$OUT/sim2sim.log" 2>&1
 rm -rf "$exported"
 wait
 tail -n 3 "$OUT/walk_test.log" "$OUT/joint_report.log"; grep -v wrote "$OUT/sim2sim.log"
