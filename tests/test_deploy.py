@@ -172,7 +172,14 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     assert "deploy.json" in capsys.readouterr().err
     assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2
     assert main([str(out), "--scenario", "push", "--seconds", "1.5"]) == 2  # the default push at 3 s would never come
-    assert "--push-at must start the push after the 1.0 s start-up and before --seconds (1.5 s), got 3.0" in capsys.readouterr().err
+    assert "--push-at must start every push after the 1.0 s start-up and before --seconds (1.5 s), got 3.0" in capsys.readouterr().err
+    assert main([str(out), "--scenario", "push", "--seconds", "3.2", "--push-trials", "4"]) == 2  # the last at 3.3 s
+    assert "got 3.0 (last start 3.3 s)" in capsys.readouterr().err
+    pushes = tmp_path / "push.csv"
+    assert main([str(out), "--scenario", "push", "--seconds", "1.5", "--push-at", "1.0", "--push-trials", "2", "--push", "30",
+                 "--csv", str(pushes)]) == 0
+    trials = [(float(r["push_n"]), float(r["push_at_s"])) for r in csv.DictReader(pushes.open())]
+    assert trials == [(30.0, 1.0), (-30.0, 1.0), (30.0, 1.1), (-30.0, 1.1)]  # both sides at each start
 
 
 def test_rough_patch_heightfield_matches_the_generated_terrain():
