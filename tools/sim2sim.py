@@ -42,7 +42,8 @@ PUSH_AT_S = 3.0
 """When the push scenario's 1-s push starts [s]."""
 PUSH_S = 1.0
 PUSH_TRIAL_STEP_S = 0.1
-"""Seconds between the starts of ``--push-trials``: 4 trials span 0.4 s, about one stride at 0.5 m/s."""
+"""Seconds between the starts of ``--push-trials``: 4 trials span 0.4 s, a trot's two stances at 0.5 m/s
+(one gait cycle is about 0.54 s for an HFPLP policy there)."""
 MAX_PUSH_TRIALS = 4
 SETTLE_S = 1.0
 """Seconds of start-up left out of the tracking error."""

@@ -6,7 +6,7 @@
 - ``joint_report.csv`` (``hfplp-play --joint-report``): the newest checkpoint's stance and swing
   rms(q_ref - q) and the share of the joint torque that comes from tau_ff;
 - ``sim2sim.csv`` (``hfplp-sim2sim --scenario all --push-trials 4``): the export in CPU MuJoCo on the
-  shipped Go2 MJCF, the 40 N push from both sides at four starts over a stride (one row per trial).
+  shipped Go2 MJCF, the 40 N push from both sides at four starts over a trot's two stances (one row per trial).
 
 :func:`judge_stage1` reads them and gives, per criterion, the measured value, the target and whether
 it is met. The stance criteria (rms(q_ref - q) and the tau_ff share) hold for a hybrid policy (HFPLP)

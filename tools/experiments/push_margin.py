@@ -5,8 +5,8 @@ told apart from the shipped MJCF's joints.
 Each run (a run folder or checkpoint) is exported and driven through the deploy loop in CPU MuJoCo
 (``hfplp-sim2sim --sweep push``: a lateral push on the base for 1 s while walking at 0.5 m/s, 0-100 N).
 MuJoCo is deterministic, so a trial is one push start and one side: ``--trials K`` pushes from both sides at
-K starts 0.1 s apart from 3 s (``--push-trials``: over a stride, as the stance a push meets decides what it
-does), 2K trials per push. The margin is the largest push at and below which no trial falls; ``--trials 1``
+K starts 0.1 s apart from 3 s (``--push-trials``: over a trot's two stances, as the stance a push meets decides
+what it does), 2K trials per push. The margin is the largest push at and below which no trial falls; ``--trials 1``
 is the single push from the left at 3 s.
 
 Usage: python tools/experiments/push_margin.py [--trials K] OUT_CSV NAME=RUN [NAME=RUN ...]

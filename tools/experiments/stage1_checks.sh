@@ -4,7 +4,7 @@
 # its stance rms(q_ref - q) and tau_ff share: acceptance.json names the first checkpoint meeting them),
 # the joint report of the newest (per leg, stance/swing rms(q_ref - q), tau_ff share), and hfplp-sim2sim on
 # the shipped Menagerie Go2 (stand, walk at 1 m/s, the 40 N push at 0.5 m/s from both sides at four starts over a
-# stride, 5 kg) of its export; then the
+# trot's two stances, 5 kg) of its export; then the
 # verdict against the issues' targets (tools/experiments/acceptance.py -> OUT_DIR/acceptance.json).
 #
 # Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10)
