@@ -50,3 +50,23 @@ def test_a_bad_policy_argument_is_refused_by_name_before_any_rollout(tmp_path, c
         push_margin.main(["--trials", "5", out, f"a={tmp_path}"])
     assert "--trials must be 1..4, got 5" in capsys.readouterr().err
     assert not os.path.exists(out)
+
+
+def test_tables_give_each_arm_the_mean_and_std_of_its_seeds_falls(tmp_path, capsys):
+    def trials(policy, falls_shipped, falls_ideal):
+        rows = []
+        for mjcf, falls in (("shipped", falls_shipped), ("ideal joints", falls_ideal)):
+            for k, value in enumerate((0.0, 20.0, 40.0, 60.0)):
+                rows += [{"policy": policy, "mjcf": mjcf, "value": value, "fell": int(k >= 4 - falls)}]
+        return rows
+
+    rows = trials("jt_s1", 1, 0) + trials("jt_s2", 3, 1) + trials("base", 0, 0)
+    text = push_margin.tables(rows)
+    assert "| jt_s2 | 0 (20, 40, 60) | 3/4 | 40 (60) | 1/4 |" in text  # one trial per push: no counts
+    assert "| jt (2) | 2.0 ± 1.0 of 4 (1, 3) | 40, 0 | 0.5 ± 0.5 of 4 (0, 1) | 60, 40 |" in text
+    assert "| base (" not in text  # no seed in its name: not an arm
+    from hfplp_newton.evaluation.common import save_csv
+
+    path = save_csv(str(tmp_path / "trials.csv"), rows)
+    assert push_margin.main(["--from-csv", path]) == 0 and text in capsys.readouterr().out
+    assert push_margin.main(["--from-csv", str(tmp_path / "none.csv")]) == 2

@@ -10,6 +10,7 @@ what it does), 2K trials per push. The margin is the largest push at and below w
 is the single push from the left at 3 s.
 
 Usage: python tools/experiments/push_margin.py [--trials K] OUT_CSV NAME=RUN [NAME=RUN ...]
+       python tools/experiments/push_margin.py --from-csv OUT_CSV     (the tables again, from the trials)
 Prints a Markdown table (per MJCF: the margin, the pushes that felled it with their fall counts, and the falls
 over the whole sweep) and writes every trial to OUT_CSV.
 """
@@ -21,7 +22,7 @@ import os
 import sys
 import tempfile
 
-__all__ = ["falls_per_push", "ideal_joints_mjcf", "margin", "push_rows"]
+__all__ = ["falls_per_push", "ideal_joints_mjcf", "margin", "push_rows", "tables"]
 
 MJCFS = ("shipped", "ideal joints")
 
@@ -76,6 +77,45 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str, trials: int 
     return rows
 
 
+def tables(rows: list[dict]) -> str:
+    """Markdown: per policy and MJCF, the margin, the pushes that felled it (falls/trials) and the falls over
+    the sweep; then, where policies are named ``<arm>_s<seed>``, each arm's mean ± std over its seeds."""
+    import re
+
+    from hfplp_newton.evaluation.common import mean_std
+
+    names = list(dict.fromkeys(r["policy"] for r in rows))
+    per = {(n, m): [r for r in rows if r["policy"] == n and r["mjcf"] == m] for n in names for m in MJCFS}
+    lines = ["| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in MJCFS) + " |",
+             "| --- " * (2 * len(MJCFS) + 1) + "|"]
+    for name in names:
+        cells = []
+        for label in MJCFS:
+            counts = falls_per_push(per[name, label])
+            falls = [f"{v:g}" + (f": {f}/{n}" if n > 1 else "") for v, (f, n) in counts.items() if f]
+            cells += [f"{margin(per[name, label]):g} ({', '.join(falls) or 'none'})",
+                      f"{sum(f for f, _ in counts.values())}/{len(per[name, label])}"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    arms: dict[str, list[str]] = {}
+    for name in names:
+        match = re.fullmatch(r"(.+)_s\d+", name)
+        if match:
+            arms.setdefault(match.group(1), []).append(name)
+    if arms:
+        lines += ["", "| arm (seeds) | " + " | ".join(f"falls, {m} | margin, {m} [N]" for m in MJCFS) + " |",
+                  "| --- " * (2 * len(MJCFS) + 1) + "|"]
+        for arm, members in arms.items():
+            cells = []
+            for label in MJCFS:
+                falls = [sum(int(r["fell"]) for r in per[n, label]) for n in members]
+                trials = {len(per[n, label]) for n in members}
+                mean, std = mean_std(falls)
+                cells += [f"{mean:.1f} ± {std:.1f} of {'/'.join(map(str, sorted(trials)))} ({', '.join(map(str, falls))})",
+                          ", ".join(f"{margin(per[n, label]):g}" for n in members)]
+            lines.append(f"| {arm} ({len(members)}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.tools.cli import parse_named_value
@@ -83,9 +123,21 @@ def main(argv: list[str]) -> int:
 
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
+    p.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
     p.add_argument("out", metavar="OUT_CSV")
-    p.add_argument("specs", nargs="+", metavar="NAME=RUN")
+    p.add_argument("specs", nargs="*", metavar="NAME=RUN")
     args = p.parse_args(argv)
+    if args.from_csv:
+        from hfplp_newton.io import read_csv_rows
+
+        try:
+            print(tables(read_csv_rows(args.out)))
+        except FileNotFoundError as err:
+            print(f"push_margin.py: error: {err}", file=sys.stderr)
+            return 2
+        return 0
+    if not args.specs:
+        p.error("give at least one NAME=RUN (or --from-csv)")
     if not 1 <= args.trials <= MAX_PUSH_TRIALS:
         p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
     out, specs, trials = args.out, args.specs, args.trials
@@ -107,17 +159,7 @@ def main(argv: list[str]) -> int:
             rows += push_rows(name, run, mjcfs, tmp, trials)
             print(f"[push-margin] {name}: done", flush=True)
     save_csv(out, rows)
-    print("| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in MJCFS) + " |")
-    print("| --- " * (2 * len(MJCFS) + 1) + "|")
-    for name in runs:
-        cells = []
-        for label in MJCFS:
-            mine = [r for r in rows if r["policy"] == name and r["mjcf"] == label]
-            counts = falls_per_push(mine)
-            falls = [f"{v:g}" + (f": {f}/{n}" if n > 1 else "") for v, (f, n) in counts.items() if f]
-            cells.append(f"{margin(mine):g} ({', '.join(falls) or 'none'})")
-            cells.append(f"{sum(f for f, _ in counts.values())}/{len(mine)}")
-        print(f"| {name} | " + " | ".join(cells) + " |")
+    print(tables(rows))
     return 0
 
 
