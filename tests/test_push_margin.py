@@ -25,6 +25,24 @@ def test_ideal_joints_differ_from_the_shipped_mjcf_only_in_joint_damping_and_fri
     assert (ideal.opt.cone, ideal.opt.impratio) == (shipped.opt.cone, shipped.opt.impratio)
 
 
+def test_each_joint_variant_zeroes_only_what_its_label_says(tmp_path):
+    import mujoco
+
+    shipped = mujoco.MjModel.from_xml_path(SHIPPED)
+    for label, (no_damping, no_frictionloss) in push_margin.MJCFS.items():
+        model = mujoco.MjModel.from_xml_path(push_margin.joints_mjcf(SHIPPED, str(tmp_path / "v.xml"), no_damping, no_frictionloss))
+        damping, frictionloss = model.dof_damping[6:], model.dof_frictionloss[6:]
+        assert (not damping.any()) if no_damping else np.array_equal(damping, shipped.dof_damping[6:]), label
+        assert (not frictionloss.any()) if no_frictionloss else np.array_equal(frictionloss, shipped.dof_frictionloss[6:]), label
+        np.testing.assert_array_equal(model.dof_armature, shipped.dof_armature, err_msg=label)
+
+
+def test_an_unknown_mjcf_label_is_refused_by_name(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        push_margin.main(["--mjcfs", "shipped,soft", str(tmp_path / "m.csv"), f"a={tmp_path}"])
+    assert "--mjcfs takes labels of shipped, ideal joints, no damping, no friction loss, got 'shipped,soft'" in capsys.readouterr().err
+
+
 def test_the_margin_is_the_largest_push_below_the_first_fall():
     rows = [{"value": v, "fell": f} for v, f in ((40.0, "1"), (0.0, "0"), (20.0, "0"), (60.0, "0"), (80.0, "1"))]
     assert push_margin.margin(rows) == 20.0  # 60 N held, but 40 N did not: the margin stops at the first fall

@@ -1,6 +1,7 @@
 """How hard a push each policy takes: the sim2sim push sweep on the shipped Menagerie Go2 and on the same
 MJCF with ideal joints (joint damping and friction loss at 0, as in the training scene), so a fall can be
-told apart from the shipped MJCF's joints.
+told apart from the shipped MJCF's joints; ``--mjcfs`` adds the MJCF with only its damping, or only its
+friction loss, at 0, to tell the two apart.
 
 Each run (a run folder or checkpoint) is exported and driven through the deploy loop in CPU MuJoCo
 (``hfplp-sim2sim --sweep push``: a lateral push on the base for 1 s while walking at 0.5 m/s, 0-100 N).
@@ -9,7 +10,7 @@ K starts 0.1 s apart from 3 s (``--push-trials``: over a trot's two stances, as 
 what it does), 2K trials per push. The margin is the largest push at and below which no trial falls; ``--trials 1``
 is the single push from the left at 3 s.
 
-Usage: python tools/experiments/push_margin.py [--trials K] OUT_CSV NAME=RUN [NAME=RUN ...]
+Usage: python tools/experiments/push_margin.py [--trials K] [--mjcfs LABEL,...] OUT_CSV NAME=RUN [NAME=RUN ...]
        python tools/experiments/push_margin.py --from-csv OUT_CSV     (the tables again, from the trials)
 Prints a Markdown table (per MJCF: the margin, the pushes that felled it with their fall counts, and the falls
 over the whole sweep) and writes every trial to OUT_CSV.
@@ -22,21 +23,31 @@ import os
 import sys
 import tempfile
 
-__all__ = ["falls_per_push", "ideal_joints_mjcf", "margin", "push_rows", "tables"]
+__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joints_mjcf", "margin", "push_rows", "tables"]
 
-MJCFS = ("shipped", "ideal joints")
+MJCFS = {"shipped": (False, False), "ideal joints": (True, True), "no damping": (True, False), "no friction loss": (False, True)}
+"""MJCF label -> (joint damping at 0, joint friction loss at 0), on the shipped Menagerie Go2."""
+DEFAULT_MJCFS = ("shipped", "ideal joints")
 
 
-def ideal_joints_mjcf(path: str, out: str) -> str:
-    """Write the MJCF at ``path`` with every joint's damping and friction loss at 0 to ``out``."""
+def joints_mjcf(path: str, out: str, zero_damping: bool, zero_frictionloss: bool) -> str:
+    """Write the MJCF at ``path`` to ``out`` with every joint's damping and/or friction loss at 0."""
     import mujoco
 
     spec = mujoco.MjSpec.from_file(path)  # each joint holds its default class's values
     for joint in spec.joints:
-        joint.damping, joint.frictionloss = [0.0, 0.0, 0.0], 0.0
+        if zero_damping:
+            joint.damping = [0.0, 0.0, 0.0]
+        if zero_frictionloss:
+            joint.frictionloss = 0.0
     with open(out, "w") as f:
         f.write(spec.to_xml())
     return out
+
+
+def ideal_joints_mjcf(path: str, out: str) -> str:
+    """Write the MJCF at ``path`` with every joint's damping and friction loss at 0 to ``out``."""
+    return joints_mjcf(path, out, True, True)
 
 
 def falls_per_push(rows: list[dict]) -> dict[float, tuple[int, int]]:
@@ -85,12 +96,13 @@ def tables(rows: list[dict]) -> str:
     from hfplp_newton.evaluation.common import mean_std
 
     names = list(dict.fromkeys(r["policy"] for r in rows))
-    per = {(n, m): [r for r in rows if r["policy"] == n and r["mjcf"] == m] for n in names for m in MJCFS}
-    lines = ["| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in MJCFS) + " |",
-             "| --- " * (2 * len(MJCFS) + 1) + "|"]
+    labels = [m for m in MJCFS if any(r["mjcf"] == m for r in rows)]
+    per = {(n, m): [r for r in rows if r["policy"] == n and r["mjcf"] == m] for n in names for m in labels}
+    lines = ["| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in labels) + " |",
+             "| --- " * (2 * len(labels) + 1) + "|"]
     for name in names:
         cells = []
-        for label in MJCFS:
+        for label in labels:
             counts = falls_per_push(per[name, label])
             falls = [f"{v:g}" + (f": {f}/{n}" if n > 1 else "") for v, (f, n) in counts.items() if f]
             cells += [f"{margin(per[name, label]):g} ({', '.join(falls) or 'none'})",
@@ -102,11 +114,11 @@ def tables(rows: list[dict]) -> str:
         if match:
             arms.setdefault(match.group(1), []).append(name)
     if arms:
-        lines += ["", "| arm (seeds) | " + " | ".join(f"falls, {m} | margin, {m} [N]" for m in MJCFS) + " |",
-                  "| --- " * (2 * len(MJCFS) + 1) + "|"]
+        lines += ["", "| arm (seeds) | " + " | ".join(f"falls, {m} | margin, {m} [N]" for m in labels) + " |",
+                  "| --- " * (2 * len(labels) + 1) + "|"]
         for arm, members in arms.items():
             cells = []
-            for label in MJCFS:
+            for label in labels:
                 falls = [sum(int(r["fell"]) for r in per[n, label]) for n in members]
                 trials = {len(per[n, label]) for n in members}
                 mean, std = mean_std(falls)
@@ -123,6 +135,8 @@ def main(argv: list[str]) -> int:
 
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
+    p.add_argument("--mjcfs", default=",".join(DEFAULT_MJCFS),
+                   help=f"comma-separated MJCF labels, of: {', '.join(MJCFS)} (default: %(default)s)")
     p.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
     p.add_argument("out", metavar="OUT_CSV")
     p.add_argument("specs", nargs="*", metavar="NAME=RUN")
@@ -140,6 +154,10 @@ def main(argv: list[str]) -> int:
         p.error("give at least one NAME=RUN (or --from-csv)")
     if not 1 <= args.trials <= MAX_PUSH_TRIALS:
         p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
+    labels = [m.strip() for m in args.mjcfs.split(",")]
+    unknown = [m for m in labels if m not in MJCFS]
+    if unknown or not labels:
+        p.error(f"--mjcfs takes labels of {', '.join(MJCFS)}, got {args.mjcfs!r}")
     out, specs, trials = args.out, args.specs, args.trials
     runs = {}
     for spec in specs:
@@ -154,7 +172,8 @@ def main(argv: list[str]) -> int:
         runs[name] = run
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = {"shipped": DEFAULT_MJCF, "ideal joints": ideal_joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, "go2_ideal.xml"))}
+        mjcfs = {m: DEFAULT_MJCF if MJCFS[m] == (False, False) else
+                 joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_{m.replace(' ', '_')}.xml"), *MJCFS[m]) for m in labels}
         for name, run in runs.items():
             rows += push_rows(name, run, mjcfs, tmp, trials)
             print(f"[push-margin] {name}: done", flush=True)
