@@ -25,22 +25,40 @@ def test_ideal_joints_differ_from_the_shipped_mjcf_only_in_joint_damping_and_fri
     assert (ideal.opt.cone, ideal.opt.impratio) == (shipped.opt.cone, shipped.opt.impratio)
 
 
-def test_each_joint_variant_zeroes_only_what_its_label_says(tmp_path):
+def test_each_joint_variant_sets_only_what_its_label_says(tmp_path):
     import mujoco
 
     shipped = mujoco.MjModel.from_xml_path(SHIPPED)
-    for label, (no_damping, no_frictionloss) in push_margin.MJCFS.items():
-        model = mujoco.MjModel.from_xml_path(push_margin.joints_mjcf(SHIPPED, str(tmp_path / "v.xml"), no_damping, no_frictionloss))
+    for label in (*push_margin.MJCFS, "damping 4", "damping 0.5"):
+        set_damping, set_frictionloss = push_margin.joint_values(label)
+        model = mujoco.MjModel.from_xml_path(push_margin.joints_mjcf(SHIPPED, str(tmp_path / "v.xml"), set_damping, set_frictionloss))
         damping, frictionloss = model.dof_damping[6:], model.dof_frictionloss[6:]
-        assert (not damping.any()) if no_damping else np.array_equal(damping, shipped.dof_damping[6:]), label
-        assert (not frictionloss.any()) if no_frictionloss else np.array_equal(frictionloss, shipped.dof_frictionloss[6:]), label
+        np.testing.assert_array_equal(damping, shipped.dof_damping[6:] if set_damping is None else set_damping, err_msg=label)
+        np.testing.assert_array_equal(frictionloss, shipped.dof_frictionloss[6:] if set_frictionloss is None else set_frictionloss,
+                                      err_msg=label)
+        np.testing.assert_array_equal(model.dof_damping[:6], shipped.dof_damping[:6], err_msg=label)  # the floating base
         np.testing.assert_array_equal(model.dof_armature, shipped.dof_armature, err_msg=label)
+    assert push_margin.joint_values("damping 4") == (4.0, None)
 
 
 def test_an_unknown_mjcf_label_is_refused_by_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         push_margin.main(["--mjcfs", "shipped,soft", str(tmp_path / "m.csv"), f"a={tmp_path}"])
-    assert "--mjcfs takes labels of shipped, ideal joints, no damping, no friction loss, got 'shipped,soft'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--mjcfs takes labels of shipped, ideal joints, no damping, no friction loss, damping D" in err
+    assert "got 'soft' in --mjcfs 'shipped,soft'" in err
+    for bad in ("damping -1", "damping x", "damping nan", "damping", "dampng 2", ""):
+        with pytest.raises(ValueError, match=f"got {bad!r}"):
+            push_margin.joint_values(bad)
+
+
+def test_tables_order_damping_labels_by_value_and_mark_what_a_policy_did_not_run(tmp_path):
+    rows = [{"policy": p, "mjcf": m, "value": 0.0, "fell": 0}
+            for p, m in (("a_s1", "damping 4"), ("a_s1", "shipped"), ("a_s1", "damping 0.5"), ("b_s1", "shipped"))]
+    text = push_margin.tables(rows)
+    assert text.index("margin, shipped") < text.index("margin, damping 0.5") < text.index("margin, damping 4")
+    assert "| b_s1 | 0 (none) | 0/1 | - | - | - | - |" in text
+    assert "| b (1) | 0.0 ± 0.0 of 1 (0) | 0 | - | - | - | - |" in text
 
 
 def test_the_margin_is_the_largest_push_below_the_first_fall():

@@ -1,7 +1,8 @@
 """How hard a push each policy takes: the sim2sim push sweep on the shipped Menagerie Go2 and on the same
 MJCF with ideal joints (joint damping and friction loss at 0, as in the training scene), so a fall can be
 told apart from the shipped MJCF's joints; ``--mjcfs`` adds the MJCF with only its damping, or only its
-friction loss, at 0, to tell the two apart.
+friction loss, at 0, to tell the two apart, and ``damping D``: the MJCF with every leg joint's damping at
+D N·m·s/rad (friction loss as shipped), so that falls can be read against the damping a policy meets.
 
 Each run (a run folder or checkpoint) is exported and driven through the deploy loop in CPU MuJoCo
 (``hfplp-sim2sim --sweep push``: a lateral push on the base for 1 s while walking at 0.5 m/s, 0-100 N).
@@ -19,27 +20,50 @@ over the whole sweep) and writes every trial to OUT_CSV.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
 
-__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joints_mjcf", "margin", "push_rows", "tables"]
+__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin", "push_rows", "tables"]
 
-MJCFS = {"shipped": (False, False), "ideal joints": (True, True), "no damping": (True, False), "no friction loss": (False, True)}
-"""MJCF label -> (joint damping at 0, joint friction loss at 0), on the shipped Menagerie Go2."""
+MJCFS = {"shipped": (None, None), "ideal joints": (0.0, 0.0), "no damping": (0.0, None), "no friction loss": (None, 0.0)}
+"""MJCF label -> (joint damping [N·m·s/rad], joint friction loss [N·m]) of every leg joint of the shipped
+Menagerie Go2, None: as shipped. ``damping D`` labels (``joint_values``) add any damping D >= 0."""
 DEFAULT_MJCFS = ("shipped", "ideal joints")
+LABELS_HELP = ", ".join(MJCFS) + ", damping D (D in N·m·s/rad, e.g. 'damping 4')"
 
 
-def joints_mjcf(path: str, out: str, zero_damping: bool, zero_frictionloss: bool) -> str:
-    """Write the MJCF at ``path`` to ``out`` with every joint's damping and/or friction loss at 0."""
+def joint_values(label: str) -> tuple[float | None, float | None]:
+    """(joint damping [N·m·s/rad], joint friction loss [N·m]) that an ``--mjcfs`` label sets, None: as shipped.
+
+    Raises ValueError naming the label if it is neither one of ``MJCFS`` nor ``damping D`` with a finite D >= 0.
+    """
+    if label in MJCFS:
+        return MJCFS[label]
+    word, _, value = label.partition(" ")
+    try:
+        damping = float(value) if word == "damping" else -1.0
+    except ValueError:
+        damping = -1.0
+    if not (math.isfinite(damping) and damping >= 0.0):
+        raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
+    return damping, None
+
+
+def joints_mjcf(path: str, out: str, damping: float | None, frictionloss: float | None) -> str:
+    """Write the MJCF at ``path`` to ``out`` with every hinge joint's damping [N·m·s/rad] and/or friction loss
+    [N·m] set (None keeps the MJCF's own); the floating base is left as it is."""
     import mujoco
 
     spec = mujoco.MjSpec.from_file(path)  # each joint holds its default class's values
     for joint in spec.joints:
-        if zero_damping:
-            joint.damping = [0.0, 0.0, 0.0]
-        if zero_frictionloss:
-            joint.frictionloss = 0.0
+        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
+            continue
+        if damping is not None:
+            joint.damping = [damping, 0.0, 0.0]
+        if frictionloss is not None:
+            joint.frictionloss = frictionloss
     with open(out, "w") as f:
         f.write(spec.to_xml())
     return out
@@ -47,7 +71,17 @@ def joints_mjcf(path: str, out: str, zero_damping: bool, zero_frictionloss: bool
 
 def ideal_joints_mjcf(path: str, out: str) -> str:
     """Write the MJCF at ``path`` with every joint's damping and friction loss at 0 to ``out``."""
-    return joints_mjcf(path, out, True, True)
+    return joints_mjcf(path, out, *MJCFS["ideal joints"])
+
+
+def mjcf_order(label: str) -> tuple[int, float, str]:
+    """Sort key of the MJCF labels in the tables: ``MJCFS`` in its order, ``damping D`` by D, then any other."""
+    if label in MJCFS:
+        return 0, float(list(MJCFS).index(label)), ""
+    try:
+        return 1, joint_values(label)[0], ""
+    except ValueError:
+        return 2, 0.0, label
 
 
 def falls_per_push(rows: list[dict]) -> dict[float, tuple[int, int]]:
@@ -96,13 +130,16 @@ def tables(rows: list[dict]) -> str:
     from hfplp_newton.evaluation.common import mean_std
 
     names = list(dict.fromkeys(r["policy"] for r in rows))
-    labels = [m for m in MJCFS if any(r["mjcf"] == m for r in rows)]
+    labels = sorted(dict.fromkeys(r["mjcf"] for r in rows), key=mjcf_order)
     per = {(n, m): [r for r in rows if r["policy"] == n and r["mjcf"] == m] for n in names for m in labels}
     lines = ["| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in labels) + " |",
              "| --- " * (2 * len(labels) + 1) + "|"]
     for name in names:
         cells = []
         for label in labels:
+            if not per[name, label]:
+                cells += ["-", "-"]
+                continue
             counts = falls_per_push(per[name, label])
             falls = [f"{v:g}" + (f": {f}/{n}" if n > 1 else "") for v, (f, n) in counts.items() if f]
             cells += [f"{margin(per[name, label]):g} ({', '.join(falls) or 'none'})",
@@ -119,6 +156,9 @@ def tables(rows: list[dict]) -> str:
         for arm, members in arms.items():
             cells = []
             for label in labels:
+                if not all(per[n, label] for n in members):
+                    cells += ["-", "-"]
+                    continue
                 falls = [sum(int(r["fell"]) for r in per[n, label]) for n in members]
                 trials = {len(per[n, label]) for n in members}
                 mean, std = mean_std(falls)
@@ -136,7 +176,7 @@ def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
     p.add_argument("--mjcfs", default=",".join(DEFAULT_MJCFS),
-                   help=f"comma-separated MJCF labels, of: {', '.join(MJCFS)} (default: %(default)s)")
+                   help=f"comma-separated MJCF labels, of: {LABELS_HELP} (default: %(default)s)")
     p.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
     p.add_argument("out", metavar="OUT_CSV")
     p.add_argument("specs", nargs="*", metavar="NAME=RUN")
@@ -154,10 +194,11 @@ def main(argv: list[str]) -> int:
         p.error("give at least one NAME=RUN (or --from-csv)")
     if not 1 <= args.trials <= MAX_PUSH_TRIALS:
         p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
-    labels = [m.strip() for m in args.mjcfs.split(",")]
-    unknown = [m for m in labels if m not in MJCFS]
-    if unknown or not labels:
-        p.error(f"--mjcfs takes labels of {', '.join(MJCFS)}, got {args.mjcfs!r}")
+    labels = list(dict.fromkeys(m.strip() for m in args.mjcfs.split(",")))
+    try:
+        values = {m: joint_values(m) for m in labels}
+    except ValueError as err:
+        p.error(f"{err} in --mjcfs {args.mjcfs!r}")
     out, specs, trials = args.out, args.specs, args.trials
     runs = {}
     for spec in specs:
@@ -172,8 +213,8 @@ def main(argv: list[str]) -> int:
         runs[name] = run
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = {m: DEFAULT_MJCF if MJCFS[m] == (False, False) else
-                 joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_{m.replace(' ', '_')}.xml"), *MJCFS[m]) for m in labels}
+        mjcfs = {m: DEFAULT_MJCF if values[m] == (None, None) else
+                 joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_{m.replace(' ', '_')}.xml"), *values[m]) for m in labels}
         for name, run in runs.items():
             rows += push_rows(name, run, mjcfs, tmp, trials)
             print(f"[push-margin] {name}: done", flush=True)
