@@ -42,13 +42,14 @@ def joint_values(label: str) -> tuple[float | None, float | None]:
     if label in MJCFS:
         return MJCFS[label]
     word, _, value = label.partition(" ")
-    try:
-        damping = float(value) if word == "damping" else -1.0
-    except ValueError:
-        damping = -1.0
-    if not (math.isfinite(damping) and damping >= 0.0):
-        raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
-    return damping, None
+    if word == "damping":
+        try:
+            damping = float(value)
+        except ValueError:
+            damping = math.nan
+        if math.isfinite(damping) and damping >= 0.0:
+            return damping, None
+    raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
 
 
 def joints_mjcf(path: str, out: str, damping: float | None, frictionloss: float | None) -> str:
@@ -70,7 +71,7 @@ def joints_mjcf(path: str, out: str, damping: float | None, frictionloss: float 
 
 
 def ideal_joints_mjcf(path: str, out: str) -> str:
-    """Write the MJCF at ``path`` with every joint's damping and friction loss at 0 to ``out``."""
+    """Write the MJCF at ``path`` with every leg joint's damping and friction loss at 0 to ``out``."""
     return joints_mjcf(path, out, *MJCFS["ideal joints"])
 
 
