@@ -25,7 +25,8 @@ import os
 import sys
 import tempfile
 
-__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin", "push_rows", "tables"]
+__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin", "parse_runs", "push_rows",
+           "seed_groups", "tables"]
 
 MJCFS = {"shipped": (None, None), "ideal joints": (0.0, 0.0), "no damping": (0.0, None), "no friction loss": (None, 0.0)}
 """MJCF label -> (joint damping [N·m·s/rad], joint friction loss [N·m]) of every leg joint of the shipped
@@ -123,11 +124,35 @@ def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str, trials: int 
     return rows
 
 
+def seed_groups(names: list[str]) -> dict[str, list[str]]:
+    """Arm -> its policies, in order: ``<arm>_s<seed>`` names group by arm; any other name is an arm of its own."""
+    import re
+
+    arms: dict[str, list[str]] = {}
+    for name in names:
+        match = re.fullmatch(r"(.+)_s\d+", name)
+        arms.setdefault(match.group(1) if match else name, []).append(name)
+    return arms
+
+
+def parse_runs(specs: list[str]) -> dict[str, str]:
+    """``NAME=RUN`` arguments -> {name: run}; raises ValueError naming the first one without a name or an
+    existing run folder or checkpoint."""
+    from hfplp_newton.tools.cli import parse_named_value
+
+    form = "NAME=RUN with an existing run folder or checkpoint"
+    runs = {}
+    for spec in specs:
+        name, run = parse_named_value(spec, form)
+        if not os.path.exists(run):
+            raise ValueError(f"expected {form}, got {spec!r}")
+        runs[name] = run
+    return runs
+
+
 def tables(rows: list[dict]) -> str:
     """Markdown: per policy and MJCF, the margin, the pushes that felled it (falls/trials) and the falls over
     the sweep; then, where policies are named ``<arm>_s<seed>``, each arm's mean ± std over its seeds."""
-    import re
-
     from hfplp_newton.evaluation.common import mean_std
 
     names = list(dict.fromkeys(r["policy"] for r in rows))
@@ -146,11 +171,7 @@ def tables(rows: list[dict]) -> str:
             cells += [f"{margin(per[name, label]):g} ({', '.join(falls) or 'none'})",
                       f"{sum(f for f, _ in counts.values())}/{len(per[name, label])}"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    arms: dict[str, list[str]] = {}
-    for name in names:
-        match = re.fullmatch(r"(.+)_s\d+", name)
-        if match:
-            arms.setdefault(match.group(1), []).append(name)
+    arms = {arm: members for arm, members in seed_groups(names).items() if members != [arm]}
     if arms:
         lines += ["", "| arm (seeds) | " + " | ".join(f"falls, {m} | margin, {m} [N]" for m in labels) + " |",
                   "| --- " * (2 * len(labels) + 1) + "|"]
@@ -171,7 +192,6 @@ def tables(rows: list[dict]) -> str:
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
-    from hfplp_newton.tools.cli import parse_named_value
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF, MAX_PUSH_TRIALS
 
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -201,17 +221,11 @@ def main(argv: list[str]) -> int:
     except ValueError as err:
         p.error(f"{err} in --mjcfs {args.mjcfs!r}")
     out, specs, trials = args.out, args.specs, args.trials
-    runs = {}
-    for spec in specs:
-        form = "NAME=RUN with an existing run folder or checkpoint"
-        try:
-            name, run = parse_named_value(spec, form)
-            if not os.path.exists(run):
-                raise ValueError(f"expected {form}, got {spec!r}")
-        except ValueError as err:
-            print(f"push_margin.py: error: {err}", file=sys.stderr)
-            return 2
-        runs[name] = run
+    try:
+        runs = parse_runs(specs)
+    except ValueError as err:
+        print(f"push_margin.py: error: {err}", file=sys.stderr)
+        return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         mjcfs = {m: DEFAULT_MJCF if values[m] == (None, None) else

@@ -1,0 +1,45 @@
+"""The walk-against-damping tool (tools/experiments/walk_vs_damping.py): its arguments and its tables."""
+
+import importlib.util
+import os
+
+import pytest
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "walk_vs_damping.py")
+_spec = importlib.util.spec_from_file_location("walk_vs_damping", _PATH)
+walk_vs_damping = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(walk_vs_damping)
+
+
+def test_dampings_parse_in_order_without_repeats_and_a_bad_one_is_named():
+    assert walk_vs_damping.parse_dampings("0, 2,4,2", "--damping") == [0.0, 2.0, 4.0]
+    for bad in ("-1", "x", "nan", "inf", "1,,2"):
+        with pytest.raises(ValueError, match=r"--own .*got '(-1|x|nan|inf|)'"):
+            walk_vs_damping.parse_dampings(bad, "--own")
+
+
+def _row(policy, sim, damping, error, falls=0, speed=""):
+    return {"policy": policy, "sim": sim, "damping": str(damping), "vel_tracking_error_mps": str(error),
+            "falls": str(falls), "speed_mps": str(speed)}
+
+
+def test_tables_give_each_arm_its_seeds_mean_std_falls_and_speed_and_mark_what_is_missing():
+    rows = [_row("a_s1", "sim2sim", 2.0, 0.1, speed=0.8), _row("a_s2", "sim2sim", 2.0, 0.3, falls=1, speed=0.6),
+            _row("a_s1", "sim2sim", 0.0, 0.2, speed=1.1),  # seed 2 did not run damping 0
+            _row("a_s1", "own", 4.0, 0.5), _row("a_s2", "own", 4.0, 0.5), _row("b", "own", 4.0, 0.25)]
+    text = walk_vs_damping.tables(rows)
+    own, sim2sim = text.split("sim2sim: walk")
+    assert "| a (2) | 0.500 ± 0.000 |" in own and "| b (1) | 0.250 ± 0.000 |" in own
+    assert "error, damping 0 [m/s] | error, damping 2 [m/s] | speed, damping 0 [m/s] | speed, damping 2 [m/s]" in sim2sim
+    assert "| a (2) | - | 0.200 ± 0.100 (1 fell) | - | 0.70 ± 0.10 |" in sim2sim
+    assert "| b (1) |" not in sim2sim  # b ran in the own sim only
+
+
+def test_a_bad_run_or_damping_is_refused_by_name_before_any_rollout(tmp_path, capsys):
+    out = str(tmp_path / "w.csv")
+    assert walk_vs_damping.main([out, f"p={tmp_path / 'missing'}"]) == 2
+    assert "missing" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        walk_vs_damping.main(["--damping", "2,-3", out, f"p={tmp_path}"])
+    assert "'-3'" in capsys.readouterr().err
+    assert not os.path.exists(out)
