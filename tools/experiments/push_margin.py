@@ -25,8 +25,8 @@ import os
 import sys
 import tempfile
 
-__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin", "parse_runs", "push_rows",
-           "seed_groups", "tables"]
+__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin",
+           "parse_run_arguments", "parse_runs", "push_rows", "seed_groups", "tables"]
 
 MJCFS = {"shipped": (None, None), "ideal joints": (0.0, 0.0), "no damping": (0.0, None), "no friction loss": (None, 0.0)}
 """MJCF label -> (joint damping [N·m·s/rad], joint friction loss [N·m]) of every leg joint of the shipped
@@ -190,6 +190,28 @@ def tables(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def parse_run_arguments(parser: argparse.ArgumentParser, argv: list[str], make_tables):
+    """Parse ``argv`` with the arguments every NAME=RUN sweep tool takes added (``--from-csv``, ``OUT_CSV``, the
+    ``NAME=RUN`` runs). Returns ``(args, None)``, or ``(None, exit code)`` once ``--from-csv`` has printed
+    ``make_tables`` of OUT_CSV's rows (2, with one error line, if it is missing)."""
+    from hfplp_newton.io import read_csv_rows
+
+    parser.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
+    parser.add_argument("out", metavar="OUT_CSV")
+    parser.add_argument("specs", nargs="*", metavar="NAME=RUN")
+    args = parser.parse_args(argv)
+    if args.from_csv:
+        try:
+            print(make_tables(read_csv_rows(args.out)))
+        except FileNotFoundError as err:
+            print(f"{parser.prog}: error: {err}", file=sys.stderr)
+            return None, 2
+        return None, 0
+    if not args.specs:
+        parser.error("give at least one NAME=RUN (or --from-csv)")
+    return args, None
+
+
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF, MAX_PUSH_TRIALS
@@ -198,21 +220,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
     p.add_argument("--mjcfs", default=",".join(DEFAULT_MJCFS),
                    help=f"comma-separated MJCF labels, of: {LABELS_HELP} (default: %(default)s)")
-    p.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
-    p.add_argument("out", metavar="OUT_CSV")
-    p.add_argument("specs", nargs="*", metavar="NAME=RUN")
-    args = p.parse_args(argv)
-    if args.from_csv:
-        from hfplp_newton.io import read_csv_rows
-
-        try:
-            print(tables(read_csv_rows(args.out)))
-        except FileNotFoundError as err:
-            print(f"push_margin.py: error: {err}", file=sys.stderr)
-            return 2
-        return 0
-    if not args.specs:
-        p.error("give at least one NAME=RUN (or --from-csv)")
+    args, code = parse_run_arguments(p, argv, tables)
+    if args is None:
+        return code
     if not 1 <= args.trials <= MAX_PUSH_TRIALS:
         p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
     labels = list(dict.fromkeys(m.strip() for m in args.mjcfs.split(",")))

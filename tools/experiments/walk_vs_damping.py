@@ -22,7 +22,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from push_margin import joints_mjcf, parse_runs, seed_groups  # noqa: E402
+from push_margin import joints_mjcf, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
 
 __all__ = ["parse_dampings", "tables", "walk_rows"]
 
@@ -125,25 +125,13 @@ def tables(rows: list[dict]) -> str:
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
-    from hfplp_newton.io import read_csv_rows
-
     p = argparse.ArgumentParser(prog="walk_vs_damping.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--damping", default="0,1,2,3,4", help="sim2sim joint dampings [N·m·s/rad] (default: %(default)s)")
     p.add_argument("--own", default="0,2,4", help="own-sim joint dampings [N·m·s/rad], '' for none (default: %(default)s)")
     p.add_argument("--seconds", type=float, default=10.0, help="length of each walk [s] (default: %(default)s)")
-    p.add_argument("--from-csv", action="store_true", help="print the tables of OUT_CSV, an earlier run's, and exit")
-    p.add_argument("out", metavar="OUT_CSV")
-    p.add_argument("specs", nargs="*", metavar="NAME=RUN")
-    args = p.parse_args(argv)
-    if args.from_csv:
-        try:
-            print(tables(read_csv_rows(args.out)))
-        except FileNotFoundError as err:
-            print(f"walk_vs_damping.py: error: {err}", file=sys.stderr)
-            return 2
-        return 0
-    if not args.specs:
-        p.error("give at least one NAME=RUN (or --from-csv)")
+    args, code = parse_run_arguments(p, argv, tables)
+    if args is None:
+        return code
     if not (math.isfinite(args.seconds) and args.seconds > 1.0):
         p.error(f"--seconds must be above 1 s, got {args.seconds}")
     try:
