@@ -25,7 +25,7 @@ import os
 import sys
 import tempfile
 
-__all__ = ["MJCFS", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin",
+__all__ = ["MJCFS", "damping_value", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin",
            "parse_run_arguments", "parse_runs", "push_rows", "seed_groups", "tables"]
 
 MJCFS = {"shipped": (None, None), "ideal joints": (0.0, 0.0), "no damping": (0.0, None), "no friction loss": (None, 0.0)}
@@ -43,14 +43,19 @@ def joint_values(label: str) -> tuple[float | None, float | None]:
     if label in MJCFS:
         return MJCFS[label]
     word, _, value = label.partition(" ")
-    if word == "damping":
-        try:
-            damping = float(value)
-        except ValueError:
-            damping = math.nan
-        if math.isfinite(damping) and damping >= 0.0:
-            return damping, None
-    raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
+    damping = damping_value(value) if word == "damping" else None
+    if damping is None:
+        raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
+    return damping, None
+
+
+def damping_value(text: str) -> float | None:
+    """``text`` as a joint damping [N·m·s/rad]: a finite number >= 0, else None."""
+    try:
+        damping = float(text)
+    except ValueError:
+        return None
+    return damping if math.isfinite(damping) and damping >= 0.0 else None
 
 
 def joints_mjcf(path: str, out: str, damping: float | None, frictionloss: float | None) -> str:

@@ -22,7 +22,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from push_margin import joints_mjcf, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
+from push_margin import damping_value, joints_mjcf, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
 
 __all__ = ["parse_dampings", "tables", "walk_rows"]
 
@@ -34,11 +34,8 @@ def parse_dampings(text: str, option: str) -> list[float]:
     """``"0,2,4"`` -> ``[0.0, 2.0, 4.0]``; raises ValueError naming ``option`` and the bad item."""
     values = []
     for item in (t.strip() for t in text.split(",")):
-        try:
-            value = float(item)
-        except ValueError:
-            value = math.nan
-        if not (math.isfinite(value) and value >= 0.0):
+        value = damping_value(item)
+        if value is None:
             raise ValueError(f"{option} takes comma-separated joint dampings >= 0 [N·m·s/rad], got {item!r} in {text!r}")
         values.append(value)
     return list(dict.fromkeys(values))
@@ -56,10 +53,10 @@ def _run_folder_of(run: str, tmp: str) -> str:
     return out
 
 
-def walk_rows(name: str, run: str, sim2sim_dampings: list[float], own_dampings: list[float], seconds: float,
+def walk_rows(name: str, run: str, mjcfs: dict[float, str], own_dampings: list[float], seconds: float,
               tmp: str) -> list[dict]:
-    """The walks of ``run`` at v_x = 1 m/s: one ``sim2sim`` row per damping of ``sim2sim_dampings`` and one
-    ``own`` row per damping of ``own_dampings``."""
+    """The walks of ``run`` at v_x = 1 m/s: one ``sim2sim`` row per damping of ``mjcfs`` (damping -> its MJCF) and
+    one ``own`` row per damping of ``own_dampings``."""
     from hfplp_newton.deploy import DeploySpec, load_exported_policy
     from hfplp_newton.tools import play, sim2sim
     from hfplp_newton.tools.export import export
@@ -69,8 +66,7 @@ def walk_rows(name: str, run: str, sim2sim_dampings: list[float], own_dampings: 
     export(run, exported, ["jit"])
     spec = DeploySpec.load(os.path.join(exported, "deploy.json"))
     policy = load_exported_policy(os.path.join(exported, "policy.pt"))
-    for d in sim2sim_dampings:
-        mjcf = joints_mjcf(sim2sim.DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), d, None)
+    for d, mjcf in mjcfs.items():
         args = sim2sim.parse_args([exported, "--mjcf", mjcf, "--command", "1", "0", "0", "--seconds", str(seconds)])
         r = sim2sim.run_scenario(args, "walk", spec, policy)
         rows.append({"policy": name, "sim": "sim2sim", "damping": d, "vel_tracking_error_mps": r["vel_tracking_error_mps"],
@@ -125,6 +121,8 @@ def tables(rows: list[dict]) -> str:
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
+
     p = argparse.ArgumentParser(prog="walk_vs_damping.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--damping", default="0,1,2,3,4", help="sim2sim joint dampings [N·m·s/rad] (default: %(default)s)")
     p.add_argument("--own", default="0,2,4", help="own-sim joint dampings [N·m·s/rad], '' for none (default: %(default)s)")
@@ -146,8 +144,9 @@ def main(argv: list[str]) -> int:
         return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        mjcfs = {d: joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), d, None) for d in sim2sim_dampings}
         for name, run in runs.items():
-            rows += walk_rows(name, run, sim2sim_dampings, own_dampings, args.seconds, tmp)
+            rows += walk_rows(name, run, mjcfs, own_dampings, args.seconds, tmp)
             print(f"[walk-vs-damping] {name}: done", flush=True)
     save_csv(args.out, rows)
     print(tables(rows))
