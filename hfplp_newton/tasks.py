@@ -21,7 +21,10 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
         "env.actuator.mode": (cfg.env.actuator.mode, base.env.actuator.mode),
         "env.observations.policy": (cfg.env.observations.policy, base.env.observations.policy),
         "env.observations.history_length": (cfg.env.observations.history_length, base.env.observations.history_length),
-        "env.observations.scales": (cfg.env.observations.scales, base.env.observations.scales),
+        # the actor reads only its own terms' scales: the critic's privileged ones may differ
+        "env.observations.scales": tuple(
+            {k: v for k, v in c.env.observations.scales.items() if k in base.env.observations.policy} for c in (cfg, base)
+        ),
         "env.actuator.position_scale": (cfg.env.actuator.position_scale, base.env.actuator.position_scale),
     }
     if base.env.actuator.mode == "hybrid":  # position actions carry no tau_ff, so no torque scale or zero to agree on

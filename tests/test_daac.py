@@ -156,3 +156,14 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
         check_base_compatible(load_task("hfplp_daac"), stance_base)
     with pytest.raises(ConfigError, match="feedforward_offset='stance'"):
         check_base_compatible(load_task("hfplp_ft"), stance_base, fine_tune=True)
+
+
+def test_only_the_actor_terms_scales_must_match():
+    from hfplp_newton.tasks import check_base_compatible
+
+    base = load_task("hfplp")
+    base.env.observations.scales["height_scan"] = 1.0  # a critic-only term: the actor never reads it
+    check_base_compatible(load_task("hfplp_daac"), base)
+    base.env.observations.scales["joint_vel"] = 0.1  # an actor term: the base would read other inputs
+    with pytest.raises(ConfigError, match="env.observations.scales"):
+        check_base_compatible(load_task("hfplp_daac"), base)

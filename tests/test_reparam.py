@@ -1,4 +1,5 @@
-"""A policy rescaled to another tau_ff scale acts the same: same torques, same trajectory, same noise in N·m."""
+"""A policy rescaled to another tau_ff scale acts the same: same torques, same trajectory, same noise in N·m.
+A critic re-wired to another critic observation gives the same values."""
 
 import os
 
@@ -9,7 +10,7 @@ from hfplp_newton.config import ConfigError, config_to_dict
 from hfplp_newton.evaluation.rollout import nominal_overrides
 from hfplp_newton.io import atomic_torch_save, atomic_write_json
 from hfplp_newton.rl.policy import load_policy, load_run_config
-from hfplp_newton.rl.reparam import last_action_columns, rescale_feedforward
+from hfplp_newton.rl.reparam import critic_input_layout, last_action_columns, remap_critic_inputs, rescale_feedforward
 from hfplp_newton.rl.runner import load_checkpoint
 from hfplp_newton.tasks import make_env
 from hfplp_newton.tools.train import parse_args, train
@@ -94,3 +95,60 @@ def test_fine_tune_at_another_torque_scale_starts_from_the_same_policy(tiny_hfpl
     new = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["distribution.std_param"]
     torch.testing.assert_close(new[12:], old[12:] / 4.0, rtol=0, atol=0.02)
     torch.testing.assert_close(new[:12], old[:12], rtol=0, atol=0.02)
+
+
+JOINT_DYNAMICS = ["joint_damping", "joint_friction", "joint_armature"]
+
+
+def _critic_value(state: dict[str, torch.Tensor], obs: torch.Tensor) -> torch.Tensor:
+    """The value of rsl-rl's MLP critic (ELU hidden layers, no normalizer) from its state dict."""
+    layers = sorted({int(k.split(".")[1]) for k in state if k.endswith(".weight")})
+    x = obs
+    for i in layers:
+        x = torch.nn.functional.linear(x, state[f"mlp.{i}.weight"], state[f"mlp.{i}.bias"])
+        x = torch.nn.functional.elu(x) if i != layers[-1] else x
+    return x
+
+
+def test_rewired_critic_values_the_same_states_as_before(tiny_hfplp_run):
+    trained, ckpt = load_run_config(tiny_hfplp_run)
+    assert trained.train.critic["activation"] == "elu" and not trained.train.critic["obs_normalization"]
+    cfg = load_run_config(tiny_hfplp_run)[0]
+    cfg.env.observations.privileged = [*trained.env.observations.privileged, *JOINT_DYNAMICS]
+    cfg.env.observations.scales["base_lin_vel"] = 0.5 * trained.env.observations.scales["base_lin_vel"]
+    data = remap_critic_inputs(trained, cfg, load_checkpoint(ckpt, "cpu"))
+    old_obs = make_env(trained, "cpu").get_observations()["critic"]
+    new_obs = make_env(cfg, "cpu").get_observations()["critic"]  # the same seed: the same states
+    layout = {name: (start, width) for name, start, width in critic_input_layout(cfg)}
+    assert new_obs.shape[1] == old_obs.shape[1] + 36
+    start = layout["privileged/joint_damping"][0]
+    assert new_obs[:, start:].abs().min() > 0.0  # the drawn dynamics are observed: zero weights have work to do
+    old_value = _critic_value(load_checkpoint(ckpt, "cpu")["critic_state_dict"], old_obs)
+    new_value = _critic_value(data["critic_state_dict"], new_obs)
+    torch.testing.assert_close(new_value, old_value, rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(data["actor_state_dict"]["mlp.0.weight"],
+                               load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"], rtol=0, atol=0)
+
+
+def test_rewire_refuses_a_critic_of_another_width(tiny_hfplp_run):
+    trained, ckpt = load_run_config(tiny_hfplp_run)
+    cfg = load_run_config(tiny_hfplp_run)[0]
+    cfg.env.observations.privileged = [*trained.env.observations.privileged, "joint_damping"]
+    data = load_checkpoint(ckpt, "cpu")
+    data["critic_state_dict"]["mlp.0.weight"] = data["critic_state_dict"]["mlp.0.weight"][:, :-3]
+    with pytest.raises(ConfigError, match=r"its critic reads \d+ inputs, but the config it was trained with gives \d+"):
+        remap_critic_inputs(trained, cfg, data, source="ckpt")
+
+
+def test_fine_tune_with_the_joint_dynamics_in_the_critic(tiny_hfplp_run, tmp_path, capsys):
+    trained = load_run_config(tiny_hfplp_run)[0]
+    privileged = [*trained.env.observations.privileged, *JOINT_DYNAMICS]
+    args = parse_args(["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY,
+                       "--max-iterations", "1", "--set", f"env.observations.privileged={privileged!r}".replace("'", '"')])
+    summary, _ = train(args)
+    assert "re-wired the critic" in capsys.readouterr().out
+    critic = load_checkpoint(summary["checkpoint"], "cpu")["critic_state_dict"]["mlp.0.weight"]
+    old = load_checkpoint(load_run_config(tiny_hfplp_run)[1], "cpu")["critic_state_dict"]["mlp.0.weight"]
+    assert critic.shape[1] == old.shape[1] + 36
+    # one small PPO update moves the new columns off zero: the critic can use the joint dynamics
+    assert critic[:, old.shape[1]:].abs().max() > 0.0

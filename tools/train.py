@@ -131,6 +131,13 @@ def train(args: argparse.Namespace):
                       f"{mine.torque_scale:g} N·m x a (the same policy)", flush=True)
                 theirs.torque_scale = mine.torque_scale
             check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
+            if cfg.env.observations.privileged != trained_cfg.env.observations.privileged:
+                from hfplp_newton.rl.reparam import remap_critic_inputs
+
+                # the critic reads other privileged terms: the new ones enter at zero weight
+                fine_tune = remap_critic_inputs(trained_cfg, cfg, fine_tune, f"--fine-tune {args.fine_tune}")
+                print(f"[hfplp-train] re-wired the critic of {fine_tune_path} from privileged "
+                      f"{trained_cfg.env.observations.privileged} to {cfg.env.observations.privileged}", flush=True)
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json

@@ -239,6 +239,9 @@ class ObsCfg:
             "height_scan": 5.0,
             "external_force": 0.01,
             "foot_contact_forces": 0.01,
+            "joint_damping": 0.5,  # the randomized joint dynamics to O(1): 0-2.5 N·m·s/rad, 0-0.3 N·m, 0.005-0.02 kg·m^2
+            "joint_friction": 3.0,
+            "joint_armature": 50.0,
         }
     )
     noise: dict[str, float] = field(

@@ -72,6 +72,21 @@ def external_force(env) -> torch.Tensor:
     return env.external_force_base
 
 
+def joint_damping(env) -> torch.Tensor:
+    """Each leg joint's viscous damping, as domain randomization drew it [N·m·s/rad] (privileged)."""
+    return env.sim.joint_damping
+
+
+def joint_friction(env) -> torch.Tensor:
+    """Each leg joint's friction loss, as domain randomization drew it [N·m] (privileged)."""
+    return env.sim.joint_friction
+
+
+def joint_armature(env) -> torch.Tensor:
+    """Each leg joint's armature (reflected rotor inertia), as drawn [kg·m^2] (privileged)."""
+    return env.sim.joint_armature
+
+
 def base_lin_acc(env) -> torch.Tensor:
     """Base linear acceleration, base frame, finite difference over one policy step [m/s^2]."""
     return env.base_lin_acc
@@ -104,6 +119,9 @@ OBSERVATION_TERMS = {
         foot_contact,
         foot_clearance,
         external_force,
+        joint_damping,
+        joint_friction,
+        joint_armature,
         base_lin_acc,
         base_ang_acc,
         foot_contact_forces,

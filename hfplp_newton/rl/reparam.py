@@ -1,4 +1,7 @@
-"""Re-express a trained HFPLP policy under another feed-forward torque scale, acting the same.
+"""Re-express a trained policy for a fine-tune that changes its parameterization, acting the same.
+
+Two changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`) and
+another critic observation (:func:`remap_critic_inputs`).
 
 HFPLP's actions map to ``tau_ff = offset + torque_scale * a_tau`` (:class:`~hfplp_newton.actuator.HybridActuator`).
 A policy trained at scale ``s`` is the same policy at scale ``s'`` when its tau_ff outputs (mean and
@@ -19,25 +22,74 @@ import torch
 
 from ..config import ConfigError, TaskCfg
 
-__all__ = ["last_action_columns", "rescale_feedforward"]
+__all__ = ["critic_input_layout", "last_action_columns", "remap_critic_inputs", "rescale_feedforward"]
 
 
-def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
-    """Input columns of the ``"policy"`` observation (the history) and of the ``"critic"`` one (one
-    step, then the privileged terms) that hold the tau_ff half of ``last_action``; empty if unobserved."""
+def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list[tuple[str, int, int]]]:
+    """(term, first column, width) of one step of the ``"policy"`` group and of the ``"privileged"``
+    group, read from a one-env probe of ``cfg``'s env on a plane."""
     from ..env import LocomotionEnv
 
     probe = copy.deepcopy(cfg.env)
     probe.num_envs, probe.terrain.kind, probe.disturbance.enabled = 1, "plane", False
     probe.sim.capture_env_step = False  # CUDA only; the layout is the same without it
     env = LocomotionEnv(probe, "cpu")
-    layout = {name: (start, width) for name, start, width in env.observation_layout("policy")}
+    return env.observation_layout("policy"), env.observation_layout("privileged")
+
+
+def critic_input_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
+    """(term, first column, width) of the ``"critic"`` observation: one noise-free step of the policy
+    terms, then the privileged terms (named ``privileged/<term>``, a term may sit in both groups)."""
+    step, privileged = _observation_layouts(cfg)
+    offset = sum(width for _, _, width in step)
+    return step + [(f"privileged/{name}", offset + start, width) for name, start, width in privileged]
+
+
+def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
+    """Input columns of the ``"policy"`` observation (the history) and of the ``"critic"`` one (one
+    step, then the privileged terms) that hold the tau_ff half of ``last_action``; empty if unobserved."""
+    layout = {name: (start, width) for name, start, width in _observation_layouts(cfg)[0]}
     if "last_action" not in layout:
         return {"policy": [], "critic": []}
     start = layout["last_action"][0] + num_joints  # the q_ref half first, then tau_ff
     tau = list(range(start, start + num_joints))
     step = sum(width for _, width in layout.values())
     return {"policy": [h * step + c for h in range(cfg.env.observations.history_length) for c in tau], "critic": tau}
+
+
+def remap_critic_inputs(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> dict:
+    """``checkpoint``'s critic (trained as ``trained``) re-wired to read ``cfg``'s critic observation.
+
+    The columns of each term both configs observe keep their weights; a term only ``cfg`` observes
+    (e.g. the randomized joint dynamics, ``env.observations.privileged``) enters with zero weights,
+    so the value function starts as it was trained; a term only ``trained`` observed is dropped. The
+    actor is untouched. Fine-tuning then changes one thing: what the critic may learn to use.
+
+    Returns:
+        A new checkpoint dict with the re-wired critic and without optimizer state (its moments
+        belong to the old input).
+    """
+    if trained.train.obs_groups.get("critic") != ["critic"] or cfg.train.obs_groups.get("critic") != ["critic"]:
+        raise ConfigError(f"{source}: only a critic that reads the 'critic' observation can be re-wired")
+    old = {name: (start, width) for name, start, width in critic_input_layout(trained)}
+    new = critic_input_layout(cfg)
+    critic = {k: v.clone() for k, v in checkpoint["critic_state_dict"].items()}
+    weight = critic["mlp.0.weight"]
+    expected = sum(width for _, width in old.values())
+    if weight.shape[1] != expected:
+        raise ConfigError(f"{source}: its critic reads {weight.shape[1]} inputs, but the config it was trained with gives {expected}")
+    rewired = weight.new_zeros(weight.shape[0], sum(width for _, _, width in new))
+    for name, start, width in new:
+        if name in old:
+            if old[name][1] != width:
+                raise ConfigError(f"{source}: critic input term {name!r} is {old[name][1]} wide there but {width} here")
+            term = name.removeprefix("privileged/")
+            # an input scaled by s there and s' here is read back at s / s'
+            ratio = trained.env.observations.scales.get(term, 1.0) / cfg.env.observations.scales.get(term, 1.0)
+            rewired[:, start : start + width] = weight[:, old[name][0] : old[name][0] + width] * ratio
+    critic["mlp.0.weight"] = rewired
+    kept = {k: v for k, v in checkpoint.items() if k != "optimizer_state_dict" and k != "critic_state_dict"}
+    return {**kept, "critic_state_dict": critic}
 
 
 def _last_linear(state: dict[str, torch.Tensor]) -> str:
