@@ -1,5 +1,5 @@
 """A policy rescaled to another tau_ff scale acts the same: same torques, same trajectory, same noise in N·m.
-A critic re-wired to another critic observation gives the same values."""
+An actor given a longer history acts the same; a critic re-wired to another critic observation gives the same values."""
 
 import os
 
@@ -10,7 +10,13 @@ from hfplp_newton.config import ConfigError, config_to_dict
 from hfplp_newton.evaluation.rollout import nominal_overrides
 from hfplp_newton.io import atomic_torch_save, atomic_write_json
 from hfplp_newton.rl.policy import load_policy, load_run_config
-from hfplp_newton.rl.reparam import critic_input_layout, last_action_columns, remap_critic_inputs, rescale_feedforward
+from hfplp_newton.rl.reparam import (
+    critic_input_layout,
+    extend_history,
+    last_action_columns,
+    remap_critic_inputs,
+    rescale_feedforward,
+)
 from hfplp_newton.rl.runner import load_checkpoint
 from hfplp_newton.tasks import make_env
 from hfplp_newton.tools.train import parse_args, train
@@ -32,16 +38,21 @@ def _rollout(run: str, steps: int = 25) -> tuple[torch.Tensor, torch.Tensor]:
     return torch.stack(tau_ff), torch.stack(q)
 
 
-def _rescaled_run(run: str, out: str, torque_scale: float) -> str:
-    """A run folder holding ``run``'s newest checkpoint rescaled to ``torque_scale``; returns the checkpoint."""
-    cfg, ckpt = load_run_config(run)
-    data = rescale_feedforward(cfg, load_checkpoint(ckpt, "cpu"), torque_scale)
-    cfg.env.actuator.torque_scale = torque_scale
+def _save_run(cfg, data: dict, out: str, ckpt: str) -> str:
+    """A run folder at ``out`` holding ``data`` as ``ckpt``'s file name beside ``cfg``; returns the checkpoint."""
     os.makedirs(out)
     atomic_write_json(os.path.join(out, "config.json"), config_to_dict(cfg))
     path = os.path.join(out, os.path.basename(ckpt))
     atomic_torch_save(data, path)
     return path
+
+
+def _rescaled_run(run: str, out: str, torque_scale: float) -> str:
+    """A run folder holding ``run``'s newest checkpoint rescaled to ``torque_scale``; returns the checkpoint."""
+    cfg, ckpt = load_run_config(run)
+    data = rescale_feedforward(cfg, load_checkpoint(ckpt, "cpu"), torque_scale)
+    cfg.env.actuator.torque_scale = torque_scale
+    return _save_run(cfg, data, out, ckpt)
 
 
 def test_rescaled_policy_acts_the_same(tiny_hfplp_run, tmp_path):
@@ -152,3 +163,28 @@ def test_fine_tune_with_the_joint_dynamics_in_the_critic(tiny_hfplp_run, tmp_pat
     assert critic.shape[1] == old.shape[1] + 36
     # one small PPO update moves the new columns off zero: the critic can use the joint dynamics
     assert critic[:, old.shape[1]:].abs().max() > 0.0
+
+
+def test_longer_history_acts_the_same(tiny_hfplp_run, tmp_path):
+    cfg, ckpt = load_run_config(tiny_hfplp_run)
+    data = extend_history(cfg, 10, load_checkpoint(ckpt, "cpu"))
+    cfg.env.observations.history_length = 10
+    _save_run(cfg, data, str(tmp_path / "h10"), ckpt)
+    assert load_run_config(str(tmp_path / "h10"))[0].env.observations.history_length == 10
+    tau_old, q_old = _rollout(tiny_hfplp_run)
+    tau_new, q_new = _rollout(str(tmp_path / "h10"))
+    assert tau_old.abs().max() > 0.05
+    torch.testing.assert_close(tau_new, tau_old, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(q_new, q_old, rtol=1e-5, atol=1e-6)
+    with pytest.raises(ConfigError, match="history_length 3 is shorter than the 10 steps ckpt was trained with"):
+        extend_history(cfg, 3, data, source="ckpt")
+
+
+def test_fine_tune_with_a_longer_history(tiny_hfplp_run, tmp_path, capsys):
+    args = parse_args(["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY,
+                       "--max-iterations", "1", "--set", "env.observations.history_length=8"])
+    summary, _ = train(args)
+    assert "extended the actor from 5 to 8 history steps" in capsys.readouterr().out
+    actor = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["mlp.0.weight"]
+    old = load_checkpoint(load_run_config(tiny_hfplp_run)[1], "cpu")["actor_state_dict"]["mlp.0.weight"]
+    assert actor.shape[1] == old.shape[1] // 5 * 8

@@ -118,26 +118,15 @@ def train(args: argparse.Namespace):
         cfg.train.fine_tuned_from = os.path.abspath(fine_tune_path)
         if os.path.isfile(os.path.join(os.path.dirname(fine_tune_path), "config.json")):
             from hfplp_newton.rl.policy import load_run_config
+            from hfplp_newton.rl.reparam import adapt_for_fine_tune
             from hfplp_newton.tasks import check_base_compatible
 
             trained_cfg = load_run_config(fine_tune_path)[0]
-            mine, theirs = cfg.env.actuator, trained_cfg.env.actuator
-            if mine.mode == theirs.mode == "hybrid" and mine.torque_scale != theirs.torque_scale:
-                from hfplp_newton.rl.reparam import rescale_feedforward
-
-                # the same policy at the new tau_ff scale: only its reach in N·m per PPO step changes
-                fine_tune = rescale_feedforward(trained_cfg, fine_tune, mine.torque_scale, f"--fine-tune {args.fine_tune}")
-                print(f"[hfplp-train] rescaled {fine_tune_path} from tau_ff = {theirs.torque_scale:g} N·m x a to "
-                      f"{mine.torque_scale:g} N·m x a (the same policy)", flush=True)
-                theirs.torque_scale = mine.torque_scale
+            # the same policy re-expressed for what this fine-tune changes (tau_ff scale, history, critic input)
+            fine_tune, changes = adapt_for_fine_tune(trained_cfg, cfg, fine_tune, f"--fine-tune {args.fine_tune}")
+            for change in changes:
+                print(f"[hfplp-train] {fine_tune_path}: {change}", flush=True)
             check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
-            if cfg.env.observations.privileged != trained_cfg.env.observations.privileged:
-                from hfplp_newton.rl.reparam import remap_critic_inputs
-
-                # the critic reads other privileged terms: the new ones enter at zero weight
-                fine_tune = remap_critic_inputs(trained_cfg, cfg, fine_tune, f"--fine-tune {args.fine_tune}")
-                print(f"[hfplp-train] re-wired the critic of {fine_tune_path} from privileged "
-                      f"{trained_cfg.env.observations.privileged} to {cfg.env.observations.privileged}", flush=True)
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json

@@ -1,7 +1,8 @@
 """Re-express a trained policy for a fine-tune that changes its parameterization, acting the same.
 
-Two changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`) and
-another critic observation (:func:`remap_critic_inputs`).
+Three changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`), a
+longer observation history for the actor (:func:`extend_history`) and another critic observation
+(:func:`remap_critic_inputs`).
 
 HFPLP's actions map to ``tau_ff = offset + torque_scale * a_tau`` (:class:`~hfplp_newton.actuator.HybridActuator`).
 A policy trained at scale ``s`` is the same policy at scale ``s'`` when its tau_ff outputs (mean and
@@ -22,7 +23,7 @@ import torch
 
 from ..config import ConfigError, TaskCfg
 
-__all__ = ["critic_input_layout", "last_action_columns", "remap_critic_inputs", "rescale_feedforward"]
+__all__ = ["adapt_for_fine_tune", "critic_input_layout", "extend_history", "last_action_columns", "remap_critic_inputs", "rescale_feedforward"]
 
 
 def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list[tuple[str, int, int]]]:
@@ -55,6 +56,32 @@ def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
     tau = list(range(start, start + num_joints))
     step = sum(width for _, width in layout.values())
     return {"policy": [h * step + c for h in range(cfg.env.observations.history_length) for c in tau], "critic": tau}
+
+
+def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, source: str = "checkpoint") -> dict:
+    """``checkpoint``'s actor (trained as ``trained``) re-wired to read ``history_length`` steps of o_t.
+
+    The actor's input holds the history oldest first: the newest ``trained`` steps keep their
+    weights and the older ones enter with zero weights, so the policy starts acting as it was
+    trained and fine-tuning may teach it to use the longer past. The critic is untouched.
+
+    Returns:
+        A new checkpoint dict with the re-wired actor and without optimizer state.
+    """
+    old = trained.env.observations.history_length
+    if trained.train.obs_groups.get("actor") != ["policy"]:
+        raise ConfigError(f"{source}: only an actor that reads the 'policy' observation can be re-wired")
+    if history_length < old:
+        raise ConfigError(f"env.observations.history_length {history_length} is shorter than the {old} steps {source} "
+                          "was trained with: a history can only grow in a fine-tune")
+    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    weight = actor["mlp.0.weight"]
+    if weight.shape[1] % old:
+        raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not a whole number of {old} history steps")
+    step = weight.shape[1] // old
+    actor["mlp.0.weight"] = torch.cat([weight.new_zeros(weight.shape[0], (history_length - old) * step), weight], dim=1)
+    kept = {k: v for k, v in checkpoint.items() if k != "optimizer_state_dict" and k != "actor_state_dict"}
+    return {**kept, "actor_state_dict": actor}
 
 
 def remap_critic_inputs(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> dict:
@@ -144,3 +171,32 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
         state["mlp.0.weight"][:, columns] *= 1.0 / r
     kept = {k: v for k, v in checkpoint.items() if not k.endswith("_state_dict")}
     return {**kept, "actor_state_dict": actor, "critic_state_dict": critic}
+
+
+def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> tuple[dict, list[str]]:
+    """``checkpoint`` (trained as ``trained``) re-expressed for a fine-tune as ``cfg``, acting the same.
+
+    Applies what differs of: the tau_ff scale (:func:`rescale_feedforward`), the history length
+    (:func:`extend_history`) and the critic's privileged terms (:func:`remap_critic_inputs`), and
+    updates ``trained`` in place to match, so that a compatibility check then compares the rest.
+
+    Returns:
+        The checkpoint (``checkpoint`` itself when nothing differs) and one line per change made.
+    """
+    changes = []
+    mine, theirs = cfg.env.actuator, trained.env.actuator
+    if mine.mode == theirs.mode == "hybrid" and mine.torque_scale != theirs.torque_scale:
+        checkpoint = rescale_feedforward(trained, checkpoint, mine.torque_scale, source)
+        changes.append(f"rescaled from tau_ff = {theirs.torque_scale:g} N·m x a to {mine.torque_scale:g} N·m x a (the same policy)")
+        theirs.torque_scale = mine.torque_scale
+    ours, old = cfg.env.observations.history_length, trained.env.observations.history_length
+    if ours != old:
+        checkpoint = extend_history(trained, ours, checkpoint, source)
+        changes.append(f"extended the actor from {old} to {ours} history steps (the older ones at zero weight)")
+        trained.env.observations.history_length = ours
+    if cfg.env.observations.privileged != trained.env.observations.privileged:
+        checkpoint = remap_critic_inputs(trained, cfg, checkpoint, source)
+        changes.append(f"re-wired the critic from privileged {trained.env.observations.privileged} to "
+                       f"{cfg.env.observations.privileged} (new terms at zero weight)")
+        trained.env.observations.privileged = list(cfg.env.observations.privileged)
+    return checkpoint, changes
