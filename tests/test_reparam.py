@@ -188,3 +188,9 @@ def test_fine_tune_with_a_longer_history(tiny_hfplp_run, tmp_path, capsys):
     actor = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["mlp.0.weight"]
     old = load_checkpoint(load_run_config(tiny_hfplp_run)[1], "cpu")["actor_state_dict"]["mlp.0.weight"]
     assert actor.shape[1] == old.shape[1] // 5 * 8
+
+
+def test_longer_history_refuses_an_estimator_actor(tiny_variants):
+    cfg, ckpt = load_run_config(tiny_variants["DreamWaQ-FT"])
+    with pytest.raises(ConfigError, match="ckpt: its actor reads the history through an estimator"):
+        extend_history(cfg, 10, load_checkpoint(ckpt, "cpu"), source="ckpt")

@@ -75,6 +75,9 @@ def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, sour
         raise ConfigError(f"env.observations.history_length {history_length} is shorter than the {old} steps {source} "
                           "was trained with: a history can only grow in a fine-tune")
     actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    if any(k.startswith("estimator.") for k in actor):
+        raise ConfigError(f"{source}: its actor reads the history through an estimator (DreamWaQ's CENet); only an "
+                          "actor whose first layer reads the whole history (HFPLP's) can be given a longer one")
     weight = actor["mlp.0.weight"]
     if weight.shape[1] % old:
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not a whole number of {old} history steps")
