@@ -42,6 +42,10 @@ def test_candidates_get_mean_and_std_over_seeds_and_falls_are_counted(tmp_path, 
     assert values["reward"] == 2.0 and values["stance_rms"] == 0.3  # the 'all' stance row, the window's mean
     _run(str(tmp_path / "trials" / "x_s1"), 0.1, 0, 0.4, push_fell=(0, 0))
     assert abs(summary.run_values(str(tmp_path / "trials" / "x_s1"), 600, 10)["sim2sim_push"] - 0.35) < 1e-12  # the trials' mean
+    os.makedirs(tmp_path / "paper_resumed_s1")  # a run record without checks: skipped, not an error
+    save_csv(str(tmp_path / "paper_resumed_s1" / "progress.csv"), [{"iteration": 600, "mean_reward": 1.0}])
+    assert summary.main([str(tmp_path)]) == 0
+    assert "skipped" in capsys.readouterr().err
     assert summary.main([str(tmp_path)]) == 0
     lines = {line.split(" |")[0]: line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")}
     paper, ctl = lines["| paper (2)"], lines["| ctl (1)"]

@@ -1,7 +1,8 @@
 """The table of a fine-tune comparison (tools/experiments/paper_terms_finetune.sh): per candidate, mean +- std
 over its seeds at one iteration, from each run's folder of checks.
 
-A folder DIR/<candidate>_s<seed>/ holds the run's progress.csv and walk_test.csv (every kept checkpoint) and,
+A folder DIR/<candidate>_s<seed>/ holds the run's progress.csv and walk_test.csv (every kept checkpoint; a
+folder without walk_test.csv is skipped, with a note) and,
 of the checkpoint at --iteration, joint_report.csv, sim2sim.csv and, if made, reward_report.csv
 (hfplp-play --joint-report / --reward-report, hfplp-sim2sim --scenario walk push).
 
@@ -148,6 +149,10 @@ def main(argv: list[str] | None = None) -> int:
         for folder in (os.path.join(d, name) for d in args.dir for name in sorted(os.listdir(d))):
             m = re.fullmatch(r"(.+)_s(\d+)", os.path.basename(folder))
             if m and os.path.isdir(folder):
+                if not os.path.isfile(os.path.join(folder, "walk_test.csv")):
+                    # a run's record without checks (e.g. the config and progress of a resumed run)
+                    print(f"finetune_summary.py: skipped {folder}: no walk_test.csv", file=sys.stderr)
+                    continue
                 own = args.iteration - starts.get(m.group(1), 0)
                 runs.setdefault(m.group(1), []).append(run_values(folder, own, args.window))
                 folders.setdefault(m.group(1), []).append(folder)
