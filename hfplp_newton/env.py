@@ -222,7 +222,7 @@ class LocomotionEnv:
         self.base_lin_acc = quat_rotate_inv(self.base_quat, (lin_w - self.last_lin_vel_w) / self.dt)
         self.base_ang_acc = quat_rotate_inv(self.base_quat, (ang_w - self.last_ang_vel_w) / self.dt)
         self.joint_pos = sim.joint_q[:, lay.coord_offset : lay.coord_offset + sim.num_joints]
-        self.joint_vel = sim.joint_qd[:, lay.dof_offset : lay.dof_offset + sim.num_joints]
+        self.joint_vel = sim.joint_qd[:, lay.joint_dofs]
 
         calf_q = sim.body_q[:, self._foot_body_index]
         calf_qd = sim.body_qd[:, self._foot_body_index]
@@ -546,7 +546,7 @@ class LocomotionEnv:
         # a fresh episode has no past: zero finite differences
         lay, sim = self.sim.layout, self.sim
         for last, now in (
-            (self.last_joint_vel, sim.joint_qd[:, lay.dof_offset : lay.dof_offset + sim.num_joints]),
+            (self.last_joint_vel, sim.joint_qd[:, lay.joint_dofs]),
             (self.last_lin_vel_w, sim.body_qd[:, lay.base_body, :3]),
             (self.last_ang_vel_w, sim.body_qd[:, lay.base_body, 3:6]),
         ):

@@ -46,6 +46,11 @@ class RobotLayout:
     """Lower and upper position limit of each actuated joint, shape (joints, 2) [rad]."""
     base_mass: float
 
+    @property
+    def joint_dofs(self) -> slice:
+        """The actuated joints' entries among one world's DoFs (``joint_qd``, ``joint_f``, joint properties)."""
+        return slice(self.dof_offset, self.dof_offset + len(self.joint_names))
+
 
 @dataclass
 class SceneModel:

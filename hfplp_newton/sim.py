@@ -167,10 +167,10 @@ class Simulation:
         self.body_mass = wp.to_torch(self.model.body_mass).view(n, lay.body_stride)
         self.body_inv_mass = wp.to_torch(self.model.body_inv_mass).view(n, lay.body_stride)
         self.overflow = wp.to_torch(self.observables.overflow)
-        joints = slice(lay.dof_offset, lay.dof_offset + len(lay.joint_names))
-        drawn = {k: wp.to_torch(getattr(self.model, k)).view(n, lay.dof_stride)[:, joints].clone()
-                 for k in ("joint_damping", "joint_friction", "joint_armature")}
-        self.joint_damping, self.joint_friction, self.joint_armature = drawn.values()
+        self.joint_damping, self.joint_friction, self.joint_armature = (
+            wp.to_torch(getattr(self.model, k)).view(n, lay.dof_stride)[:, lay.joint_dofs].clone()
+            for k in ("joint_damping", "joint_friction", "joint_armature")
+        )
         """Each leg joint's damping [N·m·s/rad], friction loss [N·m] and armature [kg·m^2] per env, as
         domain randomization drew them at creation (the solver keeps them fixed): (envs, joints) each."""
         self.base_mass = self.body_mass[:, lay.base_body].clone()

@@ -68,7 +68,7 @@ def gm_external_force(gm: GeneralizedMomentumObserver, ev) -> torch.Tensor:
     sim = base.sim
     joint_f = torch.zeros(base.num_envs, gm.dofs, device=base.device)
     lay = sim.layout
-    joint_f[:, lay.dof_offset : lay.dof_offset + sim.num_joints] = sim.actuator.tau_applied
+    joint_f[:, lay.joint_dofs] = sim.actuator.tau_applied
     gm.reset(base.episode_steps == 0)  # a reset teleports the robot: restart the filter
     tau_d = gm.update(sim.state, joint_f)
     force_w = tau_d[:, :3] - sim.contact_force.sum(dim=1)

@@ -51,7 +51,7 @@ def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int)
     com[:, lay.base_body] += rng.uniform(*cfg.com_shift, size=(n, 3)).astype(np.float32)
     model.body_com.assign(com.reshape(-1, 3))
 
-    joints = slice(lay.dof_offset, lay.dof_offset + len(lay.joint_names))
+    joints = lay.joint_dofs
     for name, bounds, scale in (("joint_damping", cfg.joint_damping, False), ("joint_friction", cfg.joint_friction, False),
                                 ("joint_armature", cfg.armature_factor, True)):
         values = getattr(model, name).numpy().reshape(n, lay.dof_stride)

@@ -26,6 +26,13 @@ from ..config import ConfigError, TaskCfg
 __all__ = ["adapt_for_fine_tune", "critic_input_layout", "extend_history", "last_action_columns", "remap_critic_inputs", "rescale_feedforward"]
 
 
+def _with_networks(checkpoint: dict, **networks: dict) -> dict:
+    """``checkpoint`` with the given ``<name>_state_dict`` entries replaced and its optimizer state dropped
+    (the optimizer's moments belong to the old parameterization)."""
+    kept = {k: v for k, v in checkpoint.items() if k != "optimizer_state_dict" and k not in networks}
+    return {**kept, **networks}
+
+
 def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list[tuple[str, int, int]]]:
     """(term, first column, width) of one step of the ``"policy"`` group and of the ``"privileged"``
     group, read from a one-env probe of ``cfg``'s env on a plane."""
@@ -83,8 +90,7 @@ def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, sour
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not a whole number of {old} history steps")
     step = weight.shape[1] // old
     actor["mlp.0.weight"] = torch.cat([weight.new_zeros(weight.shape[0], (history_length - old) * step), weight], dim=1)
-    kept = {k: v for k, v in checkpoint.items() if k != "optimizer_state_dict" and k != "actor_state_dict"}
-    return {**kept, "actor_state_dict": actor}
+    return _with_networks(checkpoint, actor_state_dict=actor)
 
 
 def remap_critic_inputs(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> dict:
@@ -118,8 +124,7 @@ def remap_critic_inputs(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
             ratio = trained.env.observations.scales.get(term, 1.0) / cfg.env.observations.scales.get(term, 1.0)
             rewired[:, start : start + width] = weight[:, old[name][0] : old[name][0] + width] * ratio
     critic["mlp.0.weight"] = rewired
-    kept = {k: v for k, v in checkpoint.items() if k != "optimizer_state_dict" and k != "critic_state_dict"}
-    return {**kept, "critic_state_dict": critic}
+    return _with_networks(checkpoint, critic_state_dict=critic)
 
 
 def _last_linear(state: dict[str, torch.Tensor]) -> str:
@@ -172,8 +177,7 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
         if columns and max(columns) >= state["mlp.0.weight"].shape[1]:
             raise ConfigError(f"{source}: the {name}'s input ({state['mlp.0.weight'].shape[1]}) does not hold the last actions")
         state["mlp.0.weight"][:, columns] *= 1.0 / r
-    kept = {k: v for k, v in checkpoint.items() if not k.endswith("_state_dict")}
-    return {**kept, "actor_state_dict": actor, "critic_state_dict": critic}
+    return _with_networks(checkpoint, actor_state_dict=actor, critic_state_dict=critic)
 
 
 def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> tuple[dict, list[str]]:
