@@ -6,7 +6,7 @@ import re
 
 from .config import ConfigError
 
-__all__ = ["resolve_device"]
+__all__ = ["compile_to_cubin", "resolve_device"]
 
 
 def resolve_device(name: str = "auto") -> str:
@@ -31,3 +31,17 @@ def resolve_device(name: str = "auto") -> str:
     if index >= count:
         raise ConfigError(f"device {name!r} is not available: Warp sees {count} CUDA device(s)")
     return f"cuda:{index}"
+
+
+def compile_to_cubin(device: str) -> None:
+    """On a CUDA ``device``, make Warp compile kernels to CUBIN (the card's machine code) instead of PTX.
+
+    A driver refuses PTX written by a newer NVRTC than its own: PTX ISA 9.4 from CUDA 13.4 fails on a
+    13.0 driver with "Unsupported .version 9.4". It loads a CUBIN from any NVRTC of its major version.
+    The kernel cache compiled ahead on a CPU machine (``hfplp-warmup --arch``) holds CUBINs for the same
+    reason, and a GPU run finds them only when it looks for CUBINs too. Nothing changes on the CPU.
+    """
+    import warp as wp
+
+    if device.startswith("cuda"):
+        wp.config.cuda_output = "cubin"

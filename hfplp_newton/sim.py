@@ -15,6 +15,7 @@ import warp as wp
 
 from .actuator import HybridActuator
 from .config import ConfigError, EnvCfg
+from .device import compile_to_cubin
 from .disturbance import DisturbanceGenerator
 from .kernels import sample_height_scan, sample_heights_at_points
 from .mdp.randomization import randomize_model
@@ -63,6 +64,7 @@ class Simulation:
         self.substep_dt = cfg.sim.dt
         self.dt = cfg.sim.dt * cfg.sim.decimation
 
+        compile_to_cubin(device)
         scene = build_scene(cfg, device)
         self.model = scene.model
         self.layout = lay = scene.layout

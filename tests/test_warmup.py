@@ -18,8 +18,8 @@ def test_a_module_compiles_for_sm90_into_the_cache_layout_once(tmp_path):
     written = compile_modules([module], 90, str(tmp_path))
     name = module.get_module_identifier(block_dim=module.options["block_dim"])  # the name a CUDA launch uses
     assert written == [str(tmp_path / name)]
-    ptx = tmp_path / name / f"{name}.sm90.ptx"
-    assert ptx.is_file() and ".target sm_90" in ptx.read_text()
+    cubin = (tmp_path / name / f"{name}.sm90.cubin").read_bytes()  # machine code, as GPU runs load it
+    assert cubin[:4] == b"\x7fELF" and b"sm_90" in cubin
     assert sorted(os.listdir(tmp_path)) == [name]  # no temporary folder left behind
     assert compile_modules([module], 90, str(tmp_path)) == []  # kept, not rewritten
 

@@ -7,7 +7,8 @@ own process, so those kernels compile side by side; later runs load them from th
 (``~/.cache/warp``).
 
 With ``--arch`` it needs no GPU: the env is built and stepped on the CPU, and every Warp module it
-loaded is compiled ahead of time for that CUDA architecture (PTX, as the GPU machines load it) into
+loaded is compiled ahead of time for that CUDA architecture (CUBIN, as GPU runs load it: see
+``hfplp_newton.device.compile_to_cubin``) into
 the kernel cache's layout. A kernel whose code depends on the device (tile kernels, block sizes)
 gets another name on the GPU and still compiles there on first use.
 
@@ -42,9 +43,9 @@ def warm(task: str, device: str, overrides: list[str], steps: int = 2) -> float:
 
 
 def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str | None = None) -> list[str]:
-    """Build and step ``task`` on the CPU, then compile every module it loaded for CUDA ``arch`` as PTX.
+    """Build and step ``task`` on the CPU, then compile every module it loaded for CUDA ``arch`` as CUBIN.
 
-    Each module lands in ``cache_dir`` (default: Warp's kernel cache) as ``<id>/<id>.sm<arch>.ptx``
+    Each module lands in ``cache_dir`` (default: Warp's kernel cache) as ``<id>/<id>.sm<arch>.cubin``
     with its source and meta files, where a CUDA run of the same Warp looks it up. Returns the module
     folders written (those already there are kept as they are).
     """
@@ -57,7 +58,7 @@ def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str 
 
 
 def compile_modules(modules: list, arch: int, root: str) -> list[str]:
-    """Compile Warp ``modules`` for CUDA ``arch`` as PTX into the cache layout under ``root``; returns
+    """Compile Warp ``modules`` for CUDA ``arch`` as CUBIN into the cache layout under ``root``; returns
     the module folders written (one already there is kept)."""
     import os
     import shutil
@@ -70,7 +71,7 @@ def compile_modules(modules: list, arch: int, root: str) -> list[str]:
     for module in modules:
         try:
             with tempfile.TemporaryDirectory(dir=root) as tmp:
-                (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=True)
+                (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=False)
                 name = os.path.basename(str(artifact)).split(f".sm{arch}")[0]
                 folder = os.path.join(root, name)
                 if not os.path.isdir(folder):

@@ -43,7 +43,13 @@ pack() {
   pack_logs
 }
 if [ ! -f ~/.cache/warp/.hfplp_warm ]; then
-  python3 -m hfplp_newton.tools.warmup --task hfplp --device cuda --set env.disturbance.enabled=false > $L/warmup.txt 2>&1
+  warmup() { python3 -m hfplp_newton.tools.warmup --task hfplp --device cuda --set env.disturbance.enabled=false; }
+  if ! warmup > $L/warmup.txt 2>&1; then
+    # the carried cache does not load on this driver (2026-12-20: PTX ISA 9.4 on a 13.0 driver): compile here
+    mark warmup failed with the carried cache
+    rm -rf ~/.cache/warp/*/
+    warmup > $L/warmup_fresh.txt 2>&1
+  fi
   mark warmup done
   touch ~/.cache/warp/.hfplp_warm
   tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz
