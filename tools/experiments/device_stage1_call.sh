@@ -92,10 +92,15 @@ stage_tp() {
 }
 stage_s2() {
   # stage 2 in the env-step graph (issue 19 item 3): correctness + stage-2/stage-1 env-steps/s at 4096 envs
-  # S2_BASE: a stage-1 run to use as the base (default: this call's HFPLP run)
+  # S2_BASE: a stage-1 run to use as the base (default: this call's HFPLP run, trained with the paper's
+  # HFPLP terms, whose tau_ff zero the stage-2 env must share: S2_SETS)
+  local sets=""
+  if [ -z "${S2_BASE:-}" ]; then . tools/experiments/paper_protocol.sh; sets=$HFPLP_TERMS; fi
   r=${S2_BASE:-$(ls -d /tmp/s1/logs/hfplp/* 2>/dev/null | tail -1)}; [ -n "$r" ] || return 0
   LEFT=$(left); [ $LEFT -gt 35 ] || return 0
-  timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 --json $L/s2_graph.json > $L/s2_graph.log 2>&1
+  # shellcheck disable=SC2086
+  timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 ${S2_SETS:-$sets} \
+    --json $L/s2_graph.json > $L/s2_graph.log 2>&1
   mark s2 done
 }
 stage_sbs() {

@@ -41,6 +41,8 @@ def main() -> None:
     p.add_argument("--terrain", default="heightfield", choices=["plane", "heightfield"])
     p.add_argument("--json", default=None)
     p.add_argument("--device", default="cuda:0", help="cpu: a smoke run of this script, eager (nothing is recorded)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="a config override for both stages, e.g. the base's env.actuator.feedforward_offset")
     args = p.parse_args()
 
     from hfplp_newton.config import load_task
@@ -49,7 +51,8 @@ def main() -> None:
 
     device = args.device
     graphed = device.startswith("cuda")
-    sets = [f"env.terrain.kind={args.terrain}", f"env.sim.capture_env_step={str(graphed).lower()}", "env.disturbance.enabled=true"]
+    sets = [f"env.terrain.kind={args.terrain}", f"env.sim.capture_env_step={str(graphed).lower()}", "env.disturbance.enabled=true",
+            *args.overrides]
     cfg = load_task(args.task, sets)
     cfg.env.num_envs = args.num_envs
     cfg.daac.base_checkpoint = args.base
