@@ -3,9 +3,14 @@
 #   HFPLP_TRACKING the joint-tracking term at -0.2, on the policy's mean action
 #   HFPLP_TERMS    HFPLP_TRACKING with tau_ff zeroed at the stance torques (the HFPLP family: its DAAC bases
 #                  and fine-tunes need the same tau_ff zero)
+#   HFPLP_ACTIONS  action_rate and smoothness on the policy's mean action (the HFPLP family): on the sampled
+#                  action, the paper's form, a stage 1 from scratch has its summed reward clipped at zero on
+#                  every step and its action std runs away (1.0 -> 8.8 in 1788 iterations on the GPU;
+#                  docs/training.md, 2026-12-20 morning)
 # paper_args TASK prints the arguments of TASK.
 PAPER_REWARDS="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
                --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
 HFPLP_TRACKING="--set env.rewards.weights.joint_tracking=-0.2 --set env.rewards.joint_tracking_target=\"mean\""
 HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
-paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
+HFPLP_ACTIONS="--set env.rewards.action_terms_target=\"mean\""
+paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACTIONS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
