@@ -5,6 +5,8 @@
 #          the card, resuming /tmp/s1 (a warm machine) or .device/s1 (carried back from an earlier call)
 #   tp     end-to-end PPO throughput at 16384 and 4096 envs, rough terrain with the random forces
 #   s2     stage 2 with its base policy in the env-step graph: agreement and env-steps/s against stage 1
+#   bench  the env step alone (one CUDA graph, hfplp-bench) at 4096 and 16384 envs on the heightfield: against tp's
+#          collection time it splits a rollout into env step and runner (policy, storage)
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
@@ -102,6 +104,12 @@ stage_s2() {
   timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 ${S2_SETS:-$sets} \
     --json $L/s2_graph.json > $L/s2_graph.log 2>&1
   mark s2 done
+}
+stage_bench() {
+  LEFT=$(left); [ $LEFT -gt 60 ] || return 0
+  timeout $LEFT python3 -m hfplp_newton.tools.bench --num-envs 4096 16384 --terrain heightfield --capture env \
+    --steps 200 --json $L/bench.json > $L/bench.log 2>&1
+  mark bench done
 }
 stage_sbs() {
   # seeds side by side (issue 19 item 4): SBS_N runs at once against one alone, 4096 envs each, in this call
