@@ -221,7 +221,7 @@ class LocomotionEnv:
         self.projected_gravity = quat_rotate_inv(self.base_quat, self._gravity_dir)
         self.base_lin_acc = quat_rotate_inv(self.base_quat, (lin_w - self.last_lin_vel_w) / self.dt)
         self.base_ang_acc = quat_rotate_inv(self.base_quat, (ang_w - self.last_ang_vel_w) / self.dt)
-        self.joint_pos = sim.joint_q[:, lay.coord_offset : lay.coord_offset + sim.num_joints]
+        self.joint_pos = sim.joint_q[:, lay.joint_coords]
         self.joint_vel = sim.joint_qd[:, lay.joint_dofs]
 
         calf_q = sim.body_q[:, self._foot_body_index]

@@ -47,6 +47,11 @@ class RobotLayout:
     base_mass: float
 
     @property
+    def joint_coords(self) -> slice:
+        """The actuated joints' entries among one world's coordinates (``joint_q``)."""
+        return slice(self.coord_offset, self.coord_offset + len(self.joint_names))
+
+    @property
     def joint_dofs(self) -> slice:
         """The actuated joints' entries among one world's DoFs (``joint_qd``, ``joint_f``, joint properties)."""
         return slice(self.dof_offset, self.dof_offset + len(self.joint_names))

@@ -47,7 +47,7 @@ def reset_robot_state(env, mask: torch.Tensor) -> None:
     q[:, 0:3] = pos
     q[:, 3:7] = quat_from_yaw(uniform(*rcfg.init_yaw, n))
     joints = env.default_joint_pos * uniform(*rcfg.init_joint_pos_scale, n, j)
-    q[:, lay.coord_offset : lay.coord_offset + j] = joints.clamp(env.joint_limits[:, 0], env.joint_limits[:, 1])
+    q[:, lay.joint_coords] = joints.clamp(env.joint_limits[:, 0], env.joint_limits[:, 1])
     qd[:, 0:6] = uniform(-rcfg.init_base_vel, rcfg.init_base_vel, n, 6)
     env.sim.write_state(mask, q, qd)
     env.sim.contact_force.masked_fill_(mask.view(-1, 1, 1), 0.0)  # the last episode's contacts are gone
