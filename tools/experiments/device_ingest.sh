@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Unpack what one device call (tools/experiments/device_stage1_call.sh) brought back, so the next call
 # resumes from it: the Warp kernel cache into .device/warp_cache.tar.xz, the stage-1 logs and latest
-# checkpoints into .device/s1 (carried to the next call), and the call's logs into DEST (with the
-# kernel cache it replaced, and the stage-1 logs it replaced as DEST/s1.replaced).
+# checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, and
+# the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
+# DEST/s1.replaced).
 #
 # Usage: tools/experiments/device_ingest.sh FILES_AT [DEST]   (DEST default: logs/device/<UTC time>)
 set -euo pipefail
@@ -31,4 +32,14 @@ if [ -f "$F/s1_logs.tar" ]; then
     echo "$t -> $dst"
   done
 fi
+# the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
+# logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)
+for k in "$F"/kept_*.tar; do
+  [ -f "$k" ] || continue
+  mkdir -p logs/kept && tar -xf "$k" -C logs/kept
+  for run in $(tar -tf "$k" | xargs -n1 dirname | sort -u); do
+    cp .device/s1/logs/"$run"/config.json .device/s1/logs/"$run"/progress.csv logs/kept/"$run"/ 2>/dev/null || true
+    echo "kept checkpoints -> logs/kept/$run ($(ls logs/kept/"$run" | grep -c '^model_') in all)"
+  done
+done
 echo "logs in $DEST"

@@ -10,8 +10,9 @@
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
-# $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar and the
-# latest checkpoint of each trained task (<task>_latest.pt). tools/experiments/device_ingest.sh unpacks them.
+# $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
+# latest checkpoint of each trained task (<task>_latest.pt) and this call's kept checkpoints of each, slim
+# (kept_<task>.tar, tools/experiments/pack_kept.py). tools/experiments/device_ingest.sh unpacks them.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
 #   ORDER="train tp" TASKS=hfplp MIN_hfplp=7 CALL_S=585 bash tools/experiments/device_stage1_call.sh
@@ -31,7 +32,7 @@ mark setup done
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $L/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 # cold start (issue 19 item 5): the call's time to the first training iteration of any stage
-touch /tmp/call_t0
+touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
 ( until find /tmp/s1/logs /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
     sleep 1; done; mark first iteration ) &
 pack() {
@@ -42,6 +43,13 @@ pack() {
     n=$(basename $(dirname $r)); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
     echo "$f" > $L/${n}_latest.txt
   done
+  # this call's kept checkpoints, slim, as kept_<task>.tar (the walk test of each, here afterwards):
+  # only when one is new since the last pack
+  if [ -n "$(find /tmp/s1/logs -name 'model_*.pt' -newer /tmp/kept_stamp 2>/dev/null | head -1)" ]; then
+    touch /tmp/kept_stamp.new
+    python3 tools/experiments/pack_kept.py /tmp/s1/logs /tmp/call_t0 /tmp/s1_kept $OUT >> $L/pack_kept.txt 2>&1 \
+      && mv /tmp/kept_stamp.new /tmp/kept_stamp
+  fi
   pack_logs
 }
 if [ ! -f ~/.cache/warp/.hfplp_warm ]; then

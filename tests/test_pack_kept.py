@@ -1,0 +1,78 @@
+"""A device call's kept checkpoints, packed slim (tools/experiments/pack_kept.py), on hand-made files."""
+
+import importlib.util
+import os
+import subprocess
+import sys
+import tarfile
+import time
+
+import torch
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "pack_kept.py")
+_spec = importlib.util.spec_from_file_location("pack_kept", _PATH)
+pack_kept = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(pack_kept)
+
+
+def _ckpt(path, it, mtime, pad=0):
+    torch.save({"actor_state_dict": {"w": torch.full((4,), float(it))}, "critic_state_dict": {"v": torch.zeros(2)},
+                "optimizer_state_dict": {"pad": torch.zeros(pad)}, "iter": it, "infos": None}, path)
+    os.utime(path, (mtime, mtime))
+
+
+def _tree(tmp_path):
+    run = tmp_path / "logs" / "hfplp" / "2026-12-20_paper_s1"
+    run.mkdir(parents=True)
+    now = time.time()
+    stamp = tmp_path / "call_t0"
+    stamp.touch()
+    os.utime(stamp, (now - 100, now - 100))
+    _ckpt(run / "model_100.pt", 100, now - 200)   # an earlier call's: not packed
+    for it in (200, 300, 1000):                     # this call's, model_1000 after model_300 by iteration
+        _ckpt(run / f"model_{it}.pt", it, now - 50 + it / 100)
+    (run / "progress.csv").write_text("iteration\n0\n")
+    return run, stamp
+
+
+def test_packs_this_calls_checkpoints_slim_and_by_iteration(tmp_path):
+    run, stamp = _tree(tmp_path)
+    assert [p.name for p in pack_kept.kept_checkpoints(run, stamp.stat().st_mtime)] == \
+        ["model_200.pt", "model_300.pt", "model_1000.pt"]
+    out = tmp_path / "out"
+    out.mkdir()
+    tar_path = pack_kept.pack_task(run.parent, stamp.stat().st_mtime, tmp_path / "cache", out, 2**30)
+    assert tar_path == out / "kept_hfplp.tar"
+    with tarfile.open(tar_path) as tar:
+        names = sorted(tar.getnames())
+        tar.extractall(tmp_path / "unpacked", filter="data")
+    assert names == [f"hfplp/2026-12-20_paper_s1/model_{it}.pt" for it in (1000, 200, 300)]
+    data = torch.load(tmp_path / "unpacked" / names[0], weights_only=False)
+    assert set(data) == {"actor_state_dict", "iter", "infos"}   # the actor alone: no optimizer, no critic
+    assert data["iter"] == 1000 and float(data["actor_state_dict"]["w"][0]) == 1000.0
+
+
+def test_keeps_the_newest_that_fit(tmp_path):
+    files = []
+    for i, size in enumerate((300, 200, 100)):
+        f = tmp_path / f"f{i}"
+        f.write_bytes(b"x" * size)
+        files.append(f)
+    assert pack_kept.newest_that_fit(files, 300) == files[1:]
+    assert pack_kept.newest_that_fit(files, 99) == []
+    assert pack_kept.newest_that_fit(files, 600) == files
+
+
+def test_no_new_checkpoint_writes_no_tar(tmp_path):
+    run, stamp = _tree(tmp_path)
+    os.utime(stamp, None)  # after every checkpoint
+    out = tmp_path / "out"
+    out.mkdir()
+    assert pack_kept.pack_task(run.parent, stamp.stat().st_mtime, tmp_path / "cache", out, 2**30) is None
+    assert not list(out.iterdir())
+
+
+def test_cli_names_a_missing_folder(tmp_path):
+    r = subprocess.run([sys.executable, _PATH, str(tmp_path / "nope"), str(tmp_path), str(tmp_path / "c"), str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "nope" in r.stderr

@@ -1,0 +1,86 @@
+"""Pack the kept checkpoints of the stage-1 runs of a device call, slim, so that the walk test of every
+kept checkpoint (time to walk, issue "HFPLP as the paper defines it") can run here afterwards.
+
+A device call brings back at most 8 files of 16 MiB each (the device README): a checkpoint with its
+optimizer state is 7.8 MB, the actor alone 1.4 MB. For every run under RUNS_ROOT/<task>/<run>/ this
+slims (actor only) each ``model_N.pt`` newer than NEWER_THAN that is not slimmed yet, into
+CACHE/<task>/<run>/, and writes one tar per task, OUT_DIR/kept_<task>.tar, of the newest of them
+that fit in --max-mib (atomically). ``tools/experiments/device_ingest.sh`` unpacks them into logs/kept/.
+
+Usage: python tools/experiments/pack_kept.py RUNS_ROOT NEWER_THAN CACHE OUT_DIR [--max-mib 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import tarfile
+from pathlib import Path
+
+from hfplp_newton.rl.runner import slim_checkpoint
+
+_MODEL = re.compile(r"model_(\d+)\.pt$")
+
+
+def kept_checkpoints(run: Path, newer_than: float) -> list[Path]:
+    """``model_N.pt`` of ``run`` modified after ``newer_than`` (a POSIX time), by iteration."""
+    found = [(int(m.group(1)), p) for p in run.glob("model_*.pt") if (m := _MODEL.search(p.name))]
+    return [p for _, p in sorted(found) if p.stat().st_mtime > newer_than]
+
+
+def newest_that_fit(files: list[Path], max_bytes: int) -> list[Path]:
+    """The longest tail of ``files`` (oldest first) whose sizes sum to at most ``max_bytes``."""
+    kept, total = [], 0
+    for f in reversed(files):
+        total += f.stat().st_size
+        if total > max_bytes:
+            break
+        kept.append(f)
+    return kept[::-1]
+
+
+def pack_task(task_dir: Path, newer_than: float, cache: Path, out_dir: Path, max_bytes: int) -> Path | None:
+    """Slim the new checkpoints of every run of one task and write ``kept_<task>.tar``; None if none."""
+    slims: list[Path] = []
+    for run in sorted(p for p in task_dir.iterdir() if p.is_dir()):
+        dst_dir = cache / task_dir.name / run.name
+        dst_dir.mkdir(parents=True, exist_ok=True)
+        for ckpt in kept_checkpoints(run, newer_than):
+            dst = dst_dir / ckpt.name
+            if not dst.exists():
+                slim_checkpoint(str(ckpt), str(dst), keep_critic=False)
+            slims.append(dst)
+    if not slims:
+        return None
+    out = out_dir / f"kept_{task_dir.name}.tar"
+    tmp = out.with_name(out.name + ".tmp")
+    with tarfile.open(tmp, "w") as tar:
+        for f in newest_that_fit(slims, max_bytes):
+            tar.add(f, arcname=str(f.relative_to(cache)))
+    os.replace(tmp, out)
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs_root", type=Path, help="folder of <task>/<run>/model_N.pt")
+    p.add_argument("newer_than", type=Path, help="a file: only checkpoints written after it are packed")
+    p.add_argument("cache", type=Path, help="where the slim copies are kept between packs")
+    p.add_argument("out_dir", type=Path)
+    p.add_argument("--max-mib", type=float, default=15.0, help="size limit of each tar [MiB]")
+    args = p.parse_args()
+    for path in (args.runs_root, args.newer_than, args.out_dir):
+        if not path.exists():
+            p.error(f"no such file or folder: {str(path)!r}")
+    if args.max_mib <= 0:
+        p.error(f"--max-mib must be positive, got {args.max_mib}")
+    newer_than = args.newer_than.stat().st_mtime
+    for task_dir in sorted(d for d in args.runs_root.iterdir() if d.is_dir()):
+        out = pack_task(task_dir, newer_than, args.cache, args.out_dir, int(args.max_mib * 2**20))
+        if out is not None:
+            print(f"[pack_kept] {out} ({out.stat().st_size / 2**20:.1f} MiB)")
+
+
+if __name__ == "__main__":
+    main()
