@@ -23,8 +23,8 @@ fi
 if [ -f "$F/s1_logs.tar" ]; then
   [ -d .device/s1 ] && mv .device/s1 "$DEST/s1.replaced"
   tar -xf "$F/s1_logs.tar" -C .device/
-  for t in hfplp dreamwaq; do
-    txt="$DEST/call_logs/${t}_latest.txt"
+  for txt in "$DEST"/call_logs/*_latest.txt; do   # <task>_s<seed>_latest.txt (before 2026-12-20: <task>_latest.txt)
+    t=$(basename "$txt" _latest.txt)
     [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue
     src=$(cat "$txt")              # /tmp/s1/logs/<task>/<run>/model_N.pt on the device
     dst=.device/${src#/tmp/}
