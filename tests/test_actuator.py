@@ -58,7 +58,7 @@ def test_action_mapping(plane_env):
     n = act.num_joints
     assert env.num_actions == 24
     torch.testing.assert_close(act.q_ref, act.default_joint_pos + act.cfg.position_scale * a[:, :n])
-    torch.testing.assert_close(act.tau_ff, act.cfg.torque_scale * a[:, n:])
+    torch.testing.assert_close(act.tau_ff, act.tau_offset + act.cfg.torque_scale * a[:, n:])  # zeroed at the stance torques
 
 
 def test_scene_has_no_motors(plane_env):

@@ -69,8 +69,10 @@ def test_daac_without_observer_sees_93_inputs(tiny_hfplp_run, tmp_path):
 def test_delta_tau_enters_the_actuator_sum_exactly():
     from hfplp_newton.compensation import CompensationEnv
 
-    # a zero base policy with zero gains leaves tau_hfp = 0, so the applied torque is clamp(delta_tau)
-    env = make_env(2, overrides=["env.actuator.kp=0.0", "env.actuator.kd=0.0", "env.domain_rand.kp_factor=[1.0, 1.0]",
+    # a zero base policy with zero gains and tau_ff's zero at 0 N·m leaves tau_hfp = 0, so the applied torque
+    # is clamp(delta_tau)
+    env = make_env(2, overrides=["env.actuator.kp=0.0", "env.actuator.kd=0.0", 'env.actuator.feedforward_offset="none"',
+                                 "env.domain_rand.kp_factor=[1.0, 1.0]",
                                  "env.domain_rand.kd_factor=[1.0, 1.0]", "env.domain_rand.motor_strength=[1.0, 1.0]"])
     zero_base = lambda obs: torch.zeros(2, env.num_actions)  # noqa: E731
     comp = CompensationEnv(env, zero_base, torque_scale=3.0)
@@ -149,13 +151,13 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
     hybrid_base.env.actuator.torque_scale = 5.0
     with pytest.raises(ConfigError, match=r"env.actuator.torque_scale = 5.0 but this task has 1.0; pass --set env.actuator.torque_scale=5.0"):
         check_base_compatible(load_task("hfplp_daac"), hybrid_base)
-    # a base whose tau_ff is zeroed at the stance torques acts on another torque than one zeroed at 0
-    stance_base = load_task("hfplp")
-    stance_base.env.actuator.feedforward_offset = "stance"
-    with pytest.raises(ConfigError, match="env.actuator.feedforward_offset = 'stance'"):
-        check_base_compatible(load_task("hfplp_daac"), stance_base)
-    with pytest.raises(ConfigError, match="feedforward_offset='stance'"):
-        check_base_compatible(load_task("hfplp_ft"), stance_base, fine_tune=True)
+    # a base whose tau_ff is zeroed at 0 N·m acts on another torque than the tasks' zero at the stance torques
+    zero_base = load_task("hfplp")
+    zero_base.env.actuator.feedforward_offset = "none"
+    with pytest.raises(ConfigError, match="env.actuator.feedforward_offset = 'none' but this task has 'stance'"):
+        check_base_compatible(load_task("hfplp_daac"), zero_base)
+    with pytest.raises(ConfigError, match="feedforward_offset='none'"):
+        check_base_compatible(load_task("hfplp_ft"), zero_base, fine_tune=True)
 
 
 def test_only_the_actor_terms_scales_must_match():

@@ -6,6 +6,13 @@ import torch
 from .conftest import make_env
 
 
+def _only_weights(**weights: float) -> str:
+    """An ``env.rewards.weights`` override that charges only ``weights``: every other term at 0."""
+    from hfplp_newton.config import RewardCfg
+
+    return "{" + ", ".join(f"{k} = {weights.get(k, 0.0)}" for k in RewardCfg().weights) + "}"
+
+
 def test_observation_shapes(plane_env):
     env = plane_env
     obs = env.get_observations()
@@ -102,7 +109,9 @@ def test_fixed_seed_gives_identical_rollouts():
 
 
 def test_default_pose_stands_for_two_seconds():
-    env = make_env(2, overrides=["env.disturbance.enabled=false"])
+    # zero actions are the PD law on the default pose with tau_ff at 0 N·m; the stance torques (the tasks'
+    # zero of tau_ff) lean on foot friction and let a low-friction draw (0.2) slide into a split
+    env = make_env(2, overrides=["env.disturbance.enabled=false", 'env.actuator.feedforward_offset="none"'])
     steps = int(2.0 / env.dt)
     for _ in range(steps):
         _, _, done, _ = env.step(torch.zeros(env.num_envs, env.num_actions))
@@ -118,10 +127,7 @@ def test_default_pose_stands_for_two_seconds():
 def test_termination_penalty_is_added_after_the_clip():
     import math
 
-    weights = "{" + ", ".join(f"{k} = 0.0" for k in ("lin_vel_z", "ang_vel_xy", "orientation", "dof_acc", "base_height",
-                                                  "collision", "action_rate", "joint_power", "smoothness",
-                                                  "power_distribution", "foot_clearance", "dof_pos_limits",
-                                                  "joint_tracking", "tracking_ang_vel")) + "}"
+    weights = _only_weights(tracking_lin_vel=1.0, feet_air_time=1.0, termination=-10.0)
     env = make_env(2, overrides=[f"env.rewards.weights={weights}"])
     q = env.sim.joint_q.clone()
     q[0, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0])  # env 0 upside down: it terminates on the next step
@@ -272,9 +278,7 @@ def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
 
 
 def test_joint_tracking_on_the_mean_action_leaves_out_the_exploration_noise():
-    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
-                                               "orientation", "dof_acc", "collision", "action_rate", "joint_power",
-                                               "feet_air_time", "dof_pos_limits", "termination")) + ", joint_tracking = -1.0}"
+    only = _only_weights(joint_tracking=-1.0)
     rewards = {}
     for target in ("sampled", "mean"):
         env = make_env(1, overrides=[f"env.rewards.weights={only}", "env.rewards.only_positive=false",
@@ -317,12 +321,9 @@ def test_centered_joint_tracking_is_the_mean_charge_on_average_and_rewards_a_sam
 def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
     from hfplp_newton.config import ConfigError
 
-    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
-                                               "orientation", "dof_acc", "collision", "joint_power",
-                                               "feet_air_time", "dof_pos_limits", "termination", "joint_tracking"))
-    for term, other in (("action_rate", "smoothness"), ("smoothness", "action_rate")):
+    for term in ("action_rate", "smoothness"):
         weight = -1.0
-        weights = only + f", {other} = 0.0, {term} = {weight}}}"
+        weights = _only_weights(**{term: weight})
         env = make_env(1, overrides=[f"env.rewards.weights={weights}", "env.rewards.only_positive=false",
                                      'env.rewards.action_terms_target="mean"'])
         rng = torch.Generator().manual_seed(0)
@@ -345,9 +346,7 @@ def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
 def test_a_ramped_weight_charges_its_fraction_and_bad_ramps_are_refused():
     from hfplp_newton.config import ConfigError
 
-    only = "{" + ", ".join(f"{k} = 0.0" for k in ("tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy",
-                                               "orientation", "dof_acc", "collision", "action_rate", "joint_power",
-                                               "feet_air_time", "dof_pos_limits", "termination")) + ", joint_tracking = -1.0}"
+    only = _only_weights(joint_tracking=-1.0)
     common = [f"env.rewards.weights={only}", "env.rewards.only_positive=false"]
     full = make_env(1, overrides=common)
     ramped = make_env(1, overrides=[*common, "env.rewards.ramp_steps={joint_tracking = 4}"])

@@ -76,7 +76,8 @@ def test_reward_report_charges_the_exploration_noise(run_dir, tmp_path, capsys):
     from hfplp_newton.evaluation.reward_report import REWARD_REPORT_COLUMNS
 
     out = tmp_path / "rewards.csv"
-    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.3", "--reward-report", str(out)]) == 0
+    assert play_main([run_dir, "--device", "cpu", "--num-envs", "2", "--seconds", "0.3", "--reward-report", str(out),
+                      "--set", 'env.rewards.action_terms_target="sampled"']) == 0
     reader = csv.DictReader(out.open())
     rows = {r["term"]: r for r in reader}
     assert tuple(reader.fieldnames) == REWARD_REPORT_COLUMNS and {"total", "clipped_steps", "action_rate"} <= set(rows)

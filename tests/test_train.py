@@ -263,11 +263,11 @@ def test_interrupt_saves_the_last_finished_iteration(tmp_path, monkeypatch):
 
     real_step, calls = LocomotionEnv.step, [0]
 
-    def step(self, actions):
+    def step(self, actions, **kwargs):
         calls[0] += 1
         if calls[0] == 2 * 8 + 3:  # inside the third iteration's rollout
             raise KeyboardInterrupt
-        return real_step(self, actions)
+        return real_step(self, actions, **kwargs)
 
     monkeypatch.setattr(LocomotionEnv, "step", step)
     args = [*TINY, "--max-iterations", "3", "--set", "train.save_interval=100", "--logdir", str(tmp_path)]

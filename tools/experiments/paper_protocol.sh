@@ -1,4 +1,6 @@
 # The paper's training protocol as hfplp-train arguments; sourced by stage1_paper.sh and tools/reproduce.sh.
+# Since 2026-12-20 these are also the defaults of configs/hfplp.toml (and DreamWaQ's four terms, which
+# configs/dreamwaq.toml inherits); the runs spell them out so that they stay what they were run with.
 #   PAPER_REWARDS  DreamWaQ's four further terms at their paper weights (every task)
 #   HFPLP_TRACKING the joint-tracking term at -0.2, on the policy's mean action
 #   HFPLP_TERMS    HFPLP_TRACKING with tau_ff zeroed at the stance torques (the HFPLP family: its DAAC bases
