@@ -5,7 +5,7 @@
 set -euo pipefail
 OUT=${1:-docs/sim2sim}
 mkdir -p "$OUT"
-for c in hfplp_rough_dist dreamwaq_rough_dist hfplp_flat dreamwaq_flat hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac; do
+for c in hfplp_rough dreamwaq_rough hfplp_rough_dist dreamwaq_rough_dist hfplp_flat dreamwaq_flat hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac; do
   exported=$(mktemp -d)
   hfplp-export "checkpoints/$c" --out "$exported" --format jit > /dev/null
   echo "== $c"

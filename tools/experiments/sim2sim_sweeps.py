@@ -15,6 +15,8 @@ import sys
 import tempfile
 
 CHECKPOINTS = {
+    "HFPLP (rough, paper stage 1)": "hfplp_rough",
+    "DreamWaQ (rough, paper stage 1)": "dreamwaq_rough",
     "HFPLP (rough, forces)": "hfplp_rough_dist",
     "DreamWaQ (rough, forces)": "dreamwaq_rough_dist",
     "HFPLP (flat)": "hfplp_flat",
