@@ -29,30 +29,9 @@ TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=1 ENVS=$ENVS1 
   EXTRA="$EXTRA1" "$HERE/experiments/stage1_paper.sh" "$LOGDIR/stage1" hfplp dreamwaq
 H=$(ls -d "$LOGDIR/stage1/logs/hfplp/"*_paper_s1 | head -1); D=$(ls -d "$LOGDIR/stage1/logs/dreamwaq/"*_paper_s1 | head -1)
 
-# stage 2: TASK SEED BASE-ARGS...; a run that exists is resumed
-stage2() {
-  local task=$1 seed=$2; shift 2
-  local run; run=$(ls -d "$LOGDIR/stage2/$task/"*"_seed$seed" 2>/dev/null | head -1 || true)
-  if [ -n "$run" ]; then
-    # shellcheck disable=SC2086
-    py train --device "$DEVICE" --resume "$run" --max-iterations "$ITER2" --max-minutes "$MINUTES2" --no-tensorboard $EXTRA2
-  else
-    # shellcheck disable=SC2046,SC2086
-    py train --device "$DEVICE" --task "$task" "$@" --num-envs "$ENVS2" --seed "$seed" --run-name "seed$seed" \
-       --logdir "$LOGDIR/stage2" --max-iterations "$ITER2" --max-minutes "$MINUTES2" --no-tensorboard \
-       --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$task") $EXTRA2
-  fi > "$LOGDIR/stage2_${task}_seed$seed.log" 2>&1
-}
-mkdir -p "$LOGDIR/stage2"
-for seed in $SEEDS; do
-  for spec in "hfplp_ft --fine-tune $H" "dreamwaq_ft --fine-tune $D" "hfplp_daac --base $H" \
-              "hfplp_daac_wo_do --base $H" "dreamwaq_daac --base $D"; do
-    # shellcheck disable=SC2086
-    set -- $spec
-    if [ "$PARALLEL" = 0 ]; then stage2 "$1" "$seed" "${@:2}"; else stage2 "$1" "$seed" "${@:2}" & fi
-  done
-done
-wait
+# stage 2: every variant x seed, a run that exists resumed
+TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=$SEEDS ENVS=$ENVS2 MAXIT=$ITER2 MINUTES=$MINUTES2 \
+  PARALLEL=$PARALLEL EXTRA="$EXTRA2" "$HERE/experiments/stage2_paper.sh" "$LOGDIR/stage2" "$H" "$D"
 seeds_of(){ ls -d "$LOGDIR/stage2/$1/"*_seed* | paste -sd, -; }
 variants=("DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft"
           "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac")

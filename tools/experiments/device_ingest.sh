@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Unpack what one device call (tools/experiments/device_stage1_call.sh) brought back, so the next call
 # resumes from it: the Warp kernel cache into .device/warp_cache.tar.xz, the stage-1 logs and latest
-# checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, and
-# the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
+# checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, stage 2
+# into logs/s2/, and the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
 # DEST/s1.replaced).
 #
 # Usage: tools/experiments/device_ingest.sh FILES_AT [DEST]   (DEST default: logs/device/<UTC time>)
@@ -25,10 +25,23 @@ if [ -f "$F/s1_logs.tar" ]; then
   tar -xf "$F/s1_logs.tar" -C .device/
   for txt in "$DEST"/call_logs/*_latest.txt; do   # <task>_s<seed>_latest.txt (before 2026-12-20: <task>_latest.txt)
     t=$(basename "$txt" _latest.txt)
+    case "$t" in s2_*) continue ;; esac           # stage 2's, below
     [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue
     src=$(cat "$txt")              # /tmp/s1/logs/<task>/<run>/model_N.pt on the device
     dst=.device/${src#/tmp/}
     mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
+    echo "$t -> $dst"
+  done
+fi
+# stage 2 (the s2train stage): its logs, with the DAAC runs' bases, and the newest checkpoint of each run, into
+# logs/s2/<task>/<run>/ (not carried: a session's stage-2 runs finish on its warm machine)
+if [ -f "$F/s2_logs.tar" ]; then
+  mkdir -p logs && tar -xf "$F/s2_logs.tar" -C logs
+  for txt in "$DEST"/call_logs/s2_*_latest.txt; do
+    [ -f "$txt" ] || continue
+    t=$(basename "$txt" _latest.txt); src=$(cat "$txt")   # /tmp/s2/<task>/<run>/model_N.pt on the device
+    [ -f "$F/${t}_latest.pt" ] || continue
+    dst=logs/${src#/tmp/}; mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
     echo "$t -> $dst"
   done
 fi

@@ -9,6 +9,7 @@
 #   bench  the env step alone (one CUDA graph, hfplp-bench) at 4096 and 16384 envs on the heightfield: against tp's
 #          collection time it splits a rollout into env step and runner (policy, storage)
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
+#   s2train stage 2 as the paper defines it, the five variants side by side (tools/experiments/stage2_paper.sh)
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
@@ -34,7 +35,7 @@ mark setup done
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 # cold start (issue 19 item 5): the call's time to the first training iteration of any stage
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
-( until find /tmp/s1/logs /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
+( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
     sleep 1; done; mark first iteration ) &
 pack() {
   tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
@@ -84,6 +85,38 @@ stage_train() {
   done
   pack
   mark packed
+}
+pack_s2() {
+  # the stage-2 logs with the DAAC runs' frozen bases (slim), and the newest checkpoint of each run this call
+  # trained as s2_<task>_s<seed>_latest.pt: with call_logs, s2_logs and the kernel cache, five runs fill the 8 files
+  tar -cf /tmp/s2_logs.tar --no-wildcards-match-slash --exclude='s2/*/*/model_*.pt' -C /tmp s2 2>/dev/null \
+    && mv /tmp/s2_logs.tar $OUT/s2_logs.tar
+  for r in /tmp/s2/*/*_seed*; do
+    [ -d "$r" ] || continue
+    f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
+    n=s2_$(basename $(dirname $r))_s${r##*_seed}; cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
+    echo "$f" > $L/${n}_latest.txt
+  done
+  pack_logs
+}
+stage_s2train() {
+  # stage 2 as the paper defines it (tools/experiments/stage2_paper.sh): SEEDS (default 1) of S2_VARIANTS (default
+  # all five) side by side on the stage-1 bases S2_H / S2_D (default .device/base/{hfplp,dreamwaq}_rough), resuming
+  # /tmp/s2 (a warm machine); ENVS2 (4096) envs and MAXIT2 (1000) iterations a run. Not in a call that also trains
+  # stage 1 (the 8 files)
+  local variants=${S2_VARIANTS:-hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac}
+  local runs=$(( $(wc -w <<< "$variants") * $(wc -w <<< "${SEEDS:-1}") ))
+  if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi
+  local m; m=$(python3 -c "print(round(max(0.5, ($(left) - 45 - ${RESERVE_S:-0}) / 60), 2))")
+  mark start s2train
+  # shellcheck disable=SC2086
+  SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m EXTRA="--set env.sim.capture_env_step=true" \
+    tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
+    $variants > $L/driver_s2train.log 2>&1 &
+  local d=$!
+  while kill -0 $d 2>/dev/null; do sleep 20; pack_s2; done
+  pack_s2
+  mark end s2train
 }
 stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
