@@ -1,0 +1,49 @@
+"""tools/experiments/stage2_paper.sh composes each variant's run from its base (TRAIN=echo: no physics)."""
+
+import os
+import subprocess
+
+_SCRIPT = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "stage2_paper.sh")
+
+
+def _run(out, *variants, env=None):
+    bases = [str(out / "h_base"), str(out / "d_base")]
+    for b in bases:
+        os.makedirs(b, exist_ok=True)
+    return subprocess.run(["bash", _SCRIPT, str(out / "s2"), *bases, *variants], capture_output=True, text=True,
+                          env={**os.environ, "TRAIN": "echo", "SEEDS": "1 2", **(env or {})})
+
+
+def _line(out, task, seed):
+    return (out / "s2" / f"{task}_seed{seed}.log").read_text()
+
+
+def test_each_variant_starts_from_its_base_under_the_forces_and_the_paper_terms(tmp_path):
+    r = _run(tmp_path)
+    assert r.returncode == 0, r.stderr
+    for task, how, base in (("hfplp_ft", "--fine-tune", "h_base"), ("dreamwaq_ft", "--fine-tune", "d_base"),
+                            ("hfplp_daac", "--base", "h_base"), ("hfplp_daac_wo_do", "--base", "h_base"),
+                            ("dreamwaq_daac", "--base", "d_base")):
+        for seed in (1, 2):
+            line = _line(tmp_path, task, seed)
+            assert f"--task {task} {how} {tmp_path / base} " in line
+            assert f"--seed {seed} --run-name seed{seed}" in line and "env.disturbance.enabled=true" in line
+            assert ("env.rewards.weights.joint_tracking=-0.2" in line) == task.startswith("hfplp")
+            assert "env.rewards.weights.smoothness=-0.01" in line
+
+
+def test_an_existing_run_is_resumed(tmp_path):
+    run = tmp_path / "s2" / "hfplp_daac" / "2026-12-20_06-00-00_seed2"
+    run.mkdir(parents=True)
+    assert _run(tmp_path, "hfplp_daac", env={"MAXIT": "1200"}).returncode == 0
+    assert _line(tmp_path, "hfplp_daac", 2).split()[:4] == ["--resume", str(run), "--max-iterations", "1200"]
+    assert _line(tmp_path, "hfplp_daac", 1).startswith("--task hfplp_daac --base")
+
+
+def test_a_bad_variant_or_base_is_named_and_nothing_starts(tmp_path):
+    r = _run(tmp_path, "hfplp_ft", "hfplp_fx")
+    assert r.returncode == 2 and "unknown variant hfplp_fx" in r.stderr
+    assert not (tmp_path / "s2" / "hfplp_ft_seed1.log").exists()
+    r = subprocess.run(["bash", _SCRIPT, str(tmp_path / "s2"), str(tmp_path / "nope"), str(tmp_path)],
+                       capture_output=True, text=True, env={**os.environ, "TRAIN": "echo"})
+    assert r.returncode == 2 and "no stage-1 base" in r.stderr and "nope" in r.stderr
