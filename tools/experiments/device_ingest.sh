@@ -32,6 +32,14 @@ if [ -f "$F/s1_logs.tar" ]; then
     mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
     echo "$t -> $dst"
   done
+  # a run this call did not train keeps the checkpoint it had (a call brings back only the runs it trained)
+  if [ -d "$DEST/s1.replaced/logs" ]; then
+    for run in "$DEST"/s1.replaced/logs/*/*/; do
+      rel=${run#"$DEST"/s1.replaced/}; now=.device/s1/$rel
+      [ -d "$now" ] && ! ls "$now"model_*.pt > /dev/null 2>&1 || continue
+      cp "$run"model_*.pt "$now" 2>/dev/null && echo "kept $(ls "$now" | grep '^model_' | tr '\n' ' ')in $now"
+    done
+  fi
 fi
 # stage 2 (the s2train stage): its logs, with the DAAC runs' bases, and the newest checkpoint of each run, into
 # logs/s2/<task>/<run>/ (not carried: a session's stage-2 runs finish on its warm machine)
