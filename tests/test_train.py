@@ -292,3 +292,31 @@ def test_checkpoints_only_at_save_interval_and_the_end(tmp_path):
     args = [*TINY, "--max-iterations", "6", "--set", "train.save_interval=2", "--logdir", str(tmp_path)]
     summary, _ = train(parse_args(["--task", "dreamwaq", *args]))
     assert [it for it, _ in list_checkpoints(summary["run_dir"])] == [0, 2, 4, 5]
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
+def test_fused_optimizer_trains_the_same_run_and_resumes(task, tmp_path):
+    """train.fused_optimizer swaps PPO's (and CENet's) Adam for fused Adam: the same update to rounding."""
+
+    def run(name, *extra):
+        summary, runner = train(parse_args(["--task", task, "--logdir", str(tmp_path / name), "--seed", "5", *TINY, *extra]))
+        return summary, runner
+
+    plain, plain_runner = run("plain")
+    fused, fused_runner = run("fused", "--set", "train.fused_optimizer=true")
+    optimizers = [fused_runner.alg.optimizer] + ([fused_runner.alg.auxiliary_optimizer] if task == "dreamwaq" else [])
+    assert all(o.defaults["fused"] and all(g["fused"] for g in o.param_groups) for o in optimizers)
+    assert not plain_runner.alg.optimizer.defaults.get("fused")
+    for key, value in plain_runner.alg.actor.state_dict().items():
+        torch.testing.assert_close(fused_runner.alg.actor.state_dict()[key], value, rtol=1e-4, atol=1e-5)
+    resumed, runner = train(parse_args(["--resume", fused["run_dir"], *TINY, "--max-iterations", "3"]))
+    assert resumed["iterations"] == 3 and runner.alg.optimizer.defaults["fused"]
+    assert runner.alg.optimizer.state_dict()["state"], "the resumed run kept Adam's moments"
+
+
+def test_fused_optimizer_needs_adam(tmp_path):
+    from hfplp_newton.config import ConfigError
+
+    with pytest.raises(ConfigError, match="fused_optimizer needs Adam"):
+        train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, "--set", "train.fused_optimizer=true",
+                          "--set", 'train.algorithm.optimizer="sgd"']))

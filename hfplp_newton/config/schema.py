@@ -382,6 +382,9 @@ class TrainCfg:
     torch_compile_mode: str = ""
     """``torch.compile`` for the actor and critic (rsl-rl's ``torch_compile_mode``): "" (off), "default"
     or "max-autotune-no-cudagraphs"."""
+    fused_optimizer: bool = False
+    """PPO's Adam (and AuxiliaryPPO's) as one fused kernel per step (``torch.optim.Adam(fused=True)``) instead
+    of rsl-rl's per-tensor foreach kernels: the same update, fewer launches in the learning phase."""
     check_for_nan: bool = True
     """rsl-rl's check of every env output for NaN at every step (one host synchronization per
     observation group). The env terminates and resets a world whose state turns non-finite on its own

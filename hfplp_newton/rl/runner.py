@@ -17,6 +17,7 @@ from ..io import atomic_torch_save
 __all__ = [
     "AtomicCheckpointRunner",
     "find_checkpoint",
+    "fuse_optimizers",
     "list_checkpoints",
     "load_checkpoint",
     "make_runner",
@@ -209,6 +210,23 @@ def seed_rngs(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def fuse_optimizers(alg) -> None:
+    """Rebuild ``alg``'s Adam optimizers (PPO's, and AuxiliaryPPO's auxiliary one) as fused Adam, on the same
+    parameters, learning rate and betas; call before the first update or a checkpoint load.
+
+    Raises:
+        ConfigError: If an optimizer is not Adam (rsl-rl's ``optimizer`` other than "adam").
+    """
+    for name in ("optimizer", "auxiliary_optimizer"):
+        old = getattr(alg, name, None)
+        if old is None:
+            continue
+        if type(old) is not torch.optim.Adam:
+            raise ConfigError(f"train.fused_optimizer needs Adam, but alg.{name} is {type(old).__name__}")
+        groups = [{k: v for k, v in g.items() if k not in ("foreach", "fused")} for g in old.param_groups]
+        setattr(alg, name, torch.optim.Adam(groups, fused=True))
+
+
 def make_runner(
     cfg: TaskCfg, env, device: str, log_dir: str | None = None, tensorboard: bool = True, verbose: bool = True
 ):
@@ -230,6 +248,8 @@ def make_runner(
         runner = AtomicCheckpointRunner(
             vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
         )
+    if cfg.train.fused_optimizer:
+        fuse_optimizers(runner.alg)
     if isinstance(env, LocomotionEnv) and env.uses_action_mean:
         # rsl-rl samples from the actor's distribution in alg.act(); its mean is that of the step's observations
         vec_env.action_mean_source = lambda: runner.alg.actor.output_mean.detach()
