@@ -23,7 +23,7 @@ fi
 if [ -f "$F/s1_logs.tar" ]; then
   [ -d .device/s1 ] && mv .device/s1 "$DEST/s1.replaced"
   tar -xf "$F/s1_logs.tar" -C .device/
-  for txt in "$DEST"/call_logs/*_latest.txt; do   # <task>_s<seed>_latest.txt (before 2026-12-20: <task>_latest.txt)
+  for txt in "$DEST"/call_logs/*_latest.txt; do   # <task>_<run name>_latest.txt (earlier: <task>_latest.txt)
     t=$(basename "$txt" _latest.txt)
     case "$t" in s2_*) continue ;; esac           # stage 2's, below
     [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue

@@ -10,10 +10,11 @@
 #          collection time it splits a rollout into env step and runner (policy, storage)
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 #   s2train stage 2 as the paper defines it, the five variants side by side (tools/experiments/stage2_paper.sh)
+#   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
-# latest checkpoint of each run it trained (<task>_s<seed>_latest.pt) and this call's kept checkpoints of each
+# latest checkpoint of each run it trained (<task>_<run name>_latest.pt) and this call's kept checkpoints of each
 # task, slim (kept_<task>.tar, tools/experiments/pack_kept.py): at most two runs a call. tools/experiments/device_ingest.sh unpacks them.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
@@ -39,12 +40,12 @@ touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
     sleep 1; done; mark first iteration ) &
 pack() {
   tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
-  # the newest checkpoint of each run this call trained, as <task>_s<seed>_latest.pt: two files a run with
-  # its kept_<task>.tar, so a call trains at most two runs (the device's 8 files)
+  # the newest checkpoint of each run this call trained, as <task>_<run name>_latest.pt (the run folder less
+  # its date: paper_s1, closing_s1): with the kept_<task>.tar, a call trains at most two runs (the 8 files)
   for r in /tmp/s1/logs/*/*; do
     [ -d "$r" ] || continue
     f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
-    n=$(basename $(dirname $r))_${r##*_paper_}; cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
+    n=$(basename $(dirname $r))_$(basename $r | cut -c21-); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
     echo "$f" > $L/${n}_latest.txt
   done
   # this call's kept checkpoints, slim, as kept_<task>.tar (the walk test of each, here afterwards):
@@ -117,6 +118,18 @@ stage_s2train() {
   while kill -0 $d 2>/dev/null; do sleep 20; pack_s2; done
   pack_s2
   mark end s2train
+}
+stage_close() {
+  # the closing phase of stage 1 (tools/experiments/stage1_closing.sh): HFPLP's SEEDS (default 1) fine-tuned from
+  # their stage-1 runs with the paper's sampled charge, CLOSE_IT (300) iterations, side by side, resuming /tmp/s1
+  if [ $(wc -w <<< "${SEEDS:-1}") -gt 2 ]; then mark "close: more than two runs; not trained"; return 0; fi
+  local m; m=$(python3 -c "print(round(max(0.5, ($(left) - 45 - ${RESERVE_S:-0}) / 60), 2))")
+  mark start close
+  SEEDS=${SEEDS:-1} ITERS=${CLOSE_IT:-300} MINUTES=$m tools/experiments/stage1_closing.sh /tmp/s1 > $L/driver_close.log 2>&1 &
+  local d=$!
+  while kill -0 $d 2>/dev/null; do sleep 20; pack; done
+  pack
+  mark end close
 }
 stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the

@@ -1,9 +1,12 @@
-"""tools/experiments/stage2_paper.sh composes each variant's run from its base (TRAIN=echo: no physics)."""
+"""The protocol scripts compose their runs (TRAIN=echo: no physics): stage2_paper.sh each variant from its base,
+stage1_closing.sh the closing phase from the stage-1 run."""
 
 import os
 import subprocess
 
-_SCRIPT = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "stage2_paper.sh")
+_HERE = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
+_SCRIPT = os.path.join(_HERE, "stage2_paper.sh")
+_CLOSING = os.path.join(_HERE, "stage1_closing.sh")
 
 
 def _run(out, *variants, env=None):
@@ -47,3 +50,33 @@ def test_a_bad_variant_or_base_is_named_and_nothing_starts(tmp_path):
     r = subprocess.run(["bash", _SCRIPT, str(tmp_path / "s2"), str(tmp_path / "nope"), str(tmp_path)],
                        capture_output=True, text=True, env={**os.environ, "TRAIN": "echo"})
     assert r.returncode == 2 and "no stage-1 base" in r.stderr and "nope" in r.stderr
+
+
+def _close(out, **env):
+    return subprocess.run(["bash", _CLOSING, str(out)], capture_output=True, text=True,
+                          env={**os.environ, "TRAIN": "echo", **env})
+
+
+def test_the_closing_phase_fine_tunes_each_stage1_run_on_the_sampled_charge(tmp_path):
+    runs = tmp_path / "logs" / "hfplp"
+    for seed in (1, 2):
+        (runs / f"2026-12-20_05-04-06_paper_s{seed}").mkdir(parents=True)
+    assert _close(tmp_path, SEEDS="1 2").returncode == 0
+    for seed in (1, 2):
+        line = (tmp_path / f"hfplp_closing_s{seed}.log").read_text()
+        assert f"--fine-tune {runs}/2026-12-20_05-04-06_paper_s{seed} " in line and f"--run-name closing_s{seed}" in line
+        # the paper's terms first, then their sampled charge: the later --set wins
+        assert line.index('action_terms_target="mean"') < line.index('action_terms_target="sampled"')
+        assert line.index('joint_tracking_target="mean"') < line.index('joint_tracking_target="sampled"')
+        assert "env.disturbance.enabled=false" in line
+    closing = runs / "2026-12-20_06-00-00_closing_s1"
+    closing.mkdir()
+    assert _close(tmp_path, SEEDS="1", ITERS="500").returncode == 0
+    assert (tmp_path / "hfplp_closing_s1.log").read_text().split()[:4] == ["--resume", str(closing), "--max-iterations", "500"]
+
+
+def test_the_closing_phase_needs_its_stage1_run(tmp_path):
+    (tmp_path / "logs" / "hfplp" / "2026-12-20_05-04-06_paper_s1").mkdir(parents=True)
+    r = _close(tmp_path, SEEDS="1 2")
+    assert r.returncode == 2 and "_paper_s2" in r.stderr
+    assert not (tmp_path / "hfplp_closing_s1.log").exists()  # nothing starts before every seed is checked
