@@ -1,5 +1,6 @@
 """Environment semantics: observation layout, zero-copy views, resets, determinism, standing."""
 
+import numpy as np
 import pytest
 import torch
 
@@ -109,8 +110,8 @@ def test_fixed_seed_gives_identical_rollouts():
 
 
 def test_default_pose_stands_for_two_seconds():
-    # zero actions are the PD law on the default pose with tau_ff at 0 N·m; the stance torques (the tasks'
-    # zero of tau_ff) lean on foot friction and let a low-friction draw (0.2) slide into a split
+    # zero actions are the PD law on the default pose with tau_ff at 0 N·m; with the stance torques (the tasks'
+    # zero of tau_ff) added, a zero-action robot started from a randomized reset can sink into a split
     env = make_env(2, overrides=["env.disturbance.enabled=false", 'env.actuator.feedforward_offset="none"'])
     steps = int(2.0 / env.dt)
     for _ in range(steps):
@@ -380,6 +381,24 @@ def test_a_runner_passes_the_policy_mean_to_the_env():
         runner.env.step(sampled)
         torch.testing.assert_close(env.action_mean, runner.alg.actor.output_mean)
         assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only
+
+
+def test_each_worlds_drawn_foot_friction_is_its_contacts_friction():
+    # MuJoCo takes the larger friction of a contact's two geoms unless their priorities differ: a draw below
+    # the terrain's 1.0 must still reach the contacts (it did not before 2026-12-20)
+    env = make_env(2, overrides=["env.domain_rand.friction=[0.2, 1.25]", "env.disturbance.enabled=false"])
+    for _ in range(20):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    lay = env.sim.layout
+    drawn = env.sim.model.shape_material_mu.numpy()[: env.num_envs * lay.shape_stride].reshape(env.num_envs, -1)[:, 0]
+    assert drawn.min() < 0.9, "the seed should draw a friction below the terrain's"
+    data = env.sim.solver.mjw_data
+    count = int(data.nacon.numpy()[0])
+    world = data.contact.worldid.numpy()[:count]
+    friction = data.contact.friction.numpy()[:count, 0]
+    assert count > 0 and set(world.tolist()) == {0, 1}
+    for w in (0, 1):
+        np.testing.assert_allclose(friction[world == w], drawn[w], rtol=1e-6)
 
 
 def test_joint_damping_friction_and_armature_are_randomized_per_world():
