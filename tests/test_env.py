@@ -383,22 +383,24 @@ def test_a_runner_passes_the_policy_mean_to_the_env():
         assert not torch.equal(env.action_mean, env.actions)  # the noise is in the applied action only
 
 
-def test_each_worlds_drawn_foot_friction_is_its_contacts_friction():
-    # MuJoCo takes the larger friction of a contact's two geoms unless their priorities differ: a draw below
-    # the terrain's 1.0 must still reach the contacts (it did not before 2026-12-20)
-    env = make_env(2, overrides=["env.domain_rand.friction=[0.2, 1.25]", "env.disturbance.enabled=false"])
+@pytest.mark.parametrize("priority", [True, False])
+def test_the_drawn_foot_friction_reaches_the_contacts_with_friction_priority(priority):
+    # MuJoCo takes the larger friction of a contact's two geoms unless their priorities differ
+    env = make_env(2, overrides=["env.domain_rand.friction=[0.2, 1.25]", "env.disturbance.enabled=false",
+                                 f"env.domain_rand.friction_priority={str(priority).lower()}"])
     for _ in range(20):
         env.step(torch.zeros(env.num_envs, env.num_actions))
     lay = env.sim.layout
     drawn = env.sim.model.shape_material_mu.numpy()[: env.num_envs * lay.shape_stride].reshape(env.num_envs, -1)[:, 0]
-    assert drawn.min() < 0.9, "the seed should draw a friction below the terrain's"
+    assert drawn.min() < 0.9 < 1.0 < drawn.max(), "the seed should draw one friction on each side of the terrain's"
     data = env.sim.solver.mjw_data
     count = int(data.nacon.numpy()[0])
     world = data.contact.worldid.numpy()[:count]
     friction = data.contact.friction.numpy()[:count, 0]
     assert count > 0 and set(world.tolist()) == {0, 1}
     for w in (0, 1):
-        np.testing.assert_allclose(friction[world == w], drawn[w], rtol=1e-6)
+        expected = drawn[w] if priority else max(drawn[w], env.cfg.terrain.friction)
+        np.testing.assert_allclose(friction[world == w], expected, rtol=1e-6)
 
 
 def test_joint_damping_friction_and_armature_are_randomized_per_world():

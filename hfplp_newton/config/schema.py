@@ -331,6 +331,13 @@ class TerminationCfg:
 @dataclass
 class DomainRandCfg:
     friction: list[float] = field(default_factory=lambda: [0.2, 1.25])
+    """Friction of each world's shapes, sampled once per env at creation. Without ``friction_priority`` a
+    contact takes the larger of the shape's and the terrain's (``env.terrain.friction``, 1.0), MuJoCo's rule."""
+    friction_priority: bool = False
+    """Give the worlds' shapes a higher MuJoCo geom priority than the terrain, so that a contact's friction
+    is the drawn one, also below the terrain's. Off here and in the task files so that runs load and resume
+    as they trained: every run to 2026-12-20 drew [0.2, 1.25] but met max(draw, 1.0) (docs/training.md,
+    2026-12-20 midday)."""
     added_mass: list[float] = field(default_factory=lambda: [-1.0, 2.0])
     """Base mass change [kg], sampled once per env at creation."""
     com_shift: list[float] = field(default_factory=lambda: [-0.03, 0.03])

@@ -35,12 +35,13 @@ def randomize_model(model, layout, num_envs: int, cfg: DomainRandCfg, seed: int)
     robot_shapes = n * lay.shape_stride
     mu[:robot_shapes] = np.repeat(friction, lay.shape_stride)
     model.shape_material_mu.assign(mu)
-    # At equal priority MuJoCo gives a contact the larger of its two geoms' frictions, so under the terrain's
-    # 1.0 every draw below it was inert. A higher priority makes the worlds' drawn friction the contact's;
-    # their solref, solimp and condim equal the terrain's, so nothing else of a contact changes.
-    priority = model.mujoco.geom_priority.numpy()
-    priority[:robot_shapes] = 1
-    model.mujoco.geom_priority.assign(priority)
+    if cfg.friction_priority:
+        # at equal priority MuJoCo gives a contact the larger of its two geoms' frictions, so a draw below the
+        # terrain's is inert; a higher priority makes the drawn friction the contact's (the worlds' solref,
+        # solimp and condim equal the terrain's, so nothing else of a contact changes)
+        priority = model.mujoco.geom_priority.numpy()
+        priority[:robot_shapes] = 1
+        model.mujoco.geom_priority.assign(priority)
 
     added = rng.uniform(*cfg.added_mass, size=n).astype(np.float32)
     mass = model.body_mass.numpy().reshape(n, lay.body_stride)
