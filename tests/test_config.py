@@ -1,5 +1,7 @@
 """Configuration loading: task files, inheritance, overrides and clear errors."""
 
+import os
+
 import pytest
 
 from hfplp_newton.config import ConfigError, available_tasks, config_from_dict, load_task, parse_override
@@ -85,3 +87,18 @@ def test_every_task_gives_each_action_the_same_kl_and_action_rate_budget(task):
     assert algorithm["desired_kl"] / policy_actions == pytest.approx(0.01 / 12)
     assert algorithm["entropy_coef"] * policy_actions == pytest.approx(0.01 * 12)
     assert cfg.env.rewards.weights["action_rate"] * env_actions == pytest.approx(-0.01 * 12)
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq", "hfplp_ft", "dreamwaq_ft", "hfplp_daac", "hfplp_daac_wo_do", "dreamwaq_daac"])
+def test_the_task_files_are_the_paper_protocol(task):
+    """tools/experiments/paper_protocol.sh spells out what the task files default to: its arguments change nothing."""
+    import subprocess
+
+    from hfplp_newton.config import config_to_dict
+
+    script = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "paper_protocol.sh")
+    out = subprocess.run(["bash", "-c", f'. "{script}"; paper_args {task}'], capture_output=True, text=True, check=True).stdout
+    args = out.split()  # as the scripts' $(paper_args ...) splits: the quotes stay in the values
+    sets = [args[i + 1] for i in range(len(args)) if args[i] == "--set"]
+    assert len(sets) == (8 if task.startswith("hfplp") else 4)
+    assert config_to_dict(load_task(task, sets)) == config_to_dict(load_task(task))
