@@ -198,7 +198,7 @@ class _Mp4:
         try:
             import imageio.v2 as imageio
         except ImportError as err:
-            raise RuntimeError("--mp4 needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)") from err
+            raise RuntimeError("--mp4 needs imageio and imageio-ffmpeg (pip install -e .[video])") from err
         try:
             self.renderer = mujoco.Renderer(model, height=480, width=640)
         except Exception as err:  # no GL context
