@@ -24,6 +24,8 @@ set -x
 T0=$(date +%s)
 elapsed() { echo $(( $(date +%s) - T0 )); }
 left() { echo $(( ${CALL_S:-590} - $(elapsed) - 5 )); }  # seconds this call has left, less a margin
+# minutes a training stage may run: what the call leaves, less 45 s to pack and RESERVE_S for later stages
+minutes_left() { python3 -c "print(round(max(0.5, ($(left) - 45 - ${RESERVE_S:-0}) / 60), 2))"; }
 L=/tmp/call_logs; mkdir -p $L
 # a temporary of its own per process: the first-iteration watcher below marks while the main loop packs
 pack_logs() { local t=/tmp/call_logs.$BASHPID.tar; tar -cf $t -C /tmp call_logs && mv $t $OUT/call_logs.tar; }
@@ -38,16 +40,25 @@ if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
 ( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
     sleep 1; done; mark first iteration ) &
-pack() {
-  tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
-  # the newest checkpoint of each run this call trained, as <task>_<run name>_latest.pt (the run folder less
-  # its date: paper_s1, closing_s1): with the kept_<task>.tar, a call trains at most two runs (the 8 files)
-  for r in /tmp/s1/logs/*/*; do
+pack_latest() {
+  # PREFIX RUN_DIR...: the newest checkpoint of each run this call trained, as <PREFIX><task>_<run name>_latest.pt
+  # (the run folder less its date: paper_s1, closing_s1, seed1), its device path in $L/<same>_latest.txt
+  local prefix=$1 r f n; shift
+  for r in "$@"; do
     [ -d "$r" ] || continue
     f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
-    n=$(basename $(dirname $r))_$(basename $r | cut -c21-); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
+    n=$prefix$(basename $(dirname $r))_$(basename $r | cut -c21-); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
     echo "$f" > $L/${n}_latest.txt
   done
+}
+watch_packing() {  # PID PACK: run PACK every 20 s while PID lives, and once after it ends
+  while kill -0 $1 2>/dev/null; do sleep 20; $2; done
+  $2
+}
+pack() {
+  tar -cf /tmp/s1_logs.tar --exclude='*.pt' -C /tmp s1 2>/dev/null && mv /tmp/s1_logs.tar $OUT/s1_logs.tar
+  # with the kept_<task>.tar, two files a run: a call trains at most two (the 8 files)
+  pack_latest "" /tmp/s1/logs/*/*
   # this call's kept checkpoints, slim, as kept_<task>.tar (the walk test of each, here afterwards):
   # only when one is new since the last pack
   if [ -n "$(find /tmp/s1/logs -name 'model_*.pt' -newer /tmp/kept_stamp 2>/dev/null | head -1)" ]; then
@@ -77,27 +88,20 @@ stage_train() {
   fi
   for task in $TASKS; do
     M=${MIN_hfplp:-7}; [ $task = dreamwaq ] && M=${MIN_dreamwaq:-7}
-    [ "$M" = auto ] && M=$(python3 -c "print(round(max(0.5, (${CALL_S:-590} - $(elapsed) - 50 - ${RESERVE_S:-0}) / 60), 2))")
+    [ "$M" = auto ] && M=$(minutes_left)
     mark start $task
     SEEDS=${SEEDS:-1} MAXIT=${MAXIT:-3000} MINUTES=$M tools/experiments/stage1_paper.sh /tmp/s1 $task > $L/driver_$task.log 2>&1 &
-    D=$!
-    while kill -0 $D 2>/dev/null; do sleep 20; pack; done
+    watch_packing $! pack
     mark end $task
   done
-  pack
   mark packed
 }
 pack_s2() {
   # the stage-2 logs with the DAAC runs' frozen bases (slim), and the newest checkpoint of each run this call
-  # trained as s2_<task>_s<seed>_latest.pt: with call_logs, s2_logs and the kernel cache, five runs fill the 8 files
+  # trained as s2_<task>_seed<N>_latest.pt: with call_logs, s2_logs and the kernel cache, five runs fill the 8 files
   tar -cf /tmp/s2_logs.tar --no-wildcards-match-slash --exclude='s2/*/*/model_*.pt' -C /tmp s2 2>/dev/null \
     && mv /tmp/s2_logs.tar $OUT/s2_logs.tar
-  for r in /tmp/s2/*/*_seed*; do
-    [ -d "$r" ] || continue
-    f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
-    n=s2_$(basename $(dirname $r))_s${r##*_seed}; cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
-    echo "$f" > $L/${n}_latest.txt
-  done
+  pack_latest s2_ /tmp/s2/*/*_seed*
   pack_logs
 }
 stage_s2train() {
@@ -108,27 +112,23 @@ stage_s2train() {
   local variants=${S2_VARIANTS:-hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac}
   local runs=$(( $(wc -w <<< "$variants") * $(wc -w <<< "${SEEDS:-1}") ))
   if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi
-  local m; m=$(python3 -c "print(round(max(0.5, ($(left) - 45 - ${RESERVE_S:-0}) / 60), 2))")
+  local m; m=$(minutes_left)
   mark start s2train
   # shellcheck disable=SC2086
   SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m EXTRA="--set env.sim.capture_env_step=true" \
     tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
     $variants > $L/driver_s2train.log 2>&1 &
-  local d=$!
-  while kill -0 $d 2>/dev/null; do sleep 20; pack_s2; done
-  pack_s2
+  watch_packing $! pack_s2
   mark end s2train
 }
 stage_close() {
   # the closing phase of stage 1 (tools/experiments/stage1_closing.sh): HFPLP's SEEDS (default 1) fine-tuned from
   # their stage-1 runs with the paper's sampled charge, CLOSE_IT (300) iterations, side by side, resuming /tmp/s1
   if [ $(wc -w <<< "${SEEDS:-1}") -gt 2 ]; then mark "close: more than two runs; not trained"; return 0; fi
-  local m; m=$(python3 -c "print(round(max(0.5, ($(left) - 45 - ${RESERVE_S:-0}) / 60), 2))")
+  local m; m=$(minutes_left)
   mark start close
   SEEDS=${SEEDS:-1} ITERS=${CLOSE_IT:-300} MINUTES=$m tools/experiments/stage1_closing.sh /tmp/s1 > $L/driver_close.log 2>&1 &
-  local d=$!
-  while kill -0 $d 2>/dev/null; do sleep 20; pack; done
-  pack
+  watch_packing $! pack
   mark end close
 }
 stage_tp() {
