@@ -27,7 +27,7 @@ py(){ python -m "hfplp_newton.tools.$1" "${@:2}"; }
 # stage 1
 TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=1 ENVS=$ENVS1 MAXIT=$ITER1 MINUTES=$MINUTES1 \
   EXTRA="$EXTRA1" "$HERE/experiments/stage1_paper.sh" "$LOGDIR/stage1" hfplp dreamwaq
-H=$(ls -d "$LOGDIR/stage1/logs/hfplp/"*_paper_s1 | head -1); D=$(ls -d "$LOGDIR/stage1/logs/dreamwaq/"*_paper_s1 | head -1)
+H=$(find_run "$LOGDIR/stage1/logs/hfplp" paper_s1); D=$(find_run "$LOGDIR/stage1/logs/dreamwaq" paper_s1)
 
 # stage 2: every variant x seed, a run that exists resumed
 TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=$SEEDS ENVS=$ENVS2 MAXIT=$ITER2 MINUTES=$MINUTES2 \

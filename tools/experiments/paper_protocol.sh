@@ -9,10 +9,21 @@
 #                  action, the paper's form, a stage 1 from scratch has its summed reward clipped at zero on
 #                  every step and its action std runs away (1.0 -> 8.8 in 1788 iterations on the GPU;
 #                  docs/training.md, 2026-12-20 morning)
-# paper_args TASK prints the arguments of TASK.
+# paper_args TASK prints the arguments of TASK. find_run and train_run are the protocol scripts' way to resume.
 PAPER_REWARDS="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
                --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
 HFPLP_TRACKING="--set env.rewards.weights.joint_tracking=-0.2 --set env.rewards.joint_tracking_target=\"mean\""
 HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
 HFPLP_ACTIONS="--set env.rewards.action_terms_target=\"mean\""
 paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACTIONS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
+
+# find_run DIR SUFFIX: the run folder DIR/<date>_SUFFIX, if there is one
+find_run() { ls -d "$1/"*"_$2" 2>/dev/null | head -1 || true; }
+# train_run LOG DIR SUFFIX ARGS...: resume the run DIR/<date>_SUFFIX when it exists, else start one with ARGS
+# ($TRAIN ARGS); either way to MAXIT iterations or MINUTES of wall time, with EXTRA last, printing to LOG
+train_run() {
+  local log=$1 run; run=$(find_run "$2" "$3"); shift 3
+  if [ -n "$run" ]; then set -- --resume "$run"; fi
+  # shellcheck disable=SC2086
+  $TRAIN "$@" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard $EXTRA > "$log" 2>&1
+}

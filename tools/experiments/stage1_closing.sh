@@ -15,25 +15,18 @@ SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTE
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 . "$(dirname "$0")/paper_protocol.sh"
 SAMPLED='--set env.rewards.action_terms_target="sampled" --set env.rewards.joint_tracking_target="sampled"'
+MAXIT=$ITERS
 for seed in $SEEDS; do
-  base=$(ls -d "$OUT/logs/hfplp/"*"_paper_s$seed" 2>/dev/null | head -1 || true)
-  [ -n "$base" ] || { echo "stage1_closing.sh: no stage-1 run $OUT/logs/hfplp/*_paper_s$seed to close" >&2; exit 2; }
+  [ -n "$(find_run "$OUT/logs/hfplp" "paper_s$seed")" ] \
+    || { echo "stage1_closing.sh: no stage-1 run $OUT/logs/hfplp/*_paper_s$seed to close" >&2; exit 2; }
 done
 for seed in $SEEDS; do
-  run=$(ls -d "$OUT/logs/hfplp/"*"_closing_s$seed" 2>/dev/null | head -1 || true)
-  if [ -n "$run" ]; then
-    # shellcheck disable=SC2086
-    $TRAIN --resume "$run" --max-iterations "$ITERS" --max-minutes "$MINUTES" --no-tensorboard $EXTRA \
-      > "$OUT/hfplp_closing_s$seed.log" 2>&1 &
-  else
-    base=$(ls -d "$OUT/logs/hfplp/"*"_paper_s$seed" | head -1)
-    # shellcheck disable=SC2046,SC2086
-    $TRAIN --task hfplp --fine-tune "$base" --num-envs "$ENVS" --max-iterations "$ITERS" --max-minutes "$MINUTES" \
-           --seed "$seed" --run-name "closing_s$seed" --logdir "$OUT/logs" --no-tensorboard \
-           --set env.disturbance.enabled=false --set env.sim.capture_env_step=true --set train.save_interval=50 \
-           $(paper_args hfplp) $SAMPLED $EXTRA \
-           > "$OUT/hfplp_closing_s$seed.log" 2>&1 &
-  fi
+  # shellcheck disable=SC2046,SC2086
+  train_run "$OUT/hfplp_closing_s$seed.log" "$OUT/logs/hfplp" "closing_s$seed" \
+    --task hfplp --fine-tune "$(find_run "$OUT/logs/hfplp" "paper_s$seed")" --num-envs "$ENVS" \
+    --seed "$seed" --run-name "closing_s$seed" --logdir "$OUT/logs" \
+    --set env.disturbance.enabled=false --set env.sim.capture_env_step=true --set train.save_interval=50 \
+    $(paper_args hfplp) $SAMPLED &
 done
 status=0
 for job in $(jobs -p); do wait "$job" || status=$?; done

@@ -17,18 +17,11 @@ mkdir -p "$OUT"
 . "$(dirname "$0")/paper_protocol.sh"
 for task in $TASKS; do
   for seed in $SEEDS; do
-    name="paper_s${seed}"
-    run=$(ls -d "$OUT/logs/$task/"*"_$name" 2>/dev/null | head -1 || true)
-    if [ -n "$run" ]; then
-      # shellcheck disable=SC2086
-      $TRAIN --resume "$run" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard $EXTRA > "$OUT/${task}_${name}.log" 2>&1 &
-    else
-      # shellcheck disable=SC2046,SC2086
-      $TRAIN --task "$task" --num-envs "$ENVS" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --seed "$seed" \
-             --run-name "$name" --logdir "$OUT/logs" --no-tensorboard --set env.disturbance.enabled=false \
-             --set env.sim.capture_env_step=true --set train.save_interval=100 $(paper_args "$task") $EXTRA \
-             > "$OUT/${task}_${name}.log" 2>&1 &
-    fi
+    # shellcheck disable=SC2046
+    train_run "$OUT/${task}_paper_s$seed.log" "$OUT/logs/$task" "paper_s$seed" \
+      --task "$task" --num-envs "$ENVS" --seed "$seed" --run-name "paper_s$seed" --logdir "$OUT/logs" \
+      --set env.disturbance.enabled=false --set env.sim.capture_env_step=true --set train.save_interval=100 \
+      $(paper_args "$task") &
   done
 done
 wait

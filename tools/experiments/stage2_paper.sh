@@ -34,17 +34,10 @@ base_args() {  # how variant $1 starts from its stage-1 base
 }
 
 run_one() {  # TASK SEED: a new run, or the existing one resumed
-  local task=$1 seed=$2 run
-  run=$(ls -d "$OUT/$task/"*"_seed$seed" 2>/dev/null | head -1 || true)
-  if [ -n "$run" ]; then
-    # shellcheck disable=SC2086
-    $TRAIN --resume "$run" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard $EXTRA
-  else
-    # shellcheck disable=SC2046,SC2086
-    $TRAIN --task "$task" $(base_args "$task") --num-envs "$ENVS" --seed "$seed" --run-name "seed$seed" \
-           --logdir "$OUT" --max-iterations "$MAXIT" --max-minutes "$MINUTES" --no-tensorboard \
-           --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$task") $EXTRA
-  fi > "$OUT/${task}_seed$seed.log" 2>&1
+  # shellcheck disable=SC2046
+  train_run "$OUT/${1}_seed$2.log" "$OUT/$1" "seed$2" \
+    --task "$1" $(base_args "$1") --num-envs "$ENVS" --seed "$2" --run-name "seed$2" --logdir "$OUT" \
+    --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1")
 }
 
 for task in $VARIANTS; do base_args "$task" > /dev/null; done  # every name checked before anything starts
