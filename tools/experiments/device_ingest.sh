@@ -20,18 +20,23 @@ if [ -f "$F/warp_cache.tar.xz" ]; then   # the replaced cache stays in DEST
   [ -f .device/warp_cache.tar.xz ] && cp .device/warp_cache.tar.xz "$DEST/warp_cache.replaced.tar.xz"
   cp "$F/warp_cache.tar.xz" .device/warp_cache.tar.xz
 fi
+# restore_latest ROOT TXT...: each <name>_latest.pt the call brought back, to ROOT/<its device path less /tmp/>
+# (<name>_latest.txt names /tmp/s1/logs/<task>/<run>/model_N.pt or /tmp/s2/<task>/<run>/model_N.pt)
+restore_latest() {
+  local root=$1 txt t dst; shift
+  for txt in "$@"; do
+    t=$(basename "$txt" _latest.txt)
+    [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue
+    dst=$root/$(sed 's|^/tmp/||' "$txt"); mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
+    echo "$t -> $dst"
+  done
+}
 if [ -f "$F/s1_logs.tar" ]; then
   [ -d .device/s1 ] && mv .device/s1 "$DEST/s1.replaced"
   tar -xf "$F/s1_logs.tar" -C .device/
-  for txt in "$DEST"/call_logs/*_latest.txt; do   # <task>_<run name>_latest.txt (earlier: <task>_latest.txt)
-    t=$(basename "$txt" _latest.txt)
-    case "$t" in s2_*) continue ;; esac           # stage 2's, below
-    [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue
-    src=$(cat "$txt")              # /tmp/s1/logs/<task>/<run>/model_N.pt on the device
-    dst=.device/${src#/tmp/}
-    mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
-    echo "$t -> $dst"
-  done
+  s1=()  # <task>_<run name>_latest.txt (earlier: <task>_latest.txt); stage 2's s2_* ones below
+  for txt in "$DEST"/call_logs/*_latest.txt; do case $(basename "$txt") in s2_*) ;; *) s1+=("$txt") ;; esac; done
+  restore_latest .device "${s1[@]}"
   # a run this call did not train keeps the checkpoint it had (a call brings back only the runs it trained)
   if [ -d "$DEST/s1.replaced/logs" ]; then
     for run in "$DEST"/s1.replaced/logs/*/*/; do
@@ -45,13 +50,7 @@ fi
 # logs/s2/<task>/<run>/ (not carried: a session's stage-2 runs finish on its warm machine)
 if [ -f "$F/s2_logs.tar" ]; then
   mkdir -p logs && tar -xf "$F/s2_logs.tar" -C logs
-  for txt in "$DEST"/call_logs/s2_*_latest.txt; do
-    [ -f "$txt" ] || continue
-    t=$(basename "$txt" _latest.txt); src=$(cat "$txt")   # /tmp/s2/<task>/<run>/model_N.pt on the device
-    [ -f "$F/${t}_latest.pt" ] || continue
-    dst=logs/${src#/tmp/}; mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
-    echo "$t -> $dst"
-  done
+  restore_latest logs "$DEST"/call_logs/s2_*_latest.txt
 fi
 # the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
 # logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)
