@@ -7,6 +7,7 @@ that views the Warp array in place, so nothing is copied between physics and lea
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -57,6 +58,10 @@ class Simulation:
             raise ConfigError(f"env.sim.on_contact_overflow must be 'count' or 'raise', got {cfg.sim.on_contact_overflow!r}")
         if cfg.sim.nconmax < 1 or cfg.sim.njmax < 1:
             raise ConfigError(f"env.sim.nconmax and env.sim.njmax must be positive, got {cfg.sim.nconmax}, {cfg.sim.njmax}")
+        if cfg.sim.cone not in ("pyramidal", "elliptic"):
+            raise ConfigError(f"env.sim.cone must be 'pyramidal' or 'elliptic', got {cfg.sim.cone!r}")
+        if not (math.isfinite(cfg.sim.impratio) and cfg.sim.impratio >= 1.0):
+            raise ConfigError(f"env.sim.impratio must be a finite number >= 1, got {cfg.sim.impratio}")
         self.cfg = cfg
         self.device = device
         self.num_envs = n = cfg.num_envs
@@ -81,6 +86,7 @@ class Simulation:
             iterations=cfg.sim.iterations,
             ls_iterations=cfg.sim.ls_iterations,
             cone=cfg.sim.cone,
+            impratio=cfg.sim.impratio,
         )
         if self.solver.mjw_model.nu != 0:
             raise ConfigError(

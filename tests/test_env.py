@@ -247,6 +247,23 @@ def test_capturing_the_env_step_needs_cuda():
         LocomotionEnv(cfg, "cpu")
 
 
+def test_the_friction_cone_and_impratio_reach_the_solver_and_bad_ones_are_named():
+    import mujoco
+
+    from hfplp_newton.config import ConfigError, load_task
+    from hfplp_newton.env import LocomotionEnv
+
+    env = make_env(1, overrides=["env.sim.cone=elliptic", "env.sim.impratio=100"])
+    model = env.sim.solver.mj_model
+    assert (model.opt.cone, model.opt.impratio) == (mujoco.mjtCone.mjCONE_ELLIPTIC, 100.0)
+    for key, value, needle in (("cone", "soft", "env.sim.cone must be 'pyramidal' or 'elliptic', got 'soft'"),
+                               ("impratio", "0.5", "env.sim.impratio must be a finite number >= 1, got 0.5"),
+                               ("impratio", "nan", "env.sim.impratio must be a finite number >= 1, got nan")):
+        cfg = load_task("hfplp", ["env.terrain.kind=plane", "env.num_envs=1", f"env.sim.{key}={value}"]).env
+        with pytest.raises(ConfigError, match=needle):
+            LocomotionEnv(cfg, "cpu")
+
+
 @pytest.mark.parametrize("terrain", ["plane", "heightfield"])
 def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
     """A CUDA graph can record neither a host synchronization (``.item()``, ``int(t)``) nor a copy

@@ -32,6 +32,10 @@ class SimCfg:
     iterations: int = 10
     ls_iterations: int = 10
     cone: str = "pyramidal"
+    """MuJoCo friction cone: "pyramidal" or "elliptic" (the shipped Menagerie Go2's)."""
+    impratio: float = 1.0
+    """MuJoCo's ratio of frictional to normal constraint impedance (the shipped Menagerie Go2: 100, with an
+    elliptic cone; higher resists slip harder)."""
     capture_graph: bool = True
     """Record the substeps once as a Warp graph and replay it (GPU and CPU)."""
     capture_env_step: bool = False
