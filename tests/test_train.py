@@ -320,3 +320,15 @@ def test_fused_optimizer_needs_adam(tmp_path):
     with pytest.raises(ConfigError, match="fused_optimizer needs Adam"):
         train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, "--set", "train.fused_optimizer=true",
                           "--set", 'train.algorithm.optimizer="sgd"']))
+
+
+def test_a_chunk_ends_on_the_save_interval_and_the_last_one_at_the_max_minutes_deadline():
+    from hfplp_newton.tools.train import chunk_iterations
+
+    assert chunk_iterations(0, 100, 3000) == 101  # iterations 0..100: rsl-rl's periodic and final saves coincide
+    assert chunk_iterations(101, 100, 3000) == 100  # 101..200
+    assert chunk_iterations(2950, 100, 3000) == 50  # never past --max-iterations
+    assert chunk_iterations(101, 100, 3000, seconds_left=600.0, seconds_per_it=0.5) == 100  # the deadline is far
+    assert chunk_iterations(101, 100, 3000, seconds_left=12.0, seconds_per_it=0.5) == 24  # what fits before it
+    assert chunk_iterations(101, 100, 3000, seconds_left=-3.0, seconds_per_it=0.5) == 1  # past it: one, then the stop
+    assert chunk_iterations(101, 100, 3000, seconds_left=12.0) == 100  # no timing yet (the first chunk)

@@ -26,7 +26,7 @@ from hfplp_newton.config import (
     load_task,
 )
 
-__all__ = ["main", "parse_args", "train"]
+__all__ = ["chunk_iterations", "main", "parse_args", "train"]
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -166,6 +166,7 @@ def train(args: argparse.Namespace):
     start = runner.current_learning_iteration
     deadline = None if args.max_minutes is None else time.monotonic() + 60.0 * args.max_minutes
     chunk = max(cfg.train.save_interval, 1)
+    seconds_per_it = None  # of the last chunk: how many iterations fit before the deadline
     t_learn = time.monotonic()
     finished = _count_updates(runner, start - 1)
 
@@ -187,13 +188,16 @@ def train(args: argparse.Namespace):
                 # end each chunk on a multiple of save_interval, where rsl-rl's periodic save and its
                 # end-of-learn save write the same file (other ends left a second checkpoint per chunk)
                 current = runner.current_learning_iteration
-                todo = min((current // chunk + 1) * chunk - current + 1, total - current)
+                todo = chunk_iterations(current, chunk, total, None if deadline is None else deadline - time.monotonic(),
+                                        seconds_per_it)
+                t_chunk = time.monotonic()
                 quiet = contextlib.nullcontext() if args.verbose else contextlib.redirect_stdout(io.StringIO())
                 with quiet:
                     # spread the episodes' ends on a resume too: the env starts every episode at once, and for an
                     # episode's length only falls could finish, which the logged fall rate and reward showed as a dip
                     runner.learn(todo, init_at_random_ep_len=current == start)
                 runner.current_learning_iteration += 1
+                seconds_per_it = (time.monotonic() - t_chunk) / todo
                 if deadline is not None and time.monotonic() > deadline:
                     print(f"[hfplp-train] --max-minutes reached; resume with --resume {run_dir}", flush=True)
                     break
@@ -230,6 +234,18 @@ def _sigterm_as_interrupt():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def chunk_iterations(current: int, chunk: int, total: int, seconds_left: float | None = None,
+                     seconds_per_it: float | None = None) -> int:
+    """Iterations of the next ``runner.learn`` call from iteration ``current``: up to the next multiple of ``chunk``
+    (the save interval, where rsl-rl's periodic save and its end-of-learn save write the same file) and at most to
+    ``total``; with ``seconds_left`` to a ``--max-minutes`` deadline and the last chunk's ``seconds_per_it``, no more
+    than fit before the deadline (at least one), so that a run ends at its deadline, not up to a chunk after it."""
+    todo = min((current // chunk + 1) * chunk - current + 1, total - current)
+    if seconds_left is not None and seconds_per_it is not None and seconds_per_it > 0:
+        todo = max(1, min(todo, int(seconds_left / seconds_per_it)))
+    return todo
 
 
 def _count_updates(runner, last: int) -> list[int]:
