@@ -41,8 +41,10 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
         walks = float(r["vel_tracking_error_mps"]) < 0.2 and int(r["falls"]) == 0
         assert int(r["walks"]) == walks and float(r["wall_time_s"]) >= 0.0
         assert float(r["stance_rms_q_err_rad"]) > 0.0 and 0.0 < float(r["stance_tau_ff_share"]) < 1.0
-    # an untrained policy standing still at a 1 m/s command is about 1 m/s off
-    assert float(rows[0]["vel_tracking_error_mps"]) > 0.5
+        # the speed along the command is at most what the error leaves of it (|v| >= |v_cmd| - error)
+        assert float(r["speed_mps"]) >= 1.0 - float(r["vel_tracking_error_mps"]) - 1e-6
+    # an untrained policy standing still at a 1 m/s command is about 1 m/s off, and makes no speed
+    assert float(rows[0]["vel_tracking_error_mps"]) > 0.5 and abs(float(rows[0]["speed_mps"])) < 0.5
     assert "no checkpoint walks yet" in capsys.readouterr().out
     # the stance columns of the first checkpoint (its walk starts from a fresh env) are the joint report's
     # all-legs stance row of the same walk
@@ -53,18 +55,23 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
         assert float(rows[0][f"stance_{col}"]) == pytest.approx(float(stance[col]), rel=1e-9)
     # again, with a row of a pruned checkpoint in the table: it stays, the tested ones are replaced
     with out.open("a") as f:
-        f.write("7,9.5,0.1,0,1,0.05,0.6\n")
+        f.write("7,9.5,0.1,0,1,0.05,0.6,0.95\n")
     assert play_main([*args, "--walk-test", str(out)]) == 0
     again = list(csv.DictReader(out.open()))
     assert [int(r["iteration"]) for r in again] == [0, 1, 7]
-    assert float(again[-1]["stance_tau_ff_share"]) == 0.6
+    assert float(again[-1]["stance_tau_ff_share"]) == 0.6 and float(again[-1]["speed_mps"]) == 0.95
     assert "walks from iteration 7 at 10 s" in capsys.readouterr().out
     # a table written before the stance columns is still read: its kept rows get NaN there
     old = tmp_path / "old.csv"
     old.write_text(",".join(WALK_COLUMNS[:5]) + "\n7,9.5,0.1,0,1\n")
     assert play_main([*args, "--walk-test", str(old)]) == 0
     kept = list(csv.DictReader(old.open()))[-1]
-    assert int(kept["iteration"]) == 7 and kept["stance_rms_q_err_rad"] == "nan"
+    assert int(kept["iteration"]) == 7 and kept["stance_rms_q_err_rad"] == "nan" and kept["speed_mps"] == "nan"
+    # and one written before the speed column
+    old.write_text(",".join(WALK_COLUMNS[:7]) + "\n7,9.5,0.1,0,1,0.05,0.6\n")
+    assert play_main([*args, "--walk-test", str(old)]) == 0
+    kept = list(csv.DictReader(old.open()))[-1]
+    assert kept["stance_tau_ff_share"] == "0.6" and kept["speed_mps"] == "nan"
     (tmp_path / "other.csv").write_text("a,b\n1,2\n")
     assert play_main([run_dir, "--walk-test", str(tmp_path / "other.csv")]) == 2
     assert "not a walk-test table" in capsys.readouterr().err

@@ -127,7 +127,7 @@ def play(args: argparse.Namespace) -> dict:
     if args.mp4:
         recorders.append(_Mp4Recorder(args.mp4, env.sim.model, args.fps))
 
-    err, falls = _rollout(env, policy, steps, recorders, every=max(int(round(1.0 / (args.fps * env.dt))), 1))
+    err, falls, _ = _rollout(env, policy, steps, recorders, every=max(int(round(1.0 / (args.fps * env.dt))), 1))
     for r in recorders:
         r.close()
     return {
@@ -140,19 +140,21 @@ def play(args: argparse.Namespace) -> dict:
     }
 
 
-def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0, joints=None) -> tuple[float, int]:
+def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0, joints=None) -> tuple[float, int, float]:
     """Roll ``policy`` out for ``steps`` from a reset; ``joints`` (a :class:`_JointSamples`) collects the
     joint report's inputs over the steps after ``settle``.
 
     Returns:
         The mean of |v_cmd - v_xy| [m/s] over the steps after the first ``settle`` (the start from
-        standstill), and the number of falls.
+        standstill), the number of falls, and the mean speed along the command over the same steps [m/s]
+        (above the command's speed: an overshoot; the error alone cannot tell one from a deficit).
     """
     import torch
     from tensordict import TensorDict
 
     obs = env.reset()
     err_sum = torch.zeros(env.num_envs, device=env.device)
+    speed_sum = torch.zeros(env.num_envs, device=env.device)
     falls = torch.zeros(env.num_envs, dtype=torch.long, device=env.device)
     with torch.inference_mode():
         for k in range(steps):
@@ -161,13 +163,16 @@ def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int 
             fell = done & ~extras["time_outs"]
             if k >= settle:
                 err_sum += (env.commands[:, :2] - env.base_lin_vel[:, :2]).norm(dim=1)
+                heading = torch.nn.functional.normalize(env.commands[:, :2], dim=1)  # zero for a zero command
+                speed_sum += (heading * env.base_lin_vel[:, :2]).sum(dim=1)
             if joints is not None:
                 joints.add(fell, keep=k >= settle)
             falls += fell.long()
             if k % every == 0:
                 for r in recorders:
                     r.frame(k * env.dt, env.sim.state)
-    return float((err_sum / max(steps - settle, 1)).mean()), int(falls.sum())
+    kept = max(steps - settle, 1)
+    return float((err_sum / kept).mean()), int(falls.sum()), float((speed_sum / kept).mean())
 
 
 class _JointSamples:
@@ -234,7 +239,7 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances.
 
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
-    first ``--settle`` seconds, the start from standstill), falls, whether it walks (error below
+    first ``--settle`` seconds, the start from standstill), the mean speed along the command, falls, whether it walks (error below
     ``--walk-threshold`` and no falls), and the stance legs' rms(q_ref - q) and tau_ff share of the
     same walk (the joint report's ``all`` / ``stance`` row). Time-to-walk is the first walking row.
     """
@@ -254,14 +259,15 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     for iteration, path in found:
         policy, _ = load_policy(cfg, path, env, device)
         joints = _JointSamples(env, cfg)
-        err, falls = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
+        err, falls, speed = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
         stance = stance_row(joints.report()[0])
         walks = err < args.walk_threshold and falls == 0
         rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
                      "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks),
-                     "stance_rms_q_err_rad": stance["rms_q_err_rad"], "stance_tau_ff_share": stance["tau_ff_share"]})
+                     "stance_rms_q_err_rad": stance["rms_q_err_rad"], "stance_tau_ff_share": stance["tau_ff_share"],
+                     "speed_mps": speed})
         print(f"[hfplp-play] iteration {iteration:5d} ({rows[-1]['wall_time_s']:7.1f} s): "
-              f"error {err:.3f} m/s, {falls} falls, stance rms(q_ref-q) {stance['rms_q_err_rad']:.3f} rad, "
+              f"error {err:.3f} m/s, speed {speed:.3f} m/s, {falls} falls, stance rms(q_ref-q) {stance['rms_q_err_rad']:.3f} rad, "
               f"tau_ff share {stance['tau_ff_share']:.1%}{'  <- walks' if walks else ''}", flush=True)
     return rows
 
@@ -322,8 +328,8 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
 
 
 WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks", "stance_rms_q_err_rad",
-                "stance_tau_ff_share")
-_WALK_COLUMNS_BEFORE_STANCE = WALK_COLUMNS[:5]  # tables written before the stance columns (2026-12-18)
+                "stance_tau_ff_share", "speed_mps")
+_EARLIER_WALK_COLUMNS = (WALK_COLUMNS[:5], WALK_COLUMNS[:7])  # tables written before the stance (2026-12-18) and speed columns
 
 
 def _read_walk_table(path: str) -> list[dict]:
@@ -340,7 +346,7 @@ def _read_walk_table(path: str) -> list[dict]:
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
         rows = list(reader)
-        if tuple(reader.fieldnames or ()) not in (WALK_COLUMNS, _WALK_COLUMNS_BEFORE_STANCE):
+        if tuple(reader.fieldnames or ()) not in (WALK_COLUMNS, *_EARLIER_WALK_COLUMNS):
             raise ValueError(f"--walk-test {path!r} exists with columns {reader.fieldnames}, not a walk-test table "
                              f"({', '.join(WALK_COLUMNS)}); give another path")
     return [{c: r.get(c) or "nan" for c in WALK_COLUMNS} for r in rows]
