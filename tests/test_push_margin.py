@@ -1,55 +1,23 @@
-"""The push-margin tool (tools/experiments/push_margin.py): its ideal-joint MJCF and the margin it reads."""
+"""The push-margin tool (tools/experiments/push_margin.py): its arguments, the margin it reads and its tables."""
 
 import importlib.util
 import os
 
-import numpy as np
 import pytest
 
 _PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "push_margin.py")
 _spec = importlib.util.spec_from_file_location("push_margin", _PATH)
 push_margin = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(push_margin)
-SHIPPED = os.path.join(os.path.dirname(__file__), "..", "scenes", "go2_mjcf", "go2.xml")
-
-
-def test_ideal_joints_differ_from_the_shipped_mjcf_only_in_joint_damping_and_friction_loss(tmp_path):
-    import mujoco
-
-    shipped = mujoco.MjModel.from_xml_path(SHIPPED)
-    ideal = mujoco.MjModel.from_xml_path(push_margin.ideal_joints_mjcf(SHIPPED, str(tmp_path / "ideal.xml")))
-    assert shipped.dof_damping[6:].min() > 0 and shipped.dof_frictionloss[6:].min() > 0
-    assert not ideal.dof_damping.any() and not ideal.dof_frictionloss.any()
-    for field in ("dof_armature", "body_mass", "geom_friction", "geom_solimp", "jnt_range", "key_qpos"):
-        np.testing.assert_array_equal(getattr(ideal, field), getattr(shipped, field), err_msg=field)
-    assert (ideal.opt.cone, ideal.opt.impratio) == (shipped.opt.cone, shipped.opt.impratio)
-
-
-def test_each_joint_variant_sets_only_what_its_label_says(tmp_path):
-    import mujoco
-
-    shipped = mujoco.MjModel.from_xml_path(SHIPPED)
-    for label in (*push_margin.MJCFS, "damping 4", "damping 0.5"):
-        set_damping, set_frictionloss = push_margin.joint_values(label)
-        model = mujoco.MjModel.from_xml_path(push_margin.joints_mjcf(SHIPPED, str(tmp_path / "v.xml"), set_damping, set_frictionloss))
-        damping, frictionloss = model.dof_damping[6:], model.dof_frictionloss[6:]
-        np.testing.assert_array_equal(damping, shipped.dof_damping[6:] if set_damping is None else set_damping, err_msg=label)
-        np.testing.assert_array_equal(frictionloss, shipped.dof_frictionloss[6:] if set_frictionloss is None else set_frictionloss,
-                                      err_msg=label)
-        np.testing.assert_array_equal(model.dof_damping[:6], shipped.dof_damping[:6], err_msg=label)  # the floating base
-        np.testing.assert_array_equal(model.dof_armature, shipped.dof_armature, err_msg=label)
-    assert push_margin.joint_values("damping 4") == (4.0, None)
 
 
 def test_an_unknown_mjcf_label_is_refused_by_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         push_margin.main(["--mjcfs", "shipped,soft", str(tmp_path / "m.csv"), f"a={tmp_path}"])
     err = capsys.readouterr().err
-    assert "--mjcfs takes labels of shipped, ideal joints, no damping, no friction loss, damping D" in err
+    assert "--mjcfs takes labels of shipped, ideal joints, no damping, no friction loss, scene feet" in err
     assert "got 'soft' in --mjcfs 'shipped,soft'" in err
-    for bad in ("damping -1", "damping x", "damping nan", "damping", "dampng 2", ""):
-        with pytest.raises(ValueError, match=f"got {bad!r}"):
-            push_margin.joint_values(bad)
+    assert not os.path.exists(tmp_path / "m.csv")
 
 
 def test_tables_order_damping_labels_by_value_and_mark_what_a_policy_did_not_run(tmp_path):

@@ -1,8 +1,8 @@
 """How hard a push each policy takes: the sim2sim push sweep on the shipped Menagerie Go2 and on the same
 MJCF with ideal joints (joint damping and friction loss at 0, as in the training scene), so a fall can be
-told apart from the shipped MJCF's joints; ``--mjcfs`` adds the MJCF with only its damping, or only its
-friction loss, at 0, to tell the two apart, and ``damping D``: the MJCF with every leg joint's damping at
-D N·m·s/rad (friction loss as shipped), so that falls can be read against the damping a policy meets.
+told apart from the shipped MJCF's joints; ``--mjcfs`` takes any labels of ``mjcf_variants.py`` (only its damping,
+or only its friction loss, at 0; ``damping D``: every leg joint's damping at D N·m·s/rad; the training scene's
+foot contacts or friction cone), so that falls can be read against each difference from the training scene.
 
 Each run (a run folder or checkpoint) is exported and driven through the deploy loop in CPU MuJoCo
 (``hfplp-sim2sim --sweep push``: a lateral push on the base for 1 s while walking at 0.5 m/s, 0-100 N).
@@ -20,75 +20,25 @@ over the whole sweep) and writes every trial to OUT_CSV.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import tempfile
 
-__all__ = ["MJCFS", "damping_value", "falls_per_push", "ideal_joints_mjcf", "joint_values", "joints_mjcf", "margin",
-           "parse_run_arguments", "parse_runs", "push_rows", "seed_groups", "tables"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mjcf_variants import LABELS_HELP, label_order, parse_labels, variant_mjcf  # noqa: E402
 
-MJCFS = {"shipped": (None, None), "ideal joints": (0.0, 0.0), "no damping": (0.0, None), "no friction loss": (None, 0.0)}
-"""MJCF label -> (joint damping [N·m·s/rad], joint friction loss [N·m]) of every leg joint of the shipped
-Menagerie Go2, None: as shipped. ``damping D`` labels (``joint_values``) add any damping D >= 0."""
+__all__ = ["export_policy", "falls_per_push", "margin", "mjcf_paths", "parse_run_arguments", "parse_runs", "push_rows", "seed_groups",
+           "tables"]
+
 DEFAULT_MJCFS = ("shipped", "ideal joints")
-LABELS_HELP = ", ".join(MJCFS) + ", damping D (D in N·m·s/rad, e.g. 'damping 4')"
 
 
-def joint_values(label: str) -> tuple[float | None, float | None]:
-    """(joint damping [N·m·s/rad], joint friction loss [N·m]) that an ``--mjcfs`` label sets, None: as shipped.
+def mjcf_paths(labels: list[str], tmp: str) -> dict[str, str]:
+    """Label -> the path of its MJCF (``mjcf_variants``), written under ``tmp``; ``shipped`` is the shipped file."""
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
-    Raises ValueError naming the label if it is neither one of ``MJCFS`` nor ``damping D`` with a finite D >= 0.
-    """
-    if label in MJCFS:
-        return MJCFS[label]
-    word, _, value = label.partition(" ")
-    damping = damping_value(value) if word == "damping" else None
-    if damping is None:
-        raise ValueError(f"--mjcfs takes labels of {LABELS_HELP}, got {label!r}")
-    return damping, None
-
-
-def damping_value(text: str) -> float | None:
-    """``text`` as a joint damping [N·m·s/rad]: a finite number >= 0, else None."""
-    try:
-        damping = float(text)
-    except ValueError:
-        return None
-    return damping if math.isfinite(damping) and damping >= 0.0 else None
-
-
-def joints_mjcf(path: str, out: str, damping: float | None, frictionloss: float | None) -> str:
-    """Write the MJCF at ``path`` to ``out`` with every hinge joint's damping [N·m·s/rad] and/or friction loss
-    [N·m] set (None keeps the MJCF's own); the floating base is left as it is."""
-    import mujoco
-
-    spec = mujoco.MjSpec.from_file(path)  # each joint holds its default class's values
-    for joint in spec.joints:
-        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
-            continue
-        if damping is not None:
-            joint.damping = [damping, 0.0, 0.0]
-        if frictionloss is not None:
-            joint.frictionloss = frictionloss
-    with open(out, "w") as f:
-        f.write(spec.to_xml())
-    return out
-
-
-def ideal_joints_mjcf(path: str, out: str) -> str:
-    """Write the MJCF at ``path`` with every leg joint's damping and friction loss at 0 to ``out``."""
-    return joints_mjcf(path, out, *MJCFS["ideal joints"])
-
-
-def mjcf_order(label: str) -> tuple[int, float, str]:
-    """Sort key of the MJCF labels in the tables: ``MJCFS`` in its order, ``damping D`` by D, then any other."""
-    if label in MJCFS:
-        return 0, float(list(MJCFS).index(label)), ""
-    try:
-        return 1, joint_values(label)[0], ""
-    except ValueError:
-        return 2, 0.0, label
+    return {m: DEFAULT_MJCF if m == "shipped" else
+            variant_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_{i}.xml"), m) for i, m in enumerate(labels)}
 
 
 def falls_per_push(rows: list[dict]) -> dict[float, tuple[int, int]]:
@@ -111,17 +61,22 @@ def margin(rows: list[dict]) -> float:
     return held
 
 
+def export_policy(run: str, exported: str):
+    """Export ``run`` (a run folder or checkpoint) to the folder ``exported`` (TorchScript) and load it: returns
+    ``(exported, its DeploySpec, the policy)``."""
+    from hfplp_newton.deploy import DeploySpec, load_exported_policy
+    from hfplp_newton.tools.export import export
+
+    export(run, exported, ["jit"])
+    return exported, DeploySpec.load(os.path.join(exported, "deploy.json")), load_exported_policy(os.path.join(exported, "policy.pt"))
+
+
 def push_rows(name: str, run: str, mjcfs: dict[str, str], tmp: str, trials: int = 1) -> list[dict]:
     """The push sweep of ``run`` on each MJCF of ``mjcfs`` (label -> path): one row per push and trial
     (``hfplp-sim2sim --sweep push --push-trials trials``)."""
-    from hfplp_newton.deploy import DeploySpec, load_exported_policy
-    from hfplp_newton.tools.export import export
     from hfplp_newton.tools.sim2sim import parse_args, run_sweep
 
-    exported = os.path.join(tmp, name)
-    export(run, exported, ["jit"])
-    spec = DeploySpec.load(os.path.join(exported, "deploy.json"))
-    policy = load_exported_policy(os.path.join(exported, "policy.pt"))
+    exported, spec, policy = export_policy(run, os.path.join(tmp, name))
     rows = []
     for label, mjcf in mjcfs.items():
         args = parse_args([exported, "--mjcf", mjcf, "--push-trials", str(trials)])
@@ -161,7 +116,7 @@ def tables(rows: list[dict]) -> str:
     from hfplp_newton.evaluation.common import mean_std
 
     names = list(dict.fromkeys(r["policy"] for r in rows))
-    labels = sorted(dict.fromkeys(r["mjcf"] for r in rows), key=mjcf_order)
+    labels = sorted(dict.fromkeys(r["mjcf"] for r in rows), key=label_order)
     per = {(n, m): [r for r in rows if r["policy"] == n and r["mjcf"] == m] for n in names for m in labels}
     lines = ["| policy | " + " | ".join(f"margin, {m} [N] (falls at) | falls, {m}" for m in labels) + " |",
              "| --- " * (2 * len(labels) + 1) + "|"]
@@ -219,7 +174,7 @@ def parse_run_arguments(parser: argparse.ArgumentParser, argv: list[str], make_t
 
 def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.common import save_csv
-    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF, MAX_PUSH_TRIALS
+    from hfplp_newton.tools.sim2sim import MAX_PUSH_TRIALS
 
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--trials", type=int, default=1, help=f"push starts per push, 1-{MAX_PUSH_TRIALS} (above 1: both sides)")
@@ -230,11 +185,10 @@ def main(argv: list[str]) -> int:
         return code
     if not 1 <= args.trials <= MAX_PUSH_TRIALS:
         p.error(f"--trials must be 1..{MAX_PUSH_TRIALS}, got {args.trials}")
-    labels = list(dict.fromkeys(m.strip() for m in args.mjcfs.split(",")))
     try:
-        values = {m: joint_values(m) for m in labels}
+        labels = parse_labels(args.mjcfs)
     except ValueError as err:
-        p.error(f"{err} in --mjcfs {args.mjcfs!r}")
+        p.error(str(err))
     out, specs, trials = args.out, args.specs, args.trials
     try:
         runs = parse_runs(specs)
@@ -243,8 +197,7 @@ def main(argv: list[str]) -> int:
         return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = {m: DEFAULT_MJCF if values[m] == (None, None) else
-                 joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_{m.replace(' ', '_')}.xml"), *values[m]) for m in labels}
+        mjcfs = mjcf_paths(labels, tmp)
         for name, run in runs.items():
             rows += push_rows(name, run, mjcfs, tmp, trials)
             print(f"[push-margin] {name}: done", flush=True)

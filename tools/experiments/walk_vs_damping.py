@@ -22,9 +22,10 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from push_margin import damping_value, joints_mjcf, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
+from mjcf_variants import damping_value, variant_mjcf  # noqa: E402
+from push_margin import export_policy, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
 
-__all__ = ["parse_dampings", "tables", "walk_rows"]
+__all__ = ["parse_dampings", "sim2sim_walk", "tables", "walk_rows"]
 
 SIMS = ("own", "sim2sim")
 """Row ``sim`` values: the own sim's walk test and the MuJoCo deploy loop."""
@@ -53,24 +54,26 @@ def _run_folder_of(run: str, tmp: str) -> str:
     return out
 
 
+def sim2sim_walk(exported: str, spec, policy, mjcf: str, seconds: float) -> dict:
+    """One sim2sim walk at v_x = 1 m/s on ``mjcf``: its ``vel_tracking_error_mps``, ``falls`` (0/1) and mean
+    ``speed_mps`` (distance / seconds, start included)."""
+    from hfplp_newton.tools import sim2sim
+
+    args = sim2sim.parse_args([exported, "--mjcf", mjcf, "--command", "1", "0", "0", "--seconds", str(seconds)])
+    r = sim2sim.run_scenario(args, "walk", spec, policy)
+    return {"vel_tracking_error_mps": r["vel_tracking_error_mps"], "falls": int(r["fell"]), "speed_mps": r["distance_m"] / seconds}
+
+
 def walk_rows(name: str, run: str, mjcfs: dict[float, str], own_dampings: list[float], seconds: float,
               tmp: str) -> list[dict]:
     """The walks of ``run`` at v_x = 1 m/s: one ``sim2sim`` row per damping of ``mjcfs`` (damping -> its MJCF) and
     one ``own`` row per damping of ``own_dampings``."""
-    from hfplp_newton.deploy import DeploySpec, load_exported_policy
-    from hfplp_newton.tools import play, sim2sim
-    from hfplp_newton.tools.export import export
+    from hfplp_newton.tools import play
 
     rows = []
-    exported = os.path.join(tmp, name)
-    export(run, exported, ["jit"])
-    spec = DeploySpec.load(os.path.join(exported, "deploy.json"))
-    policy = load_exported_policy(os.path.join(exported, "policy.pt"))
+    exported, spec, policy = export_policy(run, os.path.join(tmp, name))
     for d, mjcf in mjcfs.items():
-        args = sim2sim.parse_args([exported, "--mjcf", mjcf, "--command", "1", "0", "0", "--seconds", str(seconds)])
-        r = sim2sim.run_scenario(args, "walk", spec, policy)
-        rows.append({"policy": name, "sim": "sim2sim", "damping": d, "vel_tracking_error_mps": r["vel_tracking_error_mps"],
-                     "falls": int(r["fell"]), "speed_mps": r["distance_m"] / seconds})
+        rows.append({"policy": name, "sim": "sim2sim", "damping": d, **sim2sim_walk(exported, spec, policy, mjcf, seconds)})
     folder = _run_folder_of(run, tmp) if own_dampings else None
     for d in own_dampings:
         args = play.parse_args([folder, "--walk-test", os.path.join(tmp, "walk.csv"), "--num-envs", "16",
@@ -144,7 +147,7 @@ def main(argv: list[str]) -> int:
         return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = {d: joints_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), d, None) for d in sim2sim_dampings}
+        mjcfs = {d: variant_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), f"damping {d!r}") for d in sim2sim_dampings}
         for name, run in runs.items():
             rows += walk_rows(name, run, mjcfs, own_dampings, args.seconds, tmp)
             print(f"[walk-vs-damping] {name}: done", flush=True)
