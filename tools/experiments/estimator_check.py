@@ -1,0 +1,116 @@
+"""How well DreamWaQ's CENet estimates the base velocity its policy acts on: in the run's own training conditions
+(terrain, commands, randomization and forces as trained: rms error and R² per axis), and on flat ground at fixed
+commands and joint dampings (nominal otherwise: the true and the estimated speed along v_x). A policy whose speed
+follows the joint damping while its estimate does not cannot close the loop on its speed.
+
+Usage: python tools/experiments/estimator_check.py [--envs 64] [--seconds 8] [--damping 0,2,4] [--commands 0.5,1,1.5]
+           OUT_CSV RUN          (RUN: a DreamWaQ run folder or checkpoint, a task with CENet)
+Writes one row per condition to OUT_CSV and prints them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from walk_vs_damping import parse_dampings  # noqa: E402
+
+__all__ = ["estimate_rollout", "main"]
+
+SETTLE_S = 2.0
+"""Seconds from the reset before the estimate is compared (the start from standstill)."""
+
+
+def estimate_rollout(run: str, overrides: list[str], seconds: float, command: float | None = None):
+    """Roll the run's deterministic policy out in its env with ``overrides``; returns ``(estimate, true)``, each
+    (samples, 3) [m/s] in the base frame, over the steps after ``SETTLE_S``. ``command``: a fixed v_x [m/s].
+
+    Raises ValueError naming the run if its actor has no CENet (``estimator``)."""
+    import torch
+    from tensordict import TensorDict
+
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
+
+    cfg, path = load_run_config(run, overrides, "cpu")
+    env = make_env(cfg, "cpu")
+    policy, runner = load_policy(cfg, path, env, "cpu")
+    actor = runner.alg.actor
+    if not hasattr(actor, "estimator"):
+        raise ValueError(f"{run!r}: its policy has no CENet velocity estimator (a DreamWaQ task has one)")
+    if command is not None:
+        env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
+    obs = env.reset()
+    settle, steps = int(round(SETTLE_S / env.dt)), int(round(seconds / env.dt))
+    estimate, true = [], []
+    with torch.inference_mode():
+        for k in range(steps):
+            td = TensorDict(dict(obs), batch_size=[env.num_envs])
+            if k >= settle:
+                estimate.append(actor.estimator(actor.obs_normalizer(actor.history(td)))[:, :3].clone())
+                true.append(env.base_lin_vel.clone())
+            obs, _, _, _ = env.step(policy(td))
+    return torch.cat(estimate), torch.cat(true)
+
+
+def _row(condition: str, estimate, true, axis: int) -> dict:
+    err = estimate[:, axis] - true[:, axis]
+    var = float(true[:, axis].var())
+    return {"condition": condition, "axis": "xyz"[axis], "true_mean_mps": float(true[:, axis].mean()),
+            "estimate_mean_mps": float(estimate[:, axis].mean()), "rms_error_mps": float(err.pow(2).mean().sqrt()),
+            "r2": 1.0 - float(err.pow(2).mean()) / var if var > 0 else float("nan")}
+
+
+def main(argv: list[str]) -> int:
+    from hfplp_newton.evaluation.common import save_csv
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+
+    p = argparse.ArgumentParser(prog="estimator_check.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--envs", type=int, default=64, help="envs per condition (default: %(default)s)")
+    p.add_argument("--seconds", type=float, default=8.0, help=f"rollout length [s], the first {SETTLE_S:g} s left out (default: %(default)s)")
+    p.add_argument("--damping", default="0,2,4", help="flat-ground joint dampings [N·m·s/rad] (default: %(default)s)")
+    p.add_argument("--commands", default="0.5,1,1.5", help="flat-ground v_x commands [m/s] (default: %(default)s)")
+    p.add_argument("out", metavar="OUT_CSV")
+    p.add_argument("run", metavar="RUN")
+    args = p.parse_args(argv)
+    if args.envs < 1:
+        p.error(f"--envs must be at least 1, got {args.envs}")
+    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S):
+        p.error(f"--seconds must be above {SETTLE_S:g} s, got {args.seconds}")
+    try:
+        dampings = parse_dampings(args.damping, "--damping")
+    except ValueError as err:
+        p.error(str(err))
+    try:
+        commands = [float(c) for c in args.commands.split(",")]
+    except ValueError:
+        commands = [math.nan]
+    if not all(math.isfinite(c) for c in commands):
+        p.error(f"--commands takes comma-separated finite speeds [m/s], got {args.commands!r}")
+    if not os.path.exists(args.run):
+        print(f"estimator_check.py: error: no run folder or checkpoint {args.run!r}", file=sys.stderr)
+        return 2
+    try:
+        rows = []
+        estimate, true = estimate_rollout(args.run, [f"env.num_envs={args.envs}"], args.seconds)
+        rows += [_row("as trained", estimate, true, axis) for axis in range(3)]
+        for d in dampings:
+            for c in commands:
+                estimate, true = estimate_rollout(args.run, [*nominal_overrides(args.envs, 0), f"env.domain_rand.joint_damping=[{d},{d}]"],
+                                                  args.seconds, command=c)
+                rows.append(_row(f"flat, v_x {c:g} m/s, damping {d:g}", estimate, true, 0))
+    except ValueError as err:
+        print(f"estimator_check.py: error: {err}", file=sys.stderr)
+        return 2
+    save_csv(args.out, rows)
+    for r in rows:
+        print(f"{r['condition']:32s} v_{r['axis']}: true {r['true_mean_mps']:6.3f}  estimate {r['estimate_mean_mps']:6.3f}  "
+              f"rms error {r['rms_error_mps']:.3f} m/s  R2 {r['r2']:.3f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
