@@ -30,9 +30,15 @@ def test_tables_give_each_arm_its_seeds_mean_std_falls_and_speed_and_mark_what_i
     text = walk_vs_damping.tables(rows)
     own, sim2sim = text.split("sim2sim: walk")
     assert "| a (2) | 0.500 ± 0.000 |" in own and "| b (1) | 0.250 ± 0.000 |" in own
+    assert "speed" not in own  # rows of a table written before the own sim's walk test gave a speed
     assert "error, damping 0 [m/s] | error, damping 2 [m/s] | speed, damping 0 [m/s] | speed, damping 2 [m/s]" in sim2sim
     assert "| a (2) | - | 0.200 ± 0.100 (1 fell) | - | 0.70 ± 0.10 |" in sim2sim
     assert "| b (1) |" not in sim2sim  # b ran in the own sim only
+    rows += [_row("c_s1", "own", 0.0, 0.3, speed=1.3), _row("c_s2", "own", 0.0, 0.1, speed=1.1), _row("a_s1", "own", 0.0, 0.2)]
+    own = walk_vs_damping.tables(rows).split("sim2sim: walk")[0]
+    assert "| error, damping 0 [m/s] | error, damping 4 [m/s] | speed, damping 0 [m/s] | speed, damping 4 [m/s] |" in own
+    assert "| c (2) | 0.200 ± 0.100 | - | 1.20 ± 0.10 | - |" in own
+    assert "| a (2) | - | 0.500 ± 0.000 | - | - |" in own
 
 
 def test_a_bad_run_or_damping_is_refused_by_name_before_any_rollout(tmp_path, capsys):

@@ -80,14 +80,19 @@ def walk_rows(name: str, run: str, mjcfs: dict[float, str], own_dampings: list[f
                                 "--seconds", str(seconds), "--set", f"env.domain_rand.joint_damping=[{d},{d}]"])
         r = play.walk_test(args)[-1]
         rows.append({"policy": name, "sim": "own", "damping": d, "vel_tracking_error_mps": r["vel_tracking_error_mps"],
-                     "falls": int(r["falls"]), "speed_mps": ""})
+                     "falls": int(r["falls"]), "speed_mps": r["speed_mps"]})
     return rows
+
+
+def _has_speed(row: dict) -> bool:
+    """Whether ``row`` holds a speed: the own sim's rows of tables written before its walk test gave one have none."""
+    return str(row.get("speed_mps", "")) not in ("", "nan")
 
 
 def tables(rows: list[dict]) -> str:
     """Markdown: per simulator, each arm's walk error (mean ± std over its seeds, the falls summed) at each
-    damping, and for sim2sim its mean speed; a policy not named ``<arm>_s<seed>`` is an arm of its own. An arm
-    appears only in the simulators it ran in; ``-``: not every seed ran that damping."""
+    damping, and its mean speed; a policy not named ``<arm>_s<seed>`` is an arm of its own. An arm
+    appears only in the simulators it ran in; ``-``: not every seed ran that damping (or, for a speed, gave one)."""
     from hfplp_newton.evaluation.common import mean_std
 
     out = []
@@ -98,8 +103,9 @@ def tables(rows: list[dict]) -> str:
         dampings = sorted({float(r["damping"]) for r in mine})
         if not dampings:
             continue
+        with_speed = any(_has_speed(r) for r in mine)
         head = [f"error, damping {d:g} [m/s]" for d in dampings]
-        if sim == "sim2sim":
+        if with_speed:
             head += [f"speed, damping {d:g} [m/s]" for d in dampings]
         out += [f"{sim}: walk at v_x = 1 m/s", "", "| arm (seeds) | " + " | ".join(head) + " |", "| --- " * (len(head) + 1) + "|"]
         for arm, members in groups.items():
@@ -115,9 +121,9 @@ def tables(rows: list[dict]) -> str:
                 mean, std = mean_std([float(r["vel_tracking_error_mps"]) for r in at])
                 falls = sum(int(r["falls"]) for r in at)
                 cells.append(f"{mean:.3f} ± {std:.3f}" + (f" ({falls} fell)" if falls else ""))
-                if sim == "sim2sim":
-                    speeds.append("{:.2f} ± {:.2f}".format(*mean_std([float(r["speed_mps"]) for r in at])))
-            out.append(f"| {arm} ({len(members)}) | " + " | ".join(cells + (speeds if sim == "sim2sim" else [])) + " |")
+                speeds.append("{:.2f} ± {:.2f}".format(*mean_std([float(r["speed_mps"]) for r in at]))
+                              if all(_has_speed(r) for r in at) else "-")
+            out.append(f"| {arm} ({len(members)}) | " + " | ".join(cells + (speeds if with_speed else [])) + " |")
         out.append("")
     return "\n".join(out)
 
