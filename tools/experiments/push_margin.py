@@ -27,8 +27,8 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mjcf_variants import LABELS_HELP, label_order, parse_labels, variant_mjcf  # noqa: E402
 
-__all__ = ["export_policy", "falls_per_push", "margin", "mjcf_paths", "parse_run_arguments", "parse_runs", "push_rows", "seed_groups",
-           "tables"]
+__all__ = ["export_policy", "falls_per_push", "margin", "mjcf_paths", "parse_run_arguments", "parse_runs", "push_rows", "run_each",
+           "seed_groups", "tables"]
 
 DEFAULT_MJCFS = ("shipped", "ideal joints")
 
@@ -110,6 +110,28 @@ def parse_runs(specs: list[str]) -> dict[str, str]:
     return runs
 
 
+def run_each(prog: str, args, mjcfs_of, rows_of, make_tables) -> int:
+    """The end of every NAME=RUN sweep tool's ``main``: ``args.specs`` parsed into runs (a bad one: exit 2 with one
+    error line naming it), then in one temporary folder ``mjcfs_of(tmp)`` (label -> MJCF path) and each run's
+    ``rows_of(name, run, mjcfs, tmp)``, saved to ``args.out``, with ``make_tables`` of them printed. Returns 0."""
+    from hfplp_newton.evaluation.common import save_csv
+
+    try:
+        runs = parse_runs(args.specs)
+    except ValueError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        mjcfs = mjcfs_of(tmp)
+        for name, run in runs.items():
+            rows += rows_of(name, run, mjcfs, tmp)
+            print(f"[{prog.removesuffix('.py').replace('_', '-')}] {name}: done", flush=True)
+    save_csv(args.out, rows)
+    print(make_tables(rows))
+    return 0
+
+
 def tables(rows: list[dict]) -> str:
     """Markdown: per policy and MJCF, the margin, the pushes that felled it (falls/trials) and the falls over
     the sweep; then, where policies are named ``<arm>_s<seed>``, each arm's mean ± std over its seeds."""
@@ -173,7 +195,6 @@ def parse_run_arguments(parser: argparse.ArgumentParser, argv: list[str], make_t
 
 
 def main(argv: list[str]) -> int:
-    from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.tools.sim2sim import MAX_PUSH_TRIALS
 
     p = argparse.ArgumentParser(prog="push_margin.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -189,22 +210,8 @@ def main(argv: list[str]) -> int:
         labels = parse_labels(args.mjcfs)
     except ValueError as err:
         p.error(str(err))
-    out, specs, trials = args.out, args.specs, args.trials
-    try:
-        runs = parse_runs(specs)
-    except ValueError as err:
-        print(f"push_margin.py: error: {err}", file=sys.stderr)
-        return 2
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = mjcf_paths(labels, tmp)
-        for name, run in runs.items():
-            rows += push_rows(name, run, mjcfs, tmp, trials)
-            print(f"[push-margin] {name}: done", flush=True)
-    save_csv(out, rows)
-    print(tables(rows))
-    return 0
-
+    return run_each("push_margin.py", args, lambda tmp: mjcf_paths(labels, tmp),
+                    lambda name, run, mjcfs, tmp: push_rows(name, run, mjcfs, tmp, args.trials), tables)
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

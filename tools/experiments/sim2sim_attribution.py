@@ -13,15 +13,13 @@ Usage: python tools/experiments/sim2sim_attribution.py [--mjcfs LABEL,...] [--se
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
-import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mjcf_variants import LABELS_HELP, label_order, parse_labels  # noqa: E402
-from push_margin import export_policy, mjcf_paths, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
-from walk_vs_damping import sim2sim_walk  # noqa: E402
+from push_margin import export_policy, mjcf_paths, run_each, seed_groups  # noqa: E402
+from walk_vs_damping import parse_walk_arguments, sim2sim_walk  # noqa: E402
 
 __all__ = ["DEFAULT_LABELS", "attribution_rows", "tables"]
 
@@ -61,37 +59,19 @@ def tables(rows: list[dict]) -> str:
 
 
 def main(argv: list[str]) -> int:
-    from hfplp_newton.evaluation.common import save_csv
-
     p = argparse.ArgumentParser(prog="sim2sim_attribution.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--mjcfs", default=",".join(DEFAULT_LABELS),
                    help=f"comma-separated MJCF labels, of: {LABELS_HELP} (default: %(default)s)")
-    p.add_argument("--seconds", type=float, default=10.0, help="length of each walk [s] (default: %(default)s)")
-    args, code = parse_run_arguments(p, argv, tables)
+    args, code = parse_walk_arguments(p, argv, tables)
     if args is None:
         return code
-    if not (math.isfinite(args.seconds) and args.seconds > 1.0):
-        p.error(f"--seconds must be above 1 s, got {args.seconds}")
     try:
         labels = parse_labels(args.mjcfs)
     except ValueError as err:
         p.error(str(err))
-    try:
-        runs = parse_runs(args.specs)
-    except ValueError as err:
-        print(f"sim2sim_attribution.py: error: {err}", file=sys.stderr)
-        return 2
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = mjcf_paths(labels, tmp)
-        for name, run in runs.items():
-            rows += attribution_rows(name, run, mjcfs, args.seconds, tmp)
-            print(f"[sim2sim-attribution] {name}: done", flush=True)
-    save_csv(args.out, rows)
-    print(tables(rows))
-    return 0
-
+    return run_each("sim2sim_attribution.py", args, lambda tmp: mjcf_paths(labels, tmp),
+                    lambda name, run, mjcfs, tmp: attribution_rows(name, run, mjcfs, args.seconds, tmp), tables)
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

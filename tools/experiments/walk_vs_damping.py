@@ -23,9 +23,9 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mjcf_variants import damping_value, variant_mjcf  # noqa: E402
-from push_margin import export_policy, parse_run_arguments, parse_runs, seed_groups  # noqa: E402
+from push_margin import export_policy, parse_run_arguments, run_each, seed_groups  # noqa: E402
 
-__all__ = ["parse_dampings", "sim2sim_walk", "tables", "walk_rows"]
+__all__ = ["parse_dampings", "parse_walk_arguments", "sim2sim_walk", "tables", "walk_rows"]
 
 SIMS = ("own", "sim2sim")
 """Row ``sim`` values: the own sim's walk test and the MuJoCo deploy loop."""
@@ -128,39 +128,32 @@ def tables(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def parse_walk_arguments(parser: argparse.ArgumentParser, argv: list[str], make_tables):
+    """``parse_run_arguments`` with ``--seconds`` (each walk's length, above 1 s, else a parser error) added."""
+    parser.add_argument("--seconds", type=float, default=10.0, help="length of each walk [s] (default: %(default)s)")
+    args, code = parse_run_arguments(parser, argv, make_tables)
+    if args is not None and not (math.isfinite(args.seconds) and args.seconds > 1.0):
+        parser.error(f"--seconds must be above 1 s, got {args.seconds}")
+    return args, code
+
+
 def main(argv: list[str]) -> int:
-    from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     p = argparse.ArgumentParser(prog="walk_vs_damping.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--damping", default="0,1,2,3,4", help="sim2sim joint dampings [N·m·s/rad] (default: %(default)s)")
     p.add_argument("--own", default="0,2,4", help="own-sim joint dampings [N·m·s/rad], '' for none (default: %(default)s)")
-    p.add_argument("--seconds", type=float, default=10.0, help="length of each walk [s] (default: %(default)s)")
-    args, code = parse_run_arguments(p, argv, tables)
+    args, code = parse_walk_arguments(p, argv, tables)
     if args is None:
         return code
-    if not (math.isfinite(args.seconds) and args.seconds > 1.0):
-        p.error(f"--seconds must be above 1 s, got {args.seconds}")
     try:
         sim2sim_dampings = parse_dampings(args.damping, "--damping")
         own_dampings = parse_dampings(args.own, "--own") if args.own.strip() else []
     except ValueError as err:
         p.error(str(err))
-    try:
-        runs = parse_runs(args.specs)
-    except ValueError as err:
-        print(f"walk_vs_damping.py: error: {err}", file=sys.stderr)
-        return 2
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        mjcfs = {d: variant_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), f"damping {d!r}") for d in sim2sim_dampings}
-        for name, run in runs.items():
-            rows += walk_rows(name, run, mjcfs, own_dampings, args.seconds, tmp)
-            print(f"[walk-vs-damping] {name}: done", flush=True)
-    save_csv(args.out, rows)
-    print(tables(rows))
-    return 0
-
+    return run_each("walk_vs_damping.py", args, lambda tmp: {
+        d: variant_mjcf(DEFAULT_MJCF, os.path.join(tmp, f"go2_damping_{d:g}.xml"), f"damping {d!r}") for d in sim2sim_dampings},
+        lambda name, run, mjcfs, tmp: walk_rows(name, run, mjcfs, own_dampings, args.seconds, tmp), tables)
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))
