@@ -16,6 +16,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from estimator_capacity import collect  # noqa: E402
 from walk_vs_damping import parse_dampings  # noqa: E402
 
 __all__ = ["estimate_rollout", "main"]
@@ -29,39 +30,23 @@ def estimate_rollout(run: str, overrides: list[str], seconds: float, command: fl
     (samples, 3) [m/s] in the base frame, over the steps after ``SETTLE_S``. ``command``: a fixed v_x [m/s].
 
     Raises ValueError naming the run if its actor has no CENet (``estimator``)."""
-    import torch
-    from tensordict import TensorDict
+    from hfplp_newton.rl.policy import load_run_config
 
-    from hfplp_newton.rl.policy import load_policy, load_run_config
-    from hfplp_newton.tasks import make_env
-
-    cfg, path = load_run_config(run, overrides, "cpu")
-    env = make_env(cfg, "cpu")
-    policy, runner = load_policy(cfg, path, env, "cpu")
-    actor = runner.alg.actor
-    if not hasattr(actor, "estimator"):
-        raise ValueError(f"{run!r}: its policy has no CENet velocity estimator (a DreamWaQ task has one)")
-    if command is not None:
-        env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
-    obs = env.reset()
-    settle, steps = int(round(SETTLE_S / env.dt)), int(round(seconds / env.dt))
-    estimate, true = [], []
-    with torch.inference_mode():
-        for k in range(steps):
-            td = TensorDict(dict(obs), batch_size=[env.num_envs])
-            if k >= settle:
-                estimate.append(actor.estimator(actor.obs_normalizer(actor.history(td)))[:, :3].clone())
-                true.append(env.base_lin_vel.clone())
-            obs, _, _, _ = env.step(policy(td))
-    return torch.cat(estimate), torch.cat(true)
+    sim = load_run_config(run, overrides, "cpu")[0].env.sim
+    dt = sim.dt * sim.decimation  # the run's policy step [s]
+    settle, steps = int(round(SETTLE_S / dt)), int(round(seconds / dt))
+    data = collect(run, overrides, steps, command=command, cenet=True)
+    return data["cenet"][settle:].reshape(-1, 3), data["velocity"][settle:].reshape(-1, 3)
 
 
 def _row(condition: str, estimate, true, axis: int) -> dict:
+    import numpy as np
+
     err = estimate[:, axis] - true[:, axis]
     var = float(true[:, axis].var())
     return {"condition": condition, "axis": "xyz"[axis], "true_mean_mps": float(true[:, axis].mean()),
-            "estimate_mean_mps": float(estimate[:, axis].mean()), "rms_error_mps": float(err.pow(2).mean().sqrt()),
-            "r2": 1.0 - float(err.pow(2).mean()) / var if var > 0 else float("nan")}
+            "estimate_mean_mps": float(estimate[:, axis].mean()), "rms_error_mps": float(np.sqrt((err ** 2).mean())),
+            "r2": 1.0 - float((err ** 2).mean()) / var if var > 0 else float("nan")}
 
 
 def main(argv: list[str]) -> int:

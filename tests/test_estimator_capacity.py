@@ -1,0 +1,58 @@
+"""The estimator-capacity tool (tools/experiments/estimator_capacity.py): the histories it builds are the env's,
+and its fit learns what the observation carries."""
+
+import importlib.util
+import os
+
+import numpy as np
+import pytest
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "estimator_capacity.py")
+_spec = importlib.util.spec_from_file_location("estimator_capacity", _PATH)
+estimator_capacity = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(estimator_capacity)
+
+
+def test_a_history_holds_the_last_frames_oldest_first_and_starts_fresh_at_a_reset():
+    frames = np.arange(6, dtype=float).reshape(6, 1, 1) + 10.0 * np.arange(2).reshape(1, 2, 1)  # 6 steps, 2 envs
+    fresh = np.zeros((6, 2), dtype=bool)
+    fresh[0] = True
+    fresh[3, 1] = True  # env 1 starts a new episode at step 3
+    h = estimator_capacity.histories(frames, fresh, 3)
+    assert h.shape == (6, 2, 3)
+    np.testing.assert_array_equal(h[0, 0], [0, 0, 0])  # before the start: the first frame
+    np.testing.assert_array_equal(h[4, 0], [2, 3, 4])
+    np.testing.assert_array_equal(h[3, 1], [13, 13, 13])
+    np.testing.assert_array_equal(h[5, 1], [13, 14, 15])
+
+
+def test_the_history_of_a_rollout_is_the_policy_observation(tiny_variants):
+    data = estimator_capacity.collect(tiny_variants["DreamWaQ-FT"], ["env.num_envs=2"], 12, cenet=True)
+    from hfplp_newton.config import load_task
+
+    length = load_task("dreamwaq").env.observations.history_length
+    assert data["cenet"].shape == data["velocity"].shape == (12, 2, 3) and data["dt"] > 0
+    h = estimator_capacity.histories(data["noisy"], data["fresh"], length)
+    assert h.shape[-1] == length * data["noisy"].shape[-1]
+
+
+def test_the_fit_learns_a_velocity_the_frames_carry():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(4000, 6)).astype(np.float32)
+    y = np.stack([x[:, 0] - 0.5 * x[:, 3], x[:, 1] * x[:, 2], np.zeros(4000)], axis=1)
+    estimate = estimator_capacity.fit_estimator(x[:3000], y[:3000], epochs=20, seed=0)
+    err = estimate(x[3000:]) - y[3000:]
+    assert np.sqrt((err[:, 0] ** 2).mean()) < 0.1 * y[:, 0].std()  # far better than the mean
+    assert np.sqrt((err[:, 1] ** 2).mean()) < 0.5 * y[:, 1].std()
+
+
+def test_bad_arguments_are_refused_by_name(tmp_path, capsys):
+    out = str(tmp_path / "c.csv")
+    for argv, needle in ((["--histories", "5,0"], "got '5,0'"), (["--histories", "x"], "got 'x'"),
+                         (["--steps", "100"], "--steps must be above 100, got 100"), (["--envs", "0"], "--envs must be at least 1"),
+                         (["--damping", "-1"], "got '-1'")):
+        with pytest.raises(SystemExit):
+            estimator_capacity.main([*argv, out, str(tmp_path)])
+        assert needle in capsys.readouterr().err
+    assert estimator_capacity.main([out, str(tmp_path / "missing")]) == 2
+    assert not os.path.exists(out)

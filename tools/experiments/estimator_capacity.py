@@ -1,0 +1,181 @@
+"""How well the base velocity can be read from a policy's own observation history: roll a run's policy out as
+trained, fit a plain MLP from the last H observation frames (noisy, as the actor sees them, or clean) to the true
+base velocity, and test it on held-out envs and on flat-ground walks at fixed joint dampings. Against
+``estimator_check.py`` (the run's CENet on the same conditions) this tells an information limit of the observation
+from a limit of the estimator's training: an offline fit that follows the speed the damping gives, where CENet does
+not, means the observation carries it.
+
+Usage: python tools/experiments/estimator_capacity.py [--envs 128] [--steps 1500] [--histories 1,5,10,20]
+           [--damping 0,2,4] [--epochs 30] [--seed 0] OUT_CSV RUN
+Writes one row per (frames, history) to OUT_CSV and prints them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from walk_vs_damping import parse_dampings  # noqa: E402
+
+__all__ = ["collect", "fit_estimator", "histories", "main"]
+
+SKIP_STEPS = 50
+"""Policy steps of each rollout left out (the starts from standstill)."""
+FLAT_COMMAND = 1.0
+"""v_x of the flat-ground walks [m/s]."""
+
+
+def collect(run: str, overrides: list[str], steps: int, command: float | None = None, cenet: bool = False) -> dict[str, np.ndarray]:
+    """Roll the run's deterministic policy out in its env with ``overrides``: per step (steps, envs, ...) the newest
+    observation frame as the actor sees it (``noisy``) and without noise (``clean``), the base velocity in the base
+    frame (``velocity``, m/s) and whether the frame starts an episode (``fresh``); with ``cenet`` also the actor's CENet
+    velocity estimate (``cenet``, m/s); and the policy step ``dt`` [s]. ``command``: a fixed v_x [m/s].
+
+    Raises ValueError naming the run if ``cenet`` is asked of a policy without CENet (``estimator``)."""
+    import torch
+    from tensordict import TensorDict
+
+    from hfplp_newton.rl.policy import load_policy, load_run_config
+    from hfplp_newton.tasks import make_env
+
+    cfg, path = load_run_config(run, overrides, "cpu")
+    env = make_env(cfg, "cpu")
+    policy, runner = load_policy(cfg, path, env, "cpu")
+    actor = runner.alg.actor
+    if cenet and not hasattr(actor, "estimator"):
+        raise ValueError(f"{run!r}: its policy has no CENet velocity estimator (a DreamWaQ task has one)")
+    if command is not None:
+        env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
+    obs = env.reset()
+    frame = obs["proprio"].shape[1]
+    out = {k: [] for k in ("noisy", "clean", "velocity", "fresh", *(("cenet",) if cenet else ()))}
+    done = torch.ones(env.num_envs, dtype=torch.bool)
+    with torch.inference_mode():
+        for _ in range(steps):
+            td = TensorDict(dict(obs), batch_size=[env.num_envs])
+            for key, value in (("noisy", obs["policy"][:, -frame:]), ("clean", obs["proprio"]),
+                               ("velocity", env.base_lin_vel), ("fresh", done)):
+                out[key].append(value.clone())
+            if cenet:
+                out["cenet"].append(actor.estimator(actor.obs_normalizer(actor.history(td)))[:, :3].clone())
+            obs, _, done, _ = env.step(policy(td))
+    return {"dt": np.float64(env.dt), **{k: torch.stack(v).numpy() for k, v in out.items()}}
+
+
+def histories(frames: np.ndarray, fresh: np.ndarray, length: int) -> np.ndarray:
+    """(steps, envs, frame) -> (steps, envs, length * frame): each step's last ``length`` frames, oldest first, with
+    the frames from before an episode's start replaced by its first frame (as the env fills a fresh history)."""
+    steps, envs, _ = frames.shape
+    start = np.zeros((steps, envs), dtype=np.int64)
+    last = np.zeros(envs, dtype=np.int64)
+    for t in range(steps):
+        last = np.where(fresh[t], t, last)
+        start[t] = last
+    index = np.maximum(np.arange(steps)[:, None, None] - np.arange(length)[None, None, ::-1], start[:, :, None])
+    return frames[index, np.arange(envs)[None, :, None]].reshape(steps, envs, -1)
+
+
+def fit_estimator(x: np.ndarray, y: np.ndarray, epochs: int, seed: int):
+    """An MLP (256, 128, ELU) fitted by Adam to map ``x`` (samples, d) to ``y`` (samples, 3) under MSE; returns a
+    function from (samples, d) to (samples, 3)."""
+    import torch
+    from torch import nn
+
+    gen = torch.Generator().manual_seed(seed)
+    torch.manual_seed(seed)
+    xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)
+    mean, std = xt.mean(0), xt.std(0) + 1e-4
+    net = nn.Sequential(nn.Linear(x.shape[1], 256), nn.ELU(), nn.Linear(256, 128), nn.ELU(), nn.Linear(128, 3))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    for _ in range(epochs):
+        perm = torch.randperm(len(xt), generator=gen)
+        for i in range(0, len(xt), 1024):
+            batch = perm[i:i + 1024]
+            loss = (net((xt[batch] - mean) / std) - yt[batch]).square().mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+    def estimate(z: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return net((torch.as_tensor(z, dtype=torch.float32) - mean) / std).numpy()
+
+    return estimate
+
+
+def capacity_rows(trained: dict, flats: dict[float, dict], lengths: list[int], epochs: int, seed: int) -> list[dict]:
+    """Per frame kind and history length: the fit's rms error on the held-out fifth of the envs (as trained) and its
+    mean v_x estimate against the true mean on each flat walk (damping -> its ``collect``)."""
+    rows = []
+    for kind in ("noisy", "clean"):
+        for length in lengths:
+            x = histories(trained[kind], trained["fresh"], length)[SKIP_STEPS:]
+            y = trained["velocity"][SKIP_STEPS:]
+            train = max(1, int(0.8 * x.shape[1]))
+            estimate = fit_estimator(x[:, :train].reshape(-1, x.shape[2]), y[:, :train].reshape(-1, 3), epochs, seed)
+            held_x = x[:, train:] if train < x.shape[1] else x[:, :train]  # one env: tested on what it fitted
+            held_y = y[:, train:] if train < x.shape[1] else y[:, :train]
+            err = estimate(held_x.reshape(-1, x.shape[2])) - held_y.reshape(-1, 3)
+            row = {"frames": kind, "history": length, "rms_vx_mps": float(np.sqrt((err[:, 0] ** 2).mean())),
+                   "rms_vy_mps": float(np.sqrt((err[:, 1] ** 2).mean())),
+                   "r2_vx": float(1.0 - (err[:, 0] ** 2).mean() / held_y[..., 0].var()) if held_y[..., 0].var() > 0 else float("nan")}
+            for damping, flat in flats.items():
+                fx = histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:]
+                row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())
+                row[f"flat_d{damping:g}_estimate_vx"] = float(estimate(fx.reshape(-1, fx.shape[2]))[:, 0].mean())
+            rows.append(row)
+    return rows
+
+
+def main(argv: list[str]) -> int:
+    from hfplp_newton.evaluation.common import save_csv
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+
+    p = argparse.ArgumentParser(prog="estimator_capacity.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--envs", type=int, default=128, help="envs of the as-trained rollout (default: %(default)s)")
+    p.add_argument("--steps", type=int, default=1500, help="policy steps of the as-trained rollout (default: %(default)s)")
+    p.add_argument("--histories", default="1,5,10,20", help="history lengths to fit [frames] (default: %(default)s)")
+    p.add_argument("--damping", default="0,2,4", help="joint dampings of the flat walks [N·m·s/rad] (default: %(default)s)")
+    p.add_argument("--epochs", type=int, default=30, help="passes over the fitting data (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("out", metavar="OUT_CSV")
+    p.add_argument("run", metavar="RUN")
+    args = p.parse_args(argv)
+    for name in ("envs", "epochs"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name} must be at least 1, got {getattr(args, name)}")
+    if args.steps <= 2 * SKIP_STEPS:
+        p.error(f"--steps must be above {2 * SKIP_STEPS}, got {args.steps}")
+    try:
+        lengths = [int(h) for h in args.histories.split(",")]
+    except ValueError:
+        lengths = [0]
+    if min(lengths) < 1:
+        p.error(f"--histories takes comma-separated lengths >= 1, got {args.histories!r}")
+    try:
+        dampings = parse_dampings(args.damping, "--damping")
+    except ValueError as err:
+        p.error(str(err))
+    if not os.path.exists(args.run):
+        print(f"estimator_capacity.py: error: no run folder or checkpoint {args.run!r}", file=sys.stderr)
+        return 2
+    trained = collect(args.run, [f"env.num_envs={args.envs}"], args.steps)
+    flat_steps = 4 * SKIP_STEPS + 200
+    flats = {d: collect(args.run, [*nominal_overrides(16, 0), f"env.domain_rand.joint_damping=[{d},{d}]"], flat_steps,
+                        command=FLAT_COMMAND) for d in dampings}
+    rows = capacity_rows(trained, flats, lengths, args.epochs, args.seed)
+    save_csv(args.out, rows)
+    for r in rows:
+        flat = "; ".join(f"damping {d:g}: true {r[f'flat_d{d:g}_true_vx']:.2f}, estimate {r[f'flat_d{d:g}_estimate_vx']:.2f}"
+                         for d in dampings)
+        print(f"{r['frames']:5s} H={r['history']:2d}: held-out rms v_x {r['rms_vx_mps']:.3f} m/s (R2 {r['r2_vx']:.3f}), "
+              f"v_y {r['rms_vy_mps']:.3f} | flat {FLAT_COMMAND:g} m/s, {flat}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
