@@ -31,7 +31,7 @@ def test_the_history_of_a_rollout_is_the_policy_observation(tiny_variants):
     from hfplp_newton.config import load_task
 
     length = load_task("dreamwaq").env.observations.history_length
-    assert data["cenet"].shape == data["velocity"].shape == (12, 2, 3) and data["dt"] > 0
+    assert data["cenet"].shape == data["velocity"].shape == (12, 2, 3)
     h = estimator_capacity.histories(data["noisy"], data["fresh"], length)
     assert h.shape[-1] == length * data["noisy"].shape[-1]
 

@@ -13,6 +13,7 @@ Writes one row per (frames, history) to OUT_CSV and prints them.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
@@ -21,7 +22,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from walk_vs_damping import parse_dampings  # noqa: E402
 
-__all__ = ["collect", "fit_estimator", "histories", "main"]
+__all__ = ["collect", "error_stats", "fit_estimator", "histories", "main"]
 
 SKIP_STEPS = 50
 """Policy steps of each rollout left out (the starts from standstill)."""
@@ -33,7 +34,7 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
     """Roll the run's deterministic policy out in its env with ``overrides``: per step (steps, envs, ...) the newest
     observation frame as the actor sees it (``noisy``) and without noise (``clean``), the base velocity in the base
     frame (``velocity``, m/s) and whether the frame starts an episode (``fresh``); with ``cenet`` also the actor's CENet
-    velocity estimate (``cenet``, m/s); and the policy step ``dt`` [s]. ``command``: a fixed v_x [m/s].
+    velocity estimate (``cenet``, m/s). ``command``: a fixed v_x [m/s].
 
     Raises ValueError naming the run if ``cenet`` is asked of a policy without CENet (``estimator``)."""
     import torch
@@ -63,7 +64,7 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
             if cenet:
                 out["cenet"].append(actor.estimator(actor.obs_normalizer(actor.history(td)))[:, :3].clone())
             obs, _, done, _ = env.step(policy(td))
-    return {"dt": np.float64(env.dt), **{k: torch.stack(v).numpy() for k, v in out.items()}}
+    return {k: torch.stack(v).numpy() for k, v in out.items()}
 
 
 def histories(frames: np.ndarray, fresh: np.ndarray, length: int) -> np.ndarray:
@@ -77,6 +78,13 @@ def histories(frames: np.ndarray, fresh: np.ndarray, length: int) -> np.ndarray:
         start[t] = last
     index = np.maximum(np.arange(steps)[:, None, None] - np.arange(length)[None, None, ::-1], start[:, :, None])
     return frames[index, np.arange(envs)[None, :, None]].reshape(steps, envs, -1)
+
+
+def error_stats(estimate: np.ndarray, true: np.ndarray) -> tuple[float, float]:
+    """(rms error, R²) of ``estimate`` against ``true`` (same shape, one axis); R² is NaN where ``true`` is constant."""
+    mse = float(((estimate - true) ** 2).mean())
+    var = float(true.var())
+    return math.sqrt(mse), 1.0 - mse / var if var > 0 else float("nan")
 
 
 def fit_estimator(x: np.ndarray, y: np.ndarray, epochs: int, seed: int):
@@ -119,10 +127,10 @@ def capacity_rows(trained: dict, flats: dict[float, dict], lengths: list[int], e
             estimate = fit_estimator(x[:, :train].reshape(-1, x.shape[2]), y[:, :train].reshape(-1, 3), epochs, seed)
             held_x = x[:, train:] if train < x.shape[1] else x[:, :train]  # one env: tested on what it fitted
             held_y = y[:, train:] if train < x.shape[1] else y[:, :train]
-            err = estimate(held_x.reshape(-1, x.shape[2])) - held_y.reshape(-1, 3)
-            row = {"frames": kind, "history": length, "rms_vx_mps": float(np.sqrt((err[:, 0] ** 2).mean())),
-                   "rms_vy_mps": float(np.sqrt((err[:, 1] ** 2).mean())),
-                   "r2_vx": float(1.0 - (err[:, 0] ** 2).mean() / held_y[..., 0].var()) if held_y[..., 0].var() > 0 else float("nan")}
+            held = estimate(held_x.reshape(-1, x.shape[2]))
+            rms_vx, r2_vx = error_stats(held[:, 0], held_y[..., 0].reshape(-1))
+            row = {"frames": kind, "history": length, "rms_vx_mps": rms_vx,
+                   "rms_vy_mps": error_stats(held[:, 1], held_y[..., 1].reshape(-1))[0], "r2_vx": r2_vx}
             for damping, flat in flats.items():
                 fx = histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:]
                 row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())

@@ -16,7 +16,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from estimator_capacity import collect  # noqa: E402
+from estimator_capacity import collect, error_stats  # noqa: E402
 from walk_vs_damping import parse_dampings  # noqa: E402
 
 __all__ = ["estimate_rollout", "main"]
@@ -40,13 +40,9 @@ def estimate_rollout(run: str, overrides: list[str], seconds: float, command: fl
 
 
 def _row(condition: str, estimate, true, axis: int) -> dict:
-    import numpy as np
-
-    err = estimate[:, axis] - true[:, axis]
-    var = float(true[:, axis].var())
+    rms, r2 = error_stats(estimate[:, axis], true[:, axis])
     return {"condition": condition, "axis": "xyz"[axis], "true_mean_mps": float(true[:, axis].mean()),
-            "estimate_mean_mps": float(estimate[:, axis].mean()), "rms_error_mps": float(np.sqrt((err ** 2).mean())),
-            "r2": 1.0 - float((err ** 2).mean()) / var if var > 0 else float("nan")}
+            "estimate_mean_mps": float(estimate[:, axis].mean()), "rms_error_mps": rms, "r2": r2}
 
 
 def main(argv: list[str]) -> int:
