@@ -46,11 +46,35 @@ def test_the_fit_learns_a_velocity_the_frames_carry():
     assert np.sqrt((err[:, 1] ** 2).mean()) < 0.5 * y[:, 1].std()
 
 
+@pytest.mark.parametrize("model", ["cenet", "cenet_detached"])
+def test_the_offline_cenet_learns_a_velocity_the_frames_carry(model):
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(4000, 10)).astype(np.float32)
+    y = np.stack([x[:, 0] - 0.5 * x[:, 3], 0.5 * x[:, 1], np.zeros(4000)], axis=1).astype(np.float32)
+    next_frame = (x[:, :5] * 0.9).astype(np.float32)
+    estimate = estimator_capacity.fit_model(model, x[:3000], y[:3000], next_frame[:3000], epochs=30, seed=0)
+    err = estimate(x[3000:]) - y[3000:]
+    assert np.sqrt((err[:, 0] ** 2).mean()) < 0.3 * y[:, 0].std()
+
+
+def test_rollouts_survive_a_round_trip(tmp_path):
+    trained = {"noisy": np.ones((3, 2, 4)), "fresh": np.zeros((3, 2), dtype=bool)}
+    flats = {2.0: {"velocity": np.full((3, 2, 3), 0.5)}, 0.0: {"velocity": np.zeros((3, 2, 3))}}
+    path = str(tmp_path / "r.npz")
+    estimator_capacity.save_rollouts(path, trained, flats)
+    back, back_flats = estimator_capacity.load_rollouts(path)
+    assert list(back_flats) == [0.0, 2.0]
+    np.testing.assert_array_equal(back["noisy"], trained["noisy"])
+    assert back["fresh"].dtype == bool
+    np.testing.assert_array_equal(back_flats[2.0]["velocity"], flats[2.0]["velocity"])
+
+
 def test_bad_arguments_are_refused_by_name(tmp_path, capsys):
     out = str(tmp_path / "c.csv")
     for argv, needle in ((["--histories", "5,0"], "got '5,0'"), (["--histories", "x"], "got 'x'"),
                          (["--steps", "100"], "--steps must be above 100, got 100"), (["--envs", "0"], "--envs must be at least 1"),
-                         (["--damping", "-1"], "got '-1'")):
+                         (["--damping", "-1"], "got '-1'"), (["--models", "mlp,gru"], "got 'mlp,gru'"),
+                         (["--frames", "raw"], "got 'raw'")):
         with pytest.raises(SystemExit):
             estimator_capacity.main([*argv, out, str(tmp_path)])
         assert needle in capsys.readouterr().err

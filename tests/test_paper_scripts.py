@@ -1,5 +1,6 @@
 """The protocol scripts compose their runs (TRAIN=echo: no physics): stage2_paper.sh each variant from its base,
-stage1_closing.sh the closing phase from the stage-1 run."""
+stage1_closing.sh the closing phase from the stage-1 run, estimator_finetune.sh the estimator A/B from each seed's
+base."""
 
 import os
 import subprocess
@@ -7,6 +8,7 @@ import subprocess
 _HERE = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
 _SCRIPT = os.path.join(_HERE, "stage2_paper.sh")
 _CLOSING = os.path.join(_HERE, "stage1_closing.sh")
+_ESTIMATOR = os.path.join(_HERE, "estimator_finetune.sh")
 
 
 def _run(out, *variants, env=None):
@@ -80,3 +82,30 @@ def test_the_closing_phase_needs_its_stage1_run(tmp_path):
     r = _close(tmp_path, SEEDS="1 2")
     assert r.returncode == 2 and "_paper_s2" in r.stderr
     assert not (tmp_path / "hfplp_closing_s1.log").exists()  # nothing starts before every seed is checked
+
+
+def _estimator(out, *bases, **env):
+    return subprocess.run(["bash", _ESTIMATOR, str(out), *bases], capture_output=True, text=True,
+                          env={**os.environ, "TRAIN": "echo", **env})
+
+
+def test_the_estimator_ab_fine_tunes_each_seed_base_in_both_arms(tmp_path):
+    bases = [tmp_path / "d1", tmp_path / "d2"]
+    for b in bases:
+        b.mkdir()
+    assert _estimator(tmp_path / "est", *map(str, bases)).returncode == 0
+    for seed, base in ((1, bases[0]), (2, bases[1])):
+        for arm, detach in (("shared", "false"), ("detached", "true")):
+            line = (tmp_path / "est" / f"dreamwaq_est_{arm}_s{seed}.log").read_text()
+            assert f"--task dreamwaq --fine-tune {base} " in line and f"--seed {seed} --run-name est_{arm}_s{seed}" in line
+            assert f"train.actor.detach_velocity={detach}" in line and "env.disturbance.enabled=false" in line
+            assert "env.rewards.weights.smoothness=-0.01" in line and "joint_tracking=-0.2" not in line
+
+
+def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):
+    (tmp_path / "d1").mkdir()
+    r = _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="shared frozen")
+    assert r.returncode == 2 and "unknown arm 'frozen'" in r.stderr
+    r = _estimator(tmp_path / "est", str(tmp_path / "d1"), str(tmp_path / "nope"))
+    assert r.returncode == 2 and "nope" in r.stderr
+    assert not list((tmp_path / "est").glob("*.log"))

@@ -206,6 +206,23 @@ def test_cenet_loss_decreases_on_a_fixed_batch():
     assert losses[-1] < 0.5 * losses[0]
 
 
+@pytest.mark.parametrize("detach", [False, True])
+def test_cenet_reconstruction_reaches_the_velocity_estimate_only_when_not_detached(detach):
+    from hfplp_newton.rl.models import CENet
+
+    torch.manual_seed(0)
+    net = CENet(history_dim=225, obs_dim=45, detach_velocity=detach)
+    history = torch.randn(64, 225)
+    losses = net.loss(history, torch.randn(64, 3), torch.randn(64, 45))
+    losses["reconstruction"].backward()
+    last = [m for m in net.encoder.modules() if isinstance(m, torch.nn.Linear)][-1]
+    code = 3 + net.latent_dim
+    velocity_rows = last.weight.grad[[0, 1, 2, code, code + 1, code + 2]]  # the velocity's mean and log-variance
+    latent_rows = last.weight.grad[3:code]
+    assert latent_rows.abs().sum() > 0
+    assert (velocity_rows.abs().sum() == 0) == detach
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [

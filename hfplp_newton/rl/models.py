@@ -51,6 +51,9 @@ class CENet(nn.Module):
         encoder_dims: Hidden sizes of the encoder.
         decoder_dims: Hidden sizes of the decoder.
         beta: Weight of the KL term.
+        detach_velocity: Decode o_{t+1} from [v_hat detached, z], with v_hat the encoder's mean, so that the
+            velocity estimate learns from its own MSE alone. DreamWaQ's form (False) samples v like z and lets the
+            reconstruction's gradient reach it.
     """
 
     def __init__(
@@ -62,10 +65,12 @@ class CENet(nn.Module):
         decoder_dims: tuple[int, ...] = (64, 128),
         beta: float = 1.0,
         activation: str = "elu",
+        detach_velocity: bool = False,
     ):
         super().__init__()
         self.latent_dim = latent_dim
         self.beta = beta
+        self.detach_velocity = detach_velocity
         code = 3 + latent_dim
         self.encoder = MLP(history_dim, 2 * code, list(encoder_dims), activation)
         self.decoder = MLP(code, obs_dim, list(decoder_dims), activation)
@@ -82,7 +87,11 @@ class CENet(nn.Module):
         """MSE(v_hat, v) + MSE(decoder(code), o_{t+1}) + beta KL(q(z | history) || N(0, I))."""
         mu, logvar = self.encode(history)
         code = mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
-        vel_loss = F.mse_loss(code[:, :3], velocity)
+        if self.detach_velocity:
+            vel_loss = F.mse_loss(mu[:, :3], velocity)
+            code = torch.cat([mu[:, :3].detach(), code[:, 3:]], dim=-1)
+        else:
+            vel_loss = F.mse_loss(code[:, :3], velocity)
         recon_loss = F.mse_loss(self.decoder(code), next_obs)
         mu_z, logvar_z = mu[:, 3:], logvar[:, 3:]
         kl = -0.5 * torch.mean(torch.sum(1.0 + logvar_z - mu_z.square() - logvar_z.exp(), dim=-1))
@@ -109,6 +118,7 @@ class DreamWaQActor(MLPModel):
         encoder_dims: tuple[int, ...] | list[int] = (128, 64),
         decoder_dims: tuple[int, ...] | list[int] = (64, 128),
         beta: float = 1.0,
+        detach_velocity: bool = False,
         velocity_group: str = "estimator",
         next_obs_group: str = "proprio",
         **kwargs,
@@ -122,7 +132,10 @@ class DreamWaQActor(MLPModel):
         self.velocity_group = velocity_group
         self.next_obs_group = next_obs_group
         super().__init__(obs, obs_groups, obs_set, output_dim, **kwargs)
-        self.estimator = CENet(history_dim, self.frame_dim, latent_dim, tuple(encoder_dims), tuple(decoder_dims), beta)
+        self.estimator = CENet(
+            history_dim, self.frame_dim, latent_dim, tuple(encoder_dims), tuple(decoder_dims), beta,
+            detach_velocity=detach_velocity,
+        )
 
     def _get_latent_dim(self) -> int:
         return self.frame_dim + self.code_dim

@@ -11,6 +11,8 @@
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 #   s2train stage 2 as the paper defines it, the five variants side by side (tools/experiments/stage2_paper.sh)
 #   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
+#   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
+#          detached from the reconstruction, side by side (estimator_finetune.sh)
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
@@ -130,6 +132,22 @@ stage_close() {
   SEEDS=${SEEDS:-1} ITERS=${CLOSE_IT:-300} MINUTES=$m tools/experiments/stage1_closing.sh /tmp/s1 > $L/driver_close.log 2>&1 &
   watch_packing $! pack
   mark end close
+}
+stage_est() {
+  # DreamWaQ's velocity-estimator A/B (tools/experiments/estimator_finetune.sh): EST_ARMS (shared detached) of each
+  # seed's base (.device/base/dreamwaq_rough, dreamwaq_rough_s2) fine-tuned EST_IT (300) iterations side by side,
+  # resuming /tmp/s1. At most four runs: with call_logs and s1_logs their latest checkpoints and kept_dreamwaq.tar
+  # fill the 8 files
+  local arms=${EST_ARMS:-shared detached} bases=".device/base/dreamwaq_rough"
+  [ "${SEEDS:-1}" = "1 2" ] && bases="$bases .device/base/dreamwaq_rough_s2"
+  if [ $(( $(wc -w <<< "$arms") * $(wc -w <<< "$bases") )) -gt 4 ]; then mark "est: more than four runs; not trained"; return 0; fi
+  local m; m=$(minutes_left)
+  mark start est
+  # shellcheck disable=SC2086
+  ARMS="$arms" ITERS=${EST_IT:-300} MINUTES=$m tools/experiments/estimator_finetune.sh /tmp/s1 $bases \
+    > $L/driver_est.log 2>&1 &
+  watch_packing $! pack
+  mark end est
 }
 stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the

@@ -5,9 +5,16 @@ base velocity, and test it on held-out envs and on flat-ground walks at fixed jo
 from a limit of the estimator's training: an offline fit that follows the speed the damping gives, where CENet does
 not, means the observation carries it.
 
+``--models`` picks the estimators fitted on each history: ``mlp`` (the plain MLP), ``cenet`` (the project's CENet
+with DreamWaQ's loss: velocity MSE, o_{t+1} reconstruction from the same code, beta-KL on the latent) and
+``cenet_detached`` (CENet whose decoder reads the velocity estimate detached). Fitted offline on the same rollouts,
+CENet against the MLP separates its loss from its training alongside PPO.
+
 Usage: python tools/experiments/estimator_capacity.py [--envs 128] [--steps 1500] [--histories 1,5,10,20]
-           [--damping 0,2,4] [--epochs 30] [--seed 0] OUT_CSV RUN
-Writes one row per (frames, history) to OUT_CSV and prints them.
+           [--damping 0,2,4] [--epochs 30] [--models mlp] [--frames noisy,clean] [--rollouts NPZ] [--seed 0]
+           OUT_CSV RUN
+``--rollouts NPZ`` keeps the rollouts: written after collecting them, read instead of collecting when it exists.
+Writes one row per (model, frames, history) to OUT_CSV and prints them.
 """
 
 from __future__ import annotations
@@ -22,12 +29,15 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from walk_vs_damping import parse_dampings  # noqa: E402
 
-__all__ = ["collect", "error_stats", "fit_estimator", "histories", "main"]
+__all__ = ["MODELS", "collect", "error_stats", "fit_cenet", "fit_estimator", "histories", "load_rollouts", "main",
+           "save_rollouts"]
 
 SKIP_STEPS = 50
 """Policy steps of each rollout left out (the starts from standstill)."""
 FLAT_COMMAND = 1.0
 """v_x of the flat-ground walks [m/s]."""
+MODELS = ("mlp", "cenet", "cenet_detached")
+"""The estimators ``--models`` can fit."""
 
 
 def collect(run: str, overrides: list[str], steps: int, command: float | None = None, cenet: bool = False) -> dict[str, np.ndarray]:
@@ -67,6 +77,29 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
     return {k: torch.stack(v).numpy() for k, v in out.items()}
 
 
+def save_rollouts(path: str, trained: dict, flats: dict[float, dict]) -> None:
+    """Write ``collect``'s as-trained rollout and flat walks (damping -> rollout) to one .npz, atomically."""
+    arrays = {f"trained/{k}": v for k, v in trained.items()}
+    for damping, flat in flats.items():
+        arrays.update({f"flat/{damping!r}/{k}": v for k, v in flat.items()})
+    tmp = path + ".part.npz"
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def load_rollouts(path: str) -> tuple[dict, dict[float, dict]]:
+    """What :func:`save_rollouts` wrote: (as-trained rollout, damping -> flat walk)."""
+    trained, flats = {}, {}
+    with np.load(path) as data:
+        for name in data.files:
+            parts = name.split("/")
+            if parts[0] == "trained":
+                trained[parts[1]] = data[name]
+            else:
+                flats.setdefault(float(parts[1]), {})[parts[2]] = data[name]
+    return trained, dict(sorted(flats.items()))
+
+
 def histories(frames: np.ndarray, fresh: np.ndarray, length: int) -> np.ndarray:
     """(steps, envs, frame) -> (steps, envs, length * frame): each step's last ``length`` frames, oldest first, with
     the frames from before an episode's start replaced by its first frame (as the env fills a fresh history)."""
@@ -87,55 +120,87 @@ def error_stats(estimate: np.ndarray, true: np.ndarray) -> tuple[float, float]:
     return math.sqrt(mse), 1.0 - mse / var if var > 0 else float("nan")
 
 
-def fit_estimator(x: np.ndarray, y: np.ndarray, epochs: int, seed: int):
-    """An MLP (256, 128, ELU) fitted by Adam to map ``x`` (samples, d) to ``y`` (samples, 3) under MSE; returns a
-    function from (samples, d) to (samples, 3)."""
+def _fit(net, loss_of, arrays: list[np.ndarray], epochs: int, seed: int):
+    """Adam (lr 1e-3, batches of 1024) on ``loss_of(x_normalized, *rest)`` over the rows of ``arrays`` (x first,
+    standardized by its own mean and std); returns the function from raw x (samples, d) to ``net``'s velocity."""
     import torch
-    from torch import nn
 
     gen = torch.Generator().manual_seed(seed)
-    torch.manual_seed(seed)
-    xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)
-    mean, std = xt.mean(0), xt.std(0) + 1e-4
-    net = nn.Sequential(nn.Linear(x.shape[1], 256), nn.ELU(), nn.Linear(256, 128), nn.ELU(), nn.Linear(128, 3))
+    tensors = [torch.as_tensor(a, dtype=torch.float32) for a in arrays]
+    mean, std = tensors[0].mean(0), tensors[0].std(0) + 1e-4
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     for _ in range(epochs):
-        perm = torch.randperm(len(xt), generator=gen)
-        for i in range(0, len(xt), 1024):
+        perm = torch.randperm(len(tensors[0]), generator=gen)
+        for i in range(0, len(perm), 1024):
             batch = perm[i:i + 1024]
-            loss = (net((xt[batch] - mean) / std) - yt[batch]).square().mean()
+            loss = loss_of((tensors[0][batch] - mean) / std, *(t[batch] for t in tensors[1:]))
             opt.zero_grad()
             loss.backward()
             opt.step()
 
     def estimate(z: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return net((torch.as_tensor(z, dtype=torch.float32) - mean) / std).numpy()
+            return net((torch.as_tensor(z, dtype=torch.float32) - mean) / std)[:, :3].numpy()
 
     return estimate
 
 
-def capacity_rows(trained: dict, flats: dict[float, dict], lengths: list[int], epochs: int, seed: int) -> list[dict]:
-    """Per frame kind and history length: the fit's rms error on the held-out fifth of the envs (as trained) and its
-    mean v_x estimate against the true mean on each flat walk (damping -> its ``collect``)."""
+def fit_estimator(x: np.ndarray, y: np.ndarray, epochs: int, seed: int):
+    """An MLP (256, 128, ELU) fitted by Adam to map ``x`` (samples, d) to ``y`` (samples, 3) under MSE; returns a
+    function from (samples, d) to (samples, 3)."""
+    import torch
+    from torch import nn
+
+    torch.manual_seed(seed)
+    net = nn.Sequential(nn.Linear(x.shape[1], 256), nn.ELU(), nn.Linear(256, 128), nn.ELU(), nn.Linear(128, 3))
+    return _fit(net, lambda xb, yb: (net(xb) - yb).square().mean(), [x, y], epochs, seed)
+
+
+def fit_cenet(x: np.ndarray, y: np.ndarray, next_frame: np.ndarray, epochs: int, seed: int, detach_velocity: bool):
+    """The project's CENet (DreamWaQ's sizes: encoder (128, 64), latent 16, beta 1) fitted by Adam with its own loss
+    on histories ``x`` (samples, d), velocities ``y`` (samples, 3) and next frames (samples, frame); returns a function
+    from (samples, d) to its velocity estimate (samples, 3), the encoder's mean as the policy reads it."""
+    import torch
+
+    from hfplp_newton.rl.models import CENet
+
+    torch.manual_seed(seed)
+    net = CENet(x.shape[1], next_frame.shape[1], detach_velocity=detach_velocity)
+    return _fit(net, lambda xb, yb, nb: net.loss(xb, yb, nb)["total"], [x, y, next_frame], epochs, seed)
+
+
+def fit_model(model: str, x: np.ndarray, y: np.ndarray, next_frame: np.ndarray, epochs: int, seed: int):
+    """The estimator ``model`` (one of :data:`MODELS`) fitted on (x, y, next frame) rows."""
+    if model == "mlp":
+        return fit_estimator(x, y, epochs, seed)
+    return fit_cenet(x, y, next_frame, epochs, seed, detach_velocity=model == "cenet_detached")
+
+
+def capacity_rows(trained: dict, flats: dict[float, dict], lengths: list[int], epochs: int, seed: int,
+                  models: tuple[str, ...] = ("mlp",), frames: tuple[str, ...] = ("noisy", "clean")) -> list[dict]:
+    """Per model, frame kind and history length: the fit's rms error on the held-out fifth of the envs (as trained)
+    and its mean v_x estimate against the true mean on each flat walk (damping -> its ``collect``). The fits use the
+    steps whose next step is in the same episode (the CENet's reconstruction target is the next clean frame)."""
     rows = []
-    for kind in ("noisy", "clean"):
-        for length in lengths:
-            x = histories(trained[kind], trained["fresh"], length)[SKIP_STEPS:]
-            y = trained["velocity"][SKIP_STEPS:]
-            train = max(1, int(0.8 * x.shape[1]))
-            estimate = fit_estimator(x[:, :train].reshape(-1, x.shape[2]), y[:, :train].reshape(-1, 3), epochs, seed)
-            held_x = x[:, train:] if train < x.shape[1] else x[:, :train]  # one env: tested on what it fitted
-            held_y = y[:, train:] if train < x.shape[1] else y[:, :train]
-            held = estimate(held_x.reshape(-1, x.shape[2]))
-            rms_vx, r2_vx = error_stats(held[:, 0], held_y[..., 0].reshape(-1))
-            row = {"frames": kind, "history": length, "rms_vx_mps": rms_vx,
-                   "rms_vy_mps": error_stats(held[:, 1], held_y[..., 1].reshape(-1))[0], "r2_vx": r2_vx}
-            for damping, flat in flats.items():
-                fx = histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:]
-                row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())
-                row[f"flat_d{damping:g}_estimate_vx"] = float(estimate(fx.reshape(-1, fx.shape[2]))[:, 0].mean())
-            rows.append(row)
+    for model, kind, length in ((m, k, n) for m in models for k in frames for n in lengths):
+        x = histories(trained[kind], trained["fresh"], length)[SKIP_STEPS:-1]
+        y = trained["velocity"][SKIP_STEPS:-1]
+        nxt = trained["clean"][SKIP_STEPS + 1:]
+        keep = ~trained["fresh"][SKIP_STEPS + 1:]
+        train = max(1, int(0.8 * x.shape[1]))
+        fit = keep[:, :train]
+        estimate = fit_model(model, x[:, :train][fit], y[:, :train][fit], nxt[:, :train][fit], epochs, seed)
+        held_x = x[:, train:] if train < x.shape[1] else x[:, :train]  # one env: tested on what it fitted
+        held_y = y[:, train:] if train < x.shape[1] else y[:, :train]
+        held = estimate(held_x.reshape(-1, x.shape[2]))
+        rms_vx, r2_vx = error_stats(held[:, 0], held_y[..., 0].reshape(-1))
+        row = {"model": model, "frames": kind, "history": length, "rms_vx_mps": rms_vx,
+               "rms_vy_mps": error_stats(held[:, 1], held_y[..., 1].reshape(-1))[0], "r2_vx": r2_vx}
+        for damping, flat in flats.items():
+            fx = histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:]
+            row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())
+            row[f"flat_d{damping:g}_estimate_vx"] = float(estimate(fx.reshape(-1, fx.shape[2]))[:, 0].mean())
+        rows.append(row)
     return rows
 
 
@@ -149,6 +214,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--histories", default="1,5,10,20", help="history lengths to fit [frames] (default: %(default)s)")
     p.add_argument("--damping", default="0,2,4", help="joint dampings of the flat walks [N·m·s/rad] (default: %(default)s)")
     p.add_argument("--epochs", type=int, default=30, help="passes over the fitting data (default: %(default)s)")
+    p.add_argument("--models", default="mlp", help=f"estimators to fit, of {','.join(MODELS)} (default: %(default)s)")
+    p.add_argument("--frames", default="noisy,clean", help="frame kinds to fit on, of noisy,clean (default: %(default)s)")
+    p.add_argument("--rollouts", metavar="NPZ", help="keep the rollouts here; read them when it exists")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("out", metavar="OUT_CSV")
     p.add_argument("run", metavar="RUN")
@@ -168,19 +236,30 @@ def main(argv: list[str]) -> int:
         dampings = parse_dampings(args.damping, "--damping")
     except ValueError as err:
         p.error(str(err))
+    models = tuple(args.models.split(","))
+    if not set(models) <= set(MODELS):
+        p.error(f"--models takes names of {','.join(MODELS)}, got {args.models!r}")
+    frames = tuple(args.frames.split(","))
+    if not set(frames) <= {"noisy", "clean"}:
+        p.error(f"--frames takes noisy and/or clean, got {args.frames!r}")
     if not os.path.exists(args.run):
         print(f"estimator_capacity.py: error: no run folder or checkpoint {args.run!r}", file=sys.stderr)
         return 2
-    trained = collect(args.run, [f"env.num_envs={args.envs}"], args.steps)
-    flat_steps = 4 * SKIP_STEPS + 200
-    flats = {d: collect(args.run, [*nominal_overrides(16, 0), f"env.domain_rand.joint_damping=[{d},{d}]"], flat_steps,
-                        command=FLAT_COMMAND) for d in dampings}
-    rows = capacity_rows(trained, flats, lengths, args.epochs, args.seed)
+    if args.rollouts and os.path.exists(args.rollouts):
+        trained, flats = load_rollouts(args.rollouts)
+    else:
+        trained = collect(args.run, [f"env.num_envs={args.envs}"], args.steps)
+        flat_steps = 4 * SKIP_STEPS + 200
+        flats = {d: collect(args.run, [*nominal_overrides(16, 0), f"env.domain_rand.joint_damping=[{d},{d}]"],
+                            flat_steps, command=FLAT_COMMAND) for d in dampings}
+        if args.rollouts:
+            save_rollouts(args.rollouts, trained, flats)
+    rows = capacity_rows(trained, flats, lengths, args.epochs, args.seed, models, frames)
     save_csv(args.out, rows)
     for r in rows:
         flat = "; ".join(f"damping {d:g}: true {r[f'flat_d{d:g}_true_vx']:.2f}, estimate {r[f'flat_d{d:g}_estimate_vx']:.2f}"
                          for d in dampings)
-        print(f"{r['frames']:5s} H={r['history']:2d}: held-out rms v_x {r['rms_vx_mps']:.3f} m/s (R2 {r['r2_vx']:.3f}), "
+        print(f"{r['model']:14s} {r['frames']:5s} H={r['history']:2d}: held-out rms v_x {r['rms_vx_mps']:.3f} m/s (R2 {r['r2_vx']:.3f}), "
               f"v_y {r['rms_vy_mps']:.3f} | flat {FLAT_COMMAND:g} m/s, {flat}", flush=True)
     return 0
 

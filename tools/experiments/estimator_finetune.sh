@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The velocity-estimator A/B of DreamWaQ's stage 1 (docs/sim2sim.md, "Does the observation carry the speed?"):
+# each seed's stage-1 DreamWaQ fine-tuned ITERS iterations under the same protocol, once as it was trained
+# (arm "shared": CENet's velocity code also feeds the reconstruction, DreamWaQ's form) and once with the decoder
+# reading the velocity estimate detached (arm "detached": train.actor.detach_velocity=true), all side by side.
+# Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
+#
+# Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...;
+#        env: ARMS="shared detached" ENVS=4096 ITERS=300 MINUTES=8 TRAIN=hfplp-train EXTRA="...")
+set -euo pipefail
+OUT=${1:?usage: estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]}; shift
+[ $# -ge 1 ] || { echo "estimator_finetune.sh: name at least one stage-1 DreamWaQ run" >&2; exit 2; }
+ARMS=${ARMS:-"shared detached"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTES:-8}
+TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
+. "$(dirname "$0")/paper_protocol.sh"
+MAXIT=$ITERS; mkdir -p "$OUT"
+for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
+for arm in $ARMS; do
+  case $arm in shared) detach=false ;; detached) detach=true ;;
+    *) echo "estimator_finetune.sh: unknown arm '$arm' (shared or detached)" >&2; exit 2 ;; esac
+done
+seed=0
+for base in "$@"; do
+  seed=$((seed + 1))
+  for arm in $ARMS; do
+    [ $arm = detached ] && detach=true || detach=false
+    # shellcheck disable=SC2046,SC2086
+    train_run "$OUT/dreamwaq_est_${arm}_s$seed.log" "$OUT/logs/dreamwaq" "est_${arm}_s$seed" \
+      --task dreamwaq --fine-tune "$base" --num-envs "$ENVS" --seed "$seed" --run-name "est_${arm}_s$seed" \
+      --logdir "$OUT/logs" --set env.disturbance.enabled=false --set env.sim.capture_env_step=true \
+      --set train.save_interval=50 --set train.actor.detach_velocity=$detach $(paper_args dreamwaq) &
+  done
+done
+status=0
+for job in $(jobs -p); do wait "$job" || status=$?; done
+exit $status
