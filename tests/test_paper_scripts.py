@@ -100,6 +100,7 @@ def test_the_estimator_ab_fine_tunes_each_seed_base_in_both_arms(tmp_path):
             assert f"--task dreamwaq --fine-tune {base} " in line and f"--seed {seed} --run-name est_{arm}_s{seed}" in line
             assert f"train.actor.detach_velocity={detach}" in line and "env.disturbance.enabled=false" in line
             assert "env.rewards.weights.smoothness=-0.01" in line and "joint_tracking=-0.2" not in line
+            assert "train.critic_warmup_iterations=20" in line  # the seed-2 bases are actor-only
 
 
 def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):

@@ -303,6 +303,34 @@ def test_fine_tune_refuses_a_checkpoint_of_another_action_mapping(tiny_hfplp_run
     assert "env.actuator.position_scale = 0.25 but this task has 0.5" in err and "--set env.actuator.position_scale=0.25" in err
 
 
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
+def test_a_fine_tune_from_an_actor_only_checkpoint_warms_a_fresh_critic_with_the_actor_held(task, tmp_path, capsys):
+    import shutil
+
+    from hfplp_newton.rl.runner import find_checkpoint, list_checkpoints, load_checkpoint, slim_checkpoint
+
+    base, _ = train(parse_args(["--task", task, "--logdir", str(tmp_path / "base"), *TINY]))
+    folder = tmp_path / "actor_only"
+    folder.mkdir()
+    shutil.copy(os.path.join(base["run_dir"], "config.json"), folder)
+    actor_only = slim_checkpoint(find_checkpoint(base["run_dir"]), str(folder / "model_1.pt"), keep_critic=False)
+    argv = ["--task", task, "--fine-tune", actor_only, *TINY, "--logdir", str(tmp_path / "ft")]
+    assert train_main(argv) == 2
+    err = capsys.readouterr().err
+    assert "has no critic" in err and "train.critic_warmup_iterations" in err
+    summary, runner = train(parse_args([*argv, "--max-iterations", "3", "--set", "train.critic_warmup_iterations=2"]))
+    start = load_checkpoint(actor_only, "cpu")["actor_state_dict"]
+    held = load_checkpoint(dict(list_checkpoints(summary["run_dir"]))[1], "cpu")["actor_state_dict"]
+    policy_keys = [k for k in start if not k.startswith("estimator.")]
+    for key in policy_keys:  # the two held updates leave the actor (and its std) as loaded
+        torch.testing.assert_close(held[key], start[key], rtol=0, atol=0)
+    learned = runner.alg.actor.state_dict()
+    assert any(not torch.equal(learned[k], start[k]) for k in policy_keys)  # the third moves it
+    if task == "dreamwaq":  # CENet learns from its own loss while the actor is held
+        assert any(not torch.equal(held[k], start[k]) for k in start if k.startswith("estimator."))
+    assert runner.alg.learning_rate <= 1.5e-3  # the held updates' zero KL did not raise it
+
+
 def test_checkpoints_only_at_save_interval_and_the_end(tmp_path):
     from hfplp_newton.rl.runner import list_checkpoints
 

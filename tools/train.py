@@ -116,6 +116,11 @@ def train(args: argparse.Namespace):
         fine_tune_path = find_checkpoint(args.fine_tune)
         fine_tune = load_checkpoint(fine_tune_path, "cpu")
         cfg.train.fine_tuned_from = os.path.abspath(fine_tune_path)
+        if "critic_state_dict" not in fine_tune and cfg.train.critic_warmup_iterations < 1:
+            raise ConfigError(
+                f"--fine-tune {args.fine_tune}: {fine_tune_path} has no critic (an actor-only slim checkpoint); "
+                "set train.critic_warmup_iterations (e.g. 50) to fit a fresh critic before the actor learns"
+            )
         if os.path.isfile(os.path.join(os.path.dirname(fine_tune_path), "config.json")):
             from hfplp_newton.rl.policy import load_run_config
             from hfplp_newton.rl.reparam import adapt_for_fine_tune
@@ -130,7 +135,7 @@ def train(args: argparse.Namespace):
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json
-    from hfplp_newton.rl.runner import make_runner, seed_rngs
+    from hfplp_newton.rl.runner import hold_actor, make_runner, seed_rngs
     from hfplp_newton.tasks import make_env
 
     lead = rank == 0  # only the first process writes the run directory
@@ -159,8 +164,12 @@ def train(args: argparse.Namespace):
     else:
         env.start_curricula()  # a fresh run starts the force curriculum and the reward ramps (if any) at zero
     if fine_tune is not None:
-        runner.alg.load(fine_tune, {"actor": True, "critic": True}, strict=True)
-        print(f"[hfplp-train] fine-tuning from {args.fine_tune}", flush=True)
+        has_critic = "critic_state_dict" in fine_tune
+        runner.alg.load(fine_tune, {"actor": True, "critic": has_critic}, strict=True)
+        print(f"[hfplp-train] fine-tuning from {args.fine_tune}" + ("" if has_critic else ", with a fresh critic"),
+              flush=True)
+    # a fine-tune's critic warm-up counts from the run's start: a resume holds only what is left of it
+    hold_actor(runner.alg, cfg.train.critic_warmup_iterations - runner.current_learning_iteration)
     print(f"[hfplp-train] environment ready in {time.monotonic() - t0:.1f} s", flush=True)
 
     start = runner.current_learning_iteration

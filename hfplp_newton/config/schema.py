@@ -396,6 +396,11 @@ class TrainCfg:
     fused_optimizer: bool = False
     """PPO's Adam (and AuxiliaryPPO's) as one fused kernel per step (``torch.optim.Adam(fused=True)``) instead
     of rsl-rl's per-tensor foreach kernels: the same update, fewer launches in the learning phase."""
+    critic_warmup_iterations: int = 0
+    """The run's first iterations whose PPO update trains the critic alone: the actor, its action std and PPO's
+    learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``
+    from a checkpoint without a critic (an actor-only slim one), whose fresh critic would otherwise steer the
+    policy with random advantages."""
     check_for_nan: bool = True
     """rsl-rl's check of every env output for NaN at every step (one host synchronization per
     observation group). The env terminates and resets a world whose state turns non-finite on its own

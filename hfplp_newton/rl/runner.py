@@ -18,6 +18,7 @@ __all__ = [
     "AtomicCheckpointRunner",
     "find_checkpoint",
     "fuse_optimizers",
+    "hold_actor",
     "list_checkpoints",
     "load_checkpoint",
     "make_runner",
@@ -59,6 +60,8 @@ def validate_train_config(cfg: TaskCfg) -> None:
             f"train.torch_compile_mode must be one of {list(COMPILE_MODES)}, got {cfg.train.torch_compile_mode!r}"
             " (rsl-rl's CUDA-graph modes clash with its several forward passes per minibatch)"
         )
+    if cfg.train.critic_warmup_iterations < 0:
+        raise ConfigError(f"train.critic_warmup_iterations must be 0 or more, got {cfg.train.critic_warmup_iterations}")
     for section in ("algorithm", "actor", "critic"):
         data = getattr(cfg.train, section)
         if "class_name" not in data:
@@ -225,6 +228,40 @@ def fuse_optimizers(alg) -> None:
             raise ConfigError(f"train.fused_optimizer needs Adam, but alg.{name} is {type(old).__name__}")
         groups = [{k: v for k, v in g.items() if k not in ("foreach", "fused")} for g in old.param_groups]
         setattr(alg, name, torch.optim.Adam(groups, fused=True))
+
+
+def hold_actor(alg, updates: int) -> None:
+    """Make the next ``updates`` calls of ``alg.update()`` train the critic alone.
+
+    The actor's parameters (its action std included; not an auxiliary network's, which learns from its own loss)
+    take no gradient, and the adaptive schedule's learning rate, which a KL of zero would raise, is put back after
+    each such update. ``updates`` <= 0 changes nothing.
+    """
+    if updates <= 0:
+        return
+    update = alg.update
+    auxiliary = getattr(alg, "auxiliary", None)
+    own = {id(p) for p in auxiliary.parameters()} if auxiliary is not None else set()
+    left = [updates]
+
+    def critic_only_update() -> dict[str, float]:
+        if left[0] <= 0:
+            return update()
+        left[0] -= 1
+        held = [p for p in alg._raw_actor.parameters() if p.requires_grad and id(p) not in own]
+        learning_rate = alg.learning_rate
+        for p in held:
+            p.requires_grad_(False)
+        try:
+            return update()
+        finally:
+            for p in held:
+                p.requires_grad_(True)
+            alg.learning_rate = learning_rate
+            for group in alg.optimizer.param_groups:
+                group["lr"] = learning_rate
+
+    alg.update = critic_only_update
 
 
 def make_runner(

@@ -6,12 +6,14 @@
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...;
-#        env: ARMS="shared detached" ENVS=4096 ITERS=300 MINUTES=8 TRAIN=hfplp-train EXTRA="...")
+#        env: ARMS="shared detached" ENVS=4096 ITERS=300 MINUTES=8 TRAIN=hfplp-train EXTRA="..." WARMUP=20)
 set -euo pipefail
 OUT=${1:?usage: estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]}; shift
 [ $# -ge 1 ] || { echo "estimator_finetune.sh: name at least one stage-1 DreamWaQ run" >&2; exit 2; }
 ARMS=${ARMS:-"shared detached"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTES:-8}
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
+# the first WARMUP iterations train a fresh critic alone: the seed-2 bases are actor-only slim checkpoints
+WARMUP=${WARMUP:-20}
 . "$(dirname "$0")/paper_protocol.sh"
 MAXIT=$ITERS; mkdir -p "$OUT"
 for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
@@ -28,7 +30,7 @@ for base in "$@"; do
     train_run "$OUT/dreamwaq_est_${arm}_s$seed.log" "$OUT/logs/dreamwaq" "est_${arm}_s$seed" \
       --task dreamwaq --fine-tune "$base" --num-envs "$ENVS" --seed "$seed" --run-name "est_${arm}_s$seed" \
       --logdir "$OUT/logs" --set env.disturbance.enabled=false --set env.sim.capture_env_step=true \
-      --set train.save_interval=50 --set train.actor.detach_velocity=$detach $(paper_args dreamwaq) &
+      --set train.save_interval=50 --set train.actor.detach_velocity=$detach --set train.critic_warmup_iterations=$WARMUP $(paper_args dreamwaq) &
   done
 done
 status=0

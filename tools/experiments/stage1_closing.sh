@@ -8,11 +8,13 @@
 # each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/stage1_closing.sh OUT_DIR   (env: SEEDS="1 2" ENVS=4096 ITERS=300 MINUTES=8
-#        TRAIN=hfplp-train EXTRA="...")
+#        TRAIN=hfplp-train EXTRA="..." WARMUP=20)
 set -euo pipefail
 OUT=${1:?usage: stage1_closing.sh OUT_DIR}
 SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTES:-8}
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
+# the first WARMUP iterations train a fresh critic alone: the seed-2 bases are actor-only slim checkpoints
+WARMUP=${WARMUP:-20}
 . "$(dirname "$0")/paper_protocol.sh"
 SAMPLED='--set env.rewards.action_terms_target="sampled" --set env.rewards.joint_tracking_target="sampled"'
 MAXIT=$ITERS
@@ -25,7 +27,7 @@ for seed in $SEEDS; do
   train_run "$OUT/hfplp_closing_s$seed.log" "$OUT/logs/hfplp" "closing_s$seed" \
     --task hfplp --fine-tune "$(find_run "$OUT/logs/hfplp" "paper_s$seed")" --num-envs "$ENVS" \
     --seed "$seed" --run-name "closing_s$seed" --logdir "$OUT/logs" \
-    --set env.disturbance.enabled=false --set env.sim.capture_env_step=true --set train.save_interval=50 \
+    --set env.disturbance.enabled=false --set env.sim.capture_env_step=true --set train.save_interval=50 --set train.critic_warmup_iterations=$WARMUP \
     $(paper_args hfplp) $SAMPLED &
 done
 status=0
