@@ -40,6 +40,9 @@ def test_each_variant_starts_from_its_base_under_the_forces_and_the_paper_terms(
 def test_an_existing_run_is_resumed(tmp_path):
     run = tmp_path / "s2" / "hfplp_daac" / "2026-12-20_06-00-00_seed2"
     run.mkdir(parents=True)
+    (run / "model_300.pt").touch()
+    failed = tmp_path / "s2" / "hfplp_daac" / "2026-12-20_07-00-00_seed2"  # stopped before its first checkpoint
+    failed.mkdir()
     assert _run(tmp_path, "hfplp_daac", env={"MAXIT": "1200"}).returncode == 0
     assert _line(tmp_path, "hfplp_daac", 2).split()[:4] == ["--resume", str(run), "--max-iterations", "1200"]
     assert _line(tmp_path, "hfplp_daac", 1).startswith("--task hfplp_daac --base")
@@ -63,6 +66,7 @@ def test_the_closing_phase_fine_tunes_each_stage1_run_on_the_sampled_charge(tmp_
     runs = tmp_path / "logs" / "hfplp"
     for seed in (1, 2):
         (runs / f"2026-12-20_05-04-06_paper_s{seed}").mkdir(parents=True)
+        (runs / f"2026-12-20_05-04-06_paper_s{seed}" / "model_2000.pt").touch()
     assert _close(tmp_path, SEEDS="1 2").returncode == 0
     for seed in (1, 2):
         line = (tmp_path / f"hfplp_closing_s{seed}.log").read_text()
@@ -73,12 +77,14 @@ def test_the_closing_phase_fine_tunes_each_stage1_run_on_the_sampled_charge(tmp_
         assert "env.disturbance.enabled=false" in line
     closing = runs / "2026-12-20_06-00-00_closing_s1"
     closing.mkdir()
+    (closing / "model_50.pt").touch()
     assert _close(tmp_path, SEEDS="1", ITERS="500").returncode == 0
     assert (tmp_path / "hfplp_closing_s1.log").read_text().split()[:4] == ["--resume", str(closing), "--max-iterations", "500"]
 
 
 def test_the_closing_phase_needs_its_stage1_run(tmp_path):
     (tmp_path / "logs" / "hfplp" / "2026-12-20_05-04-06_paper_s1").mkdir(parents=True)
+    (tmp_path / "logs" / "hfplp" / "2026-12-20_05-04-06_paper_s1" / "model_2000.pt").touch()
     r = _close(tmp_path, SEEDS="1 2")
     assert r.returncode == 2 and "_paper_s2" in r.stderr
     assert not (tmp_path / "hfplp_closing_s1.log").exists()  # nothing starts before every seed is checked

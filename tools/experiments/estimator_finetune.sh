@@ -5,7 +5,8 @@
 # reading the velocity estimate detached (arm "detached": train.actor.detach_velocity=true), all side by side.
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
-# Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...;
+# Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...,
+#        or of FIRST_SEED, FIRST_SEED + 1, ...;
 #        env: ARMS="shared detached" ENVS=4096 ITERS=300 MINUTES=8 TRAIN=hfplp-train EXTRA="..." WARMUP=20)
 set -euo pipefail
 OUT=${1:?usage: estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]}; shift
@@ -21,7 +22,7 @@ for arm in $ARMS; do
   case $arm in shared) detach=false ;; detached) detach=true ;;
     *) echo "estimator_finetune.sh: unknown arm '$arm' (shared or detached)" >&2; exit 2 ;; esac
 done
-seed=0
+seed=$(( ${FIRST_SEED:-1} - 1 ))
 for base in "$@"; do
   seed=$((seed + 1))
   for arm in $ARMS; do

@@ -17,8 +17,15 @@ HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
 HFPLP_ACTIONS="--set env.rewards.action_terms_target=\"mean\""
 paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACTIONS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
 
-# find_run DIR SUFFIX: the run folder DIR/<date>_SUFFIX, if there is one
-find_run() { ls -d "$1/"*"_$2" 2>/dev/null | head -1 || true; }
+# find_run DIR SUFFIX: the newest run folder DIR/<date>_SUFFIX that holds a checkpoint, if there is one (a run that
+# failed before its first checkpoint left a folder that cannot be resumed)
+find_run() {
+  local d
+  for d in $(ls -d "$1/"*"_$2" 2>/dev/null | sort -r); do
+    if compgen -G "$d/model_*.pt" > /dev/null; then echo "$d"; return 0; fi
+  done
+  return 0
+}
 # train_run LOG DIR SUFFIX ARGS...: resume the run DIR/<date>_SUFFIX when it exists, else start one with ARGS
 # ($TRAIN ARGS); either way to MAXIT iterations or MINUTES of wall time, with EXTRA last, printing to LOG
 train_run() {
