@@ -138,8 +138,10 @@ stage_est() {
   # seed's base (.device/base/dreamwaq_rough, dreamwaq_rough_s2) fine-tuned EST_IT (300) iterations side by side,
   # resuming /tmp/s1. At most four runs: with call_logs and s1_logs their latest checkpoints and kept_dreamwaq.tar
   # fill the 8 files
+  # (EST_BASES: the bases of seed 1, 2, ... instead; the same base twice gives two fine-tune seeds of one base)
   local arms=${EST_ARMS:-shared detached} bases=".device/base/dreamwaq_rough"
   [ "${SEEDS:-1}" = "1 2" ] && bases="$bases .device/base/dreamwaq_rough_s2"
+  bases=${EST_BASES:-$bases}
   if [ $(( $(wc -w <<< "$arms") * $(wc -w <<< "$bases") )) -gt 4 ]; then mark "est: more than four runs; not trained"; return 0; fi
   local m; m=$(minutes_left)
   mark start est
