@@ -178,29 +178,31 @@ def fit_model(model: str, x: np.ndarray, y: np.ndarray, next_frame: np.ndarray, 
 
 def capacity_rows(trained: dict, flats: dict[float, dict], lengths: list[int], epochs: int, seed: int,
                   models: tuple[str, ...] = ("mlp",), frames: tuple[str, ...] = ("noisy", "clean")) -> list[dict]:
-    """Per model, frame kind and history length: the fit's rms error on the held-out fifth of the envs (as trained)
+    """Per frame kind, history length and model: the fit's rms error on the held-out fifth of the envs (as trained)
     and its mean v_x estimate against the true mean on each flat walk (damping -> its ``collect``). The fits use the
     steps whose next step is in the same episode (the CENet's reconstruction target is the next clean frame)."""
     rows = []
-    for model, kind, length in ((m, k, n) for m in models for k in frames for n in lengths):
+    for kind, length in ((k, n) for k in frames for n in lengths):  # the histories once, for every model
         x = histories(trained[kind], trained["fresh"], length)[SKIP_STEPS:-1]
         y = trained["velocity"][SKIP_STEPS:-1]
         nxt = trained["clean"][SKIP_STEPS + 1:]
         keep = ~trained["fresh"][SKIP_STEPS + 1:]
         train = max(1, int(0.8 * x.shape[1]))
         fit = keep[:, :train]
-        estimate = fit_model(model, x[:, :train][fit], y[:, :train][fit], nxt[:, :train][fit], epochs, seed)
         held_x = x[:, train:] if train < x.shape[1] else x[:, :train]  # one env: tested on what it fitted
         held_y = y[:, train:] if train < x.shape[1] else y[:, :train]
-        held = estimate(held_x.reshape(-1, x.shape[2]))
-        rms_vx, r2_vx = error_stats(held[:, 0], held_y[..., 0].reshape(-1))
-        row = {"model": model, "frames": kind, "history": length, "rms_vx_mps": rms_vx,
-               "rms_vy_mps": error_stats(held[:, 1], held_y[..., 1].reshape(-1))[0], "r2_vx": r2_vx}
-        for damping, flat in flats.items():
-            fx = histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:]
-            row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())
-            row[f"flat_d{damping:g}_estimate_vx"] = float(estimate(fx.reshape(-1, fx.shape[2]))[:, 0].mean())
-        rows.append(row)
+        flat_x = {d: histories(flat[kind], flat["fresh"], length)[2 * SKIP_STEPS:] for d, flat in flats.items()}
+        for model in models:
+            estimate = fit_model(model, x[:, :train][fit], y[:, :train][fit], nxt[:, :train][fit], epochs, seed)
+            held = estimate(held_x.reshape(-1, x.shape[2]))
+            rms_vx, r2_vx = error_stats(held[:, 0], held_y[..., 0].reshape(-1))
+            row = {"model": model, "frames": kind, "history": length, "rms_vx_mps": rms_vx,
+                   "rms_vy_mps": error_stats(held[:, 1], held_y[..., 1].reshape(-1))[0], "r2_vx": r2_vx}
+            for damping, flat in flats.items():
+                fx = flat_x[damping]
+                row[f"flat_d{damping:g}_true_vx"] = float(flat["velocity"][2 * SKIP_STEPS:, :, 0].mean())
+                row[f"flat_d{damping:g}_estimate_vx"] = float(estimate(fx.reshape(-1, fx.shape[2]))[:, 0].mean())
+            rows.append(row)
     return rows
 
 

@@ -13,14 +13,11 @@ OUT=${1:?usage: estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]}; shift
 [ $# -ge 1 ] || { echo "estimator_finetune.sh: name at least one stage-1 DreamWaQ run" >&2; exit 2; }
 ARMS=${ARMS:-"shared detached"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTES:-8}
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
-# the first WARMUP iterations train a fresh critic alone: the seed-2 bases are actor-only slim checkpoints
-WARMUP=${WARMUP:-20}
 . "$(dirname "$0")/paper_protocol.sh"
 MAXIT=$ITERS; mkdir -p "$OUT"
 for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
 for arm in $ARMS; do
-  case $arm in shared) detach=false ;; detached) detach=true ;;
-    *) echo "estimator_finetune.sh: unknown arm '$arm' (shared or detached)" >&2; exit 2 ;; esac
+  case $arm in shared | detached) ;; *) echo "estimator_finetune.sh: unknown arm '$arm' (shared or detached)" >&2; exit 2 ;; esac
 done
 seed=$(( ${FIRST_SEED:-1} - 1 ))
 for base in "$@"; do

@@ -17,6 +17,9 @@ HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
 HFPLP_ACTIONS="--set env.rewards.action_terms_target=\"mean\""
 paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACTIONS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
 
+# WARMUP: the first iterations of a fine-tune that train a fresh critic alone (train.critic_warmup_iterations): the
+# seed-2 stage-1 bases are actor-only slim checkpoints
+WARMUP=${WARMUP:-20}
 # find_run DIR SUFFIX: the newest run folder DIR/<date>_SUFFIX that holds a checkpoint, if there is one (a run that
 # failed before its first checkpoint left a folder that cannot be resumed)
 find_run() {

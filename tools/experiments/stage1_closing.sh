@@ -13,8 +13,6 @@ set -euo pipefail
 OUT=${1:?usage: stage1_closing.sh OUT_DIR}
 SEEDS=${SEEDS:-"1 2"}; ENVS=${ENVS:-4096}; ITERS=${ITERS:-300}; MINUTES=${MINUTES:-8}
 TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
-# the first WARMUP iterations train a fresh critic alone: the seed-2 bases are actor-only slim checkpoints
-WARMUP=${WARMUP:-20}
 . "$(dirname "$0")/paper_protocol.sh"
 SAMPLED='--set env.rewards.action_terms_target="sampled" --set env.rewards.joint_tracking_target="sampled"'
 MAXIT=$ITERS
