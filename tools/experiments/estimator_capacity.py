@@ -40,13 +40,15 @@ MODELS = ("mlp", "cenet", "cenet_detached")
 """The estimators ``--models`` can fit."""
 
 
-def collect(run: str, overrides: list[str], steps: int, command: float | None = None, cenet: bool = False) -> dict[str, np.ndarray]:
+def collect(run: str, overrides: list[str], steps: int, command: float | None = None, cenet: bool = False,
+            feed=None) -> dict[str, np.ndarray]:
     """Roll the run's deterministic policy out in its env with ``overrides``: per step (steps, envs, ...) the newest
     observation frame as the actor sees it (``noisy``) and without noise (``clean``), the base velocity in the base
     frame (``velocity``, m/s) and whether the frame starts an episode (``fresh``); with ``cenet`` also the actor's CENet
-    velocity estimate (``cenet``, m/s). ``command``: a fixed v_x [m/s].
+    velocity estimate (``cenet``, m/s). ``command``: a fixed v_x [m/s]. ``feed(estimate, true)``: the velocity
+    [m/s] (envs, 3) the actor acts on instead of CENet's estimate, recorded as ``fed`` (``cenet`` stays CENet's own).
 
-    Raises ValueError naming the run if ``cenet`` is asked of a policy without CENet (``estimator``)."""
+    Raises ValueError naming the run if ``cenet`` or ``feed`` is asked of a policy without CENet (``estimator``)."""
     import torch
     from tensordict import TensorDict
 
@@ -57,13 +59,16 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
     env = make_env(cfg, "cpu")
     policy, runner = load_policy(cfg, path, env, "cpu")
     actor = runner.alg.actor
-    if cenet and not hasattr(actor, "estimator"):
+    if (cenet or feed is not None) and not hasattr(actor, "estimator"):
         raise ValueError(f"{run!r}: its policy has no CENet velocity estimator (a DreamWaQ task has one)")
+    estimator = getattr(actor, "estimator", None)
+    if feed is not None:
+        actor.estimator = fed_estimator(estimator, lambda estimate: feed(estimate, env.base_lin_vel))
     if command is not None:
         env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
     obs = env.reset()
     frame = obs["proprio"].shape[1]
-    out = {k: [] for k in ("noisy", "clean", "velocity", "fresh", *(("cenet",) if cenet else ()))}
+    out = {k: [] for k in ("noisy", "clean", "velocity", "fresh", *(("cenet",) if cenet else ()), *(("fed",) if feed else ()))}
     done = torch.ones(env.num_envs, dtype=torch.bool)
     with torch.inference_mode():
         for _ in range(steps):
@@ -71,10 +76,30 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
             for key, value in (("noisy", obs["policy"][:, -frame:]), ("clean", obs["proprio"]),
                                ("velocity", env.base_lin_vel), ("fresh", done)):
                 out[key].append(value.clone())
-            if cenet:
-                out["cenet"].append(actor.estimator(actor.obs_normalizer(actor.history(td)))[:, :3].clone())
+            if cenet or feed is not None:
+                estimate = estimator(actor.obs_normalizer(actor.history(td)))[:, :3]
+                for key, value in (("cenet", estimate), ("fed", feed(estimate, env.base_lin_vel) if feed else None)):
+                    if key in out:
+                        out[key].append(value.clone())
             obs, _, done, _ = env.step(policy(td))
     return {k: torch.stack(v).numpy() for k, v in out.items()}
+
+
+def fed_estimator(cenet, velocity):
+    """CENet whose code carries ``velocity(estimate)`` [m/s] in place of its velocity estimate (latent kept)."""
+    import torch.nn as nn
+
+    class FedEstimator(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.cenet = cenet
+
+        def forward(self, history):
+            code = self.cenet(history).clone()
+            code[:, :3] = velocity(code[:, :3])
+            return code
+
+    return FedEstimator()
 
 
 def save_rollouts(path: str, trained: dict, flats: dict[float, dict]) -> None:

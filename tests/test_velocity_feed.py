@@ -1,0 +1,62 @@
+"""The velocity-feed tool (tools/experiments/velocity_feed.py): the velocity it feeds is what DreamWaQ's actor acts
+on, and its feed names parse into what they say."""
+
+import importlib.util
+import os
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+_DIR = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
+sys.path.insert(0, _DIR)
+_spec = importlib.util.spec_from_file_location("velocity_feed", os.path.join(_DIR, "velocity_feed.py"))
+velocity_feed = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(velocity_feed)
+import estimator_capacity  # noqa: E402
+
+
+def test_feeds_replace_only_what_they_name():
+    estimate = torch.tensor([[0.5, 0.1, 0.0], [1.0, -0.2, 0.1]])
+    true = torch.tensor([[0.7, 0.0, 0.0], [1.3, 0.0, 0.0]])
+    assert velocity_feed.feed_function("cenet") is None
+    torch.testing.assert_close(velocity_feed.feed_function("true")(estimate, true), true)
+    fed = velocity_feed.feed_function("offset:-0.3")(estimate, true)
+    torch.testing.assert_close(fed, estimate - torch.tensor([0.3, 0.0, 0.0]))
+    fed = velocity_feed.feed_function("const:2")(estimate, true)
+    torch.testing.assert_close(fed[:, 0], torch.tensor([2.0, 2.0]))
+    torch.testing.assert_close(fed[:, 1:], estimate[:, 1:])
+    assert estimate[0, 0] == 0.5  # the estimate itself is left alone
+
+
+@pytest.mark.parametrize("bad", ["oracle", "offset:", "const:x", "offset:nan"])
+def test_a_bad_feed_is_named(bad):
+    with pytest.raises(ValueError, match=repr(bad)):
+        velocity_feed.parse_feeds(f"cenet,{bad}")
+
+
+def test_the_fed_estimator_keeps_the_latent_and_carries_the_fed_velocity():
+    from hfplp_newton.rl.models import CENet
+
+    torch.manual_seed(0)
+    cenet = CENet(history_dim=20, obs_dim=4, latent_dim=5)
+    history = torch.randn(3, 20)
+    fed = estimator_capacity.fed_estimator(cenet, lambda estimate: estimate * 0 + 7.0)(history)
+    code = cenet(history)
+    assert torch.all(fed[:, :3] == 7.0)
+    torch.testing.assert_close(fed[:, 3:], code[:, 3:])
+
+
+def test_the_actor_walks_on_the_velocity_it_is_fed(tiny_variants):
+    run = tiny_variants["DreamWaQ-FT"]
+    walks = {v: estimator_capacity.collect(run, ["env.num_envs=2"], 15, command=1.0, cenet=True,
+                                           feed=velocity_feed.feed_function(f"const:{v}")) for v in (-3.0, 3.0)}
+    assert np.all(walks[3.0]["fed"][:, :, 0] == 3.0)
+    np.testing.assert_array_equal(walks[3.0]["fed"][:, :, 1:], walks[3.0]["cenet"][:, :, 1:])
+    assert not np.allclose(walks[-3.0]["velocity"], walks[3.0]["velocity"])  # the feed reaches the actions
+
+
+def test_an_actor_without_cenet_cannot_be_fed(tiny_variants):
+    with pytest.raises(ValueError, match="no CENet"):
+        estimator_capacity.collect(tiny_variants["HFPLP-FT"], ["env.num_envs=2"], 2, feed=velocity_feed.feed_function("true"))

@@ -1,0 +1,128 @@
+"""Does a DreamWaQ policy act on its velocity estimate? Walk it on flat ground at v_x = 1 m/s and fixed joint
+dampings (nominal otherwise) with the velocity part of CENet's code replaced: by the true base velocity (an oracle
+estimator), by CENet's estimate plus an offset on v_x, or by a constant v_x. If the speed it walks follows the
+velocity it is fed (slower when told it is fast), the policy closes the loop on its estimate and a better estimator
+would flatten its speed curve over the damping; if not, the policy has learned to ignore the estimate.
+
+Feeds: ``cenet`` (as trained), ``true`` (the true base velocity), ``offset:D`` (CENet's v_x + D m/s) and
+``const:V`` (v_x = V m/s); v_y and v_z stay CENet's except for ``true``. The latent z is always CENet's.
+
+Usage: python tools/experiments/velocity_feed.py [--envs 32] [--seconds 8] [--damping 0,2,4]
+           [--feeds cenet,true,offset:-0.3,offset:0.3] OUT_CSV NAME=RUN [NAME=RUN ...]
+       python tools/experiments/velocity_feed.py --from-csv OUT_CSV
+Writes one row per (policy, feed, damping) to OUT_CSV and prints a Markdown table of the speeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from estimator_capacity import FLAT_COMMAND, collect  # noqa: E402
+from push_margin import parse_run_arguments, run_each  # noqa: E402
+from walk_vs_damping import parse_dampings  # noqa: E402
+
+__all__ = ["feed_function", "feed_rows", "main", "parse_feeds", "table"]
+
+SETTLE_S = 2.0
+"""Seconds from the reset left out of the means (the start from standstill)."""
+
+
+def parse_feeds(text: str) -> list[str]:
+    """``"cenet,true,offset:0.3"`` -> the feed names; raises ValueError naming the bad item."""
+    feeds = [t.strip() for t in text.split(",")]
+    for item in feeds:
+        feed_function(item)
+    return list(dict.fromkeys(feeds))
+
+
+def feed_function(name: str):
+    """The feed ``name`` as ``(estimate, true) -> fed velocity`` (both (envs, 3) [m/s]); None for ``cenet``.
+
+    Raises ValueError naming ``name`` if it is none of the module docstring's feeds."""
+    if name == "cenet":
+        return None
+    if name == "true":
+        return lambda estimate, true: true.clone()
+    kind, _, value = name.partition(":")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if kind not in ("offset", "const") or not math.isfinite(number):
+        raise ValueError(f"--feeds takes cenet, true, offset:D or const:V (D, V in m/s), got {name!r}")
+
+    def fed(estimate, true):
+        out = estimate.clone()
+        out[:, 0] = out[:, 0] + number if kind == "offset" else number
+        return out
+
+    return fed
+
+
+def feed_rows(name: str, run: str, feeds: list[str], dampings: list[float], envs: int, seconds: float) -> list[dict]:
+    """One row per (feed, damping): the mean true v_x the policy walks, the v_x it was fed and CENet's own v_x
+    [m/s], over every env and the steps after ``SETTLE_S``."""
+    from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.rl.policy import load_run_config
+
+    sim = load_run_config(run, [], "cpu")[0].env.sim
+    dt = sim.dt * sim.decimation
+    settle, steps = int(round(SETTLE_S / dt)), int(round(seconds / dt))
+    rows = []
+    for feed in feeds:
+        fn = feed_function(feed)
+        for d in dampings:
+            data = collect(run, [*nominal_overrides(envs, 0), f"env.domain_rand.joint_damping=[{d},{d}]"], steps,
+                           command=FLAT_COMMAND, cenet=True, feed=fn)
+            true, cenet = data["velocity"][settle:, :, 0], data["cenet"][settle:, :, 0]
+            fed = data["fed"][settle:, :, 0] if fn else cenet
+            rows.append({"policy": name, "feed": feed, "damping": d, "speed_mps": float(true.mean()),
+                         "fed_vx_mps": float(fed.mean()), "cenet_vx_mps": float(cenet.mean())})
+            print(f"{name} feed {feed:12s} damping {d:g}: speed {rows[-1]['speed_mps']:.3f} m/s, fed v_x "
+                  f"{rows[-1]['fed_vx_mps']:.3f}, CENet v_x {rows[-1]['cenet_vx_mps']:.3f}", flush=True)
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: per (policy, feed) the speed at each damping [m/s] (and the v_x fed). ``rows``: ``feed_rows``'s, or
+    the same read back from the CSV (strings)."""
+    rows = [{**r, **{k: float(r[k]) for k in ("damping", "speed_mps", "fed_vx_mps")}} for r in rows]
+    dampings = sorted({r["damping"] for r in rows})
+    head = " / ".join(f"{d:g}" for d in dampings)
+    lines = [f"| policy | feed | speed at damping {head} [m/s] | v_x fed [m/s] |", "| --- | --- | --- | --- |"]
+    for key in dict.fromkeys((r["policy"], r["feed"]) for r in rows):
+        by_d = {r["damping"]: r for r in rows if (r["policy"], r["feed"]) == key}
+        speeds = " / ".join(f"{by_d[d]['speed_mps']:.2f}" if d in by_d else "-" for d in dampings)
+        fed = " / ".join(f"{by_d[d]['fed_vx_mps']:.2f}" if d in by_d else "-" for d in dampings)
+        lines.append(f"| {key[0]} | {key[1]} | {speeds} | {fed} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="velocity_feed.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--envs", type=int, default=32, help="envs per walk (default: %(default)s)")
+    p.add_argument("--seconds", type=float, default=8.0, help=f"walk length [s], the first {SETTLE_S:g} s left out (default: %(default)s)")
+    p.add_argument("--damping", default="0,2,4", help="joint dampings [N·m·s/rad] (default: %(default)s)")
+    p.add_argument("--feeds", default="cenet,true,offset:-0.3,offset:0.3", help="velocity feeds (default: %(default)s)")
+    args, code = parse_run_arguments(p, argv, table)
+    if args is None:
+        return code
+    if args.envs < 1:
+        p.error(f"--envs must be at least 1, got {args.envs}")
+    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S):
+        p.error(f"--seconds must be above {SETTLE_S:g} s, got {args.seconds}")
+    try:
+        dampings = parse_dampings(args.damping, "--damping")
+        feeds = parse_feeds(args.feeds)
+    except ValueError as err:
+        p.error(str(err))
+    return run_each("velocity_feed.py", args, lambda tmp: None,
+                    lambda name, run, _, tmp: feed_rows(name, run, feeds, dampings, args.envs, args.seconds), table)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
