@@ -95,16 +95,18 @@ def _estimator(out, *bases, **env):
                           env={**os.environ, "TRAIN": "echo", **env})
 
 
-def test_the_estimator_ab_fine_tunes_each_seed_base_in_both_arms(tmp_path):
+def test_the_estimator_ab_fine_tunes_each_seed_base_in_every_arm(tmp_path):
     bases = [tmp_path / "d1", tmp_path / "d2"]
     for b in bases:
         b.mkdir()
-    assert _estimator(tmp_path / "est", *map(str, bases)).returncode == 0
+    assert _estimator(tmp_path / "est", *map(str, bases), ARMS="shared detached oracle").returncode == 0
     for seed, base in ((1, bases[0]), (2, bases[1])):
-        for arm, detach in (("shared", "false"), ("detached", "true")):
+        for arm, detach, velocity in (("shared", "false", "estimate"), ("detached", "true", "estimate"),
+                                      ("oracle", "false", "oracle")):
             line = (tmp_path / "est" / f"dreamwaq_est_{arm}_s{seed}.log").read_text()
             assert f"--task dreamwaq --fine-tune {base} " in line and f"--seed {seed} --run-name est_{arm}_s{seed}" in line
             assert f"train.actor.detach_velocity={detach}" in line and "env.disturbance.enabled=false" in line
+            assert f"train.actor.velocity_input={velocity}" in line
             assert "env.rewards.weights.smoothness=-0.01" in line and "joint_tracking=-0.2" not in line
             assert "train.critic_warmup_iterations=20" in line  # the seed-2 bases are actor-only
 

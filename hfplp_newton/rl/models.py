@@ -105,7 +105,13 @@ class DreamWaQActor(MLPModel):
     The observation set must hold one group: the flattened history, newest observation last.
     The estimate is detached: CENet learns from its own loss (see ``AuxiliaryPPO``), not from PPO;
     its targets are the ``velocity_group`` observation and the next step's ``next_obs_group``.
+
+    ``velocity_input``: what the policy reads as the base velocity, CENet's estimate (``"estimate"``, DreamWaQ) or
+    the true base velocity of the ``velocity_group`` observation (``"oracle"``: an ablation with privileged
+    input, an upper bound for any estimator; such a policy cannot be exported to a robot). CENet learns in either.
     """
+
+    VELOCITY_INPUTS = ("estimate", "oracle")
 
     def __init__(
         self,
@@ -119,10 +125,14 @@ class DreamWaQActor(MLPModel):
         decoder_dims: tuple[int, ...] | list[int] = (64, 128),
         beta: float = 1.0,
         detach_velocity: bool = False,
+        velocity_input: str = "estimate",
         velocity_group: str = "estimator",
         next_obs_group: str = "proprio",
         **kwargs,
     ):
+        if velocity_input not in self.VELOCITY_INPUTS:
+            raise ValueError(f"velocity_input must be one of {self.VELOCITY_INPUTS}, got {velocity_input!r}")
+        self.velocity_input = velocity_input
         history_dim = sum(obs[g].shape[-1] for g in obs_groups[obs_set])
         if history_dim % history_length != 0:
             raise ValueError(f"history size {history_dim} is not a multiple of history_length {history_length}")
@@ -147,6 +157,8 @@ class DreamWaQActor(MLPModel):
         history = self.obs_normalizer(self.history(obs))
         with torch.no_grad():
             code = self.estimator(history)
+        if self.velocity_input == "oracle":
+            code = torch.cat([obs[self.velocity_group], code[:, 3:]], dim=-1)
         return torch.cat([history[:, -self.frame_dim :], code], dim=-1)
 
     # auxiliary learning (see hfplp_newton.rl.ppo.AuxiliaryPPO)
@@ -182,6 +194,9 @@ class _DreamWaQExport(ExportInterface, nn.Module):
         super().__init__()
         import copy
 
+        if model.velocity_input != "estimate":
+            raise ValueError(f"a policy with velocity_input={model.velocity_input!r} reads the true base velocity, which "
+                             "a robot does not sense: it cannot be exported (train with velocity_input='estimate')")
         self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
         self.encoder = copy.deepcopy(model.estimator.encoder)
         self.mlp = copy.deepcopy(model.mlp)
