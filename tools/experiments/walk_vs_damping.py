@@ -5,7 +5,7 @@ that a walk error on the shipped MJCF can be told apart into what the damping do
 the transfer adds. The sim2sim rows also give the mean speed over the run (distance / seconds, start included),
 which says whether an error is an overshoot or a deficit.
 
-Usage: python tools/experiments/walk_vs_damping.py [--damping 0,1,2,3,4] [--own 0,2,4] [--seconds 10]
+Usage: python tools/experiments/walk_vs_damping.py [--damping 0,1,2,3,4] [--own 0,2,4] [--seconds 10]   ('': none)
            OUT_CSV NAME=RUN [NAME=RUN ...]          (RUN: a run folder, its newest checkpoint, or a checkpoint)
        python tools/experiments/walk_vs_damping.py --from-csv OUT_CSV
 Prints a Markdown table per simulator (per arm ``<arm>_s<seed>``: mean ± std over its seeds) and writes every
@@ -71,7 +71,7 @@ def walk_rows(name: str, run: str, mjcfs: dict[float, str], own_dampings: list[f
     from hfplp_newton.tools import play
 
     rows = []
-    exported, spec, policy = export_policy(run, os.path.join(tmp, name))
+    exported, spec, policy = export_policy(run, os.path.join(tmp, name)) if mjcfs else (None, None, None)
     for d, mjcf in mjcfs.items():
         rows.append({"policy": name, "sim": "sim2sim", "damping": d, **sim2sim_walk(exported, spec, policy, mjcf, seconds)})
     folder = _run_folder_of(run, tmp) if own_dampings else None
@@ -141,13 +141,13 @@ def main(argv: list[str]) -> int:
     from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     p = argparse.ArgumentParser(prog="walk_vs_damping.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--damping", default="0,1,2,3,4", help="sim2sim joint dampings [N·m·s/rad] (default: %(default)s)")
+    p.add_argument("--damping", default="0,1,2,3,4", help="sim2sim joint dampings [N·m·s/rad], '' for none (default: %(default)s)")
     p.add_argument("--own", default="0,2,4", help="own-sim joint dampings [N·m·s/rad], '' for none (default: %(default)s)")
     args, code = parse_walk_arguments(p, argv, tables)
     if args is None:
         return code
     try:
-        sim2sim_dampings = parse_dampings(args.damping, "--damping")
+        sim2sim_dampings = parse_dampings(args.damping, "--damping") if args.damping.strip() else []
         own_dampings = parse_dampings(args.own, "--own") if args.own.strip() else []
     except ValueError as err:
         p.error(str(err))
