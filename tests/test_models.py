@@ -47,3 +47,15 @@ def test_an_oracle_policy_cannot_be_exported_and_a_bad_input_is_named():
     _actor("estimate").as_jit()  # the deployable one exports
     with pytest.raises(ValueError, match="'true'"):
         _actor("true")
+
+
+def test_the_teacher_input_learns_on_the_true_velocity_and_acts_on_the_estimate_in_eval_mode():
+    actor = _actor("teacher")
+    velocity = torch.full((4, 3), 1.5)
+    obs = _obs(velocity)
+    actor.train()
+    torch.testing.assert_close(actor.get_latent(obs)[:, FRAME : FRAME + 3], velocity)
+    actor.eval()
+    torch.testing.assert_close(actor.get_latent(obs)[:, FRAME:], actor.estimator(obs["policy"]))
+    exported = actor.as_jit()  # deployed on the estimate: it exports, and acts as in eval mode
+    torch.testing.assert_close(exported(obs["policy"]), actor(obs))

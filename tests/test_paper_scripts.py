@@ -99,10 +99,10 @@ def test_the_estimator_ab_fine_tunes_each_seed_base_in_every_arm(tmp_path):
     bases = [tmp_path / "d1", tmp_path / "d2"]
     for b in bases:
         b.mkdir()
-    assert _estimator(tmp_path / "est", *map(str, bases), ARMS="shared detached oracle").returncode == 0
+    assert _estimator(tmp_path / "est", *map(str, bases), ARMS="shared detached oracle teacher").returncode == 0
     for seed, base in ((1, bases[0]), (2, bases[1])):
         for arm, detach, velocity in (("shared", "false", "estimate"), ("detached", "true", "estimate"),
-                                      ("oracle", "false", "oracle")):
+                                      ("oracle", "false", "oracle"), ("teacher", "true", "teacher")):
             line = (tmp_path / "est" / f"dreamwaq_est_{arm}_s{seed}.log").read_text()
             assert f"--task dreamwaq --fine-tune {base} " in line and f"--seed {seed} --run-name est_{arm}_s{seed}" in line
             assert f"train.actor.detach_velocity={detach}" in line and "env.disturbance.enabled=false" in line

@@ -106,12 +106,14 @@ class DreamWaQActor(MLPModel):
     The estimate is detached: CENet learns from its own loss (see ``AuxiliaryPPO``), not from PPO;
     its targets are the ``velocity_group`` observation and the next step's ``next_obs_group``.
 
-    ``velocity_input``: what the policy reads as the base velocity, CENet's estimate (``"estimate"``, DreamWaQ) or
-    the true base velocity of the ``velocity_group`` observation (``"oracle"``: an ablation with privileged
-    input, an upper bound for any estimator; such a policy cannot be exported to a robot). CENet learns in either.
+    ``velocity_input``: what the policy reads as the base velocity. ``"estimate"`` (DreamWaQ): CENet's estimate.
+    ``"oracle"``: the true base velocity of the ``velocity_group`` observation, an ablation with privileged input
+    and an upper bound for any estimator; such a policy cannot be exported to a robot. ``"teacher"``: the true
+    velocity in train mode (rollouts and PPO updates) and CENet's estimate in eval mode (play, evaluation, export),
+    so the policy learns on an exact velocity and is deployed on the estimate. CENet learns in all three.
     """
 
-    VELOCITY_INPUTS = ("estimate", "oracle")
+    VELOCITY_INPUTS = ("estimate", "oracle", "teacher")
 
     def __init__(
         self,
@@ -157,7 +159,7 @@ class DreamWaQActor(MLPModel):
         history = self.obs_normalizer(self.history(obs))
         with torch.no_grad():
             code = self.estimator(history)
-        if self.velocity_input == "oracle":
+        if self.velocity_input == "oracle" or (self.velocity_input == "teacher" and self.training):
             code = torch.cat([obs[self.velocity_group], code[:, 3:]], dim=-1)
         return torch.cat([history[:, -self.frame_dim :], code], dim=-1)
 
@@ -194,9 +196,9 @@ class _DreamWaQExport(ExportInterface, nn.Module):
         super().__init__()
         import copy
 
-        if model.velocity_input != "estimate":
+        if model.velocity_input == "oracle":
             raise ValueError(f"a policy with velocity_input={model.velocity_input!r} reads the true base velocity, which "
-                             "a robot does not sense: it cannot be exported (train with velocity_input='estimate')")
+                             "a robot does not sense: it cannot be exported (train with 'estimate' or 'teacher')")
         self.obs_normalizer = copy.deepcopy(model.obs_normalizer)
         self.encoder = copy.deepcopy(model.estimator.encoder)
         self.mlp = copy.deepcopy(model.mlp)

@@ -4,7 +4,9 @@
 # (arm "shared": CENet's velocity code also feeds the reconstruction, DreamWaQ's form) and once with the decoder
 # reading the velocity estimate detached (arm "detached": train.actor.detach_velocity=true), and once with the
 # policy reading the true base velocity instead of CENet's (arm "oracle": train.actor.velocity_input=oracle, the
-# upper bound of any estimator; not exportable), all side by side.
+# upper bound of any estimator; not exportable), and once with the policy learning on the true velocity and deployed
+# on the detached CENet's estimate (arm "teacher": train.actor.velocity_input=teacher, detach_velocity=true), all
+# side by side.
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...,
@@ -19,14 +21,16 @@ TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 MAXIT=$ITERS; mkdir -p "$OUT"
 for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
 for arm in $ARMS; do
-  case $arm in shared | detached | oracle) ;; *) echo "estimator_finetune.sh: unknown arm '$arm' (shared, detached or oracle)" >&2; exit 2 ;; esac
+  case $arm in shared | detached | oracle | teacher) ;;
+    *) echo "estimator_finetune.sh: unknown arm '$arm' (shared, detached, oracle or teacher)" >&2; exit 2 ;;
+  esac
 done
 seed=$(( ${FIRST_SEED:-1} - 1 ))
 for base in "$@"; do
   seed=$((seed + 1))
   for arm in $ARMS; do
-    [ $arm = detached ] && detach=true || detach=false
-    [ $arm = oracle ] && velocity=oracle || velocity=estimate
+    case $arm in shared) detach=false velocity=estimate ;; detached) detach=true velocity=estimate ;;
+      oracle) detach=false velocity=oracle ;; teacher) detach=true velocity=teacher ;; esac
     # shellcheck disable=SC2046,SC2086
     train_run "$OUT/dreamwaq_est_${arm}_s$seed.log" "$OUT/logs/dreamwaq" "est_${arm}_s$seed" \
       --task dreamwaq --fine-tune "$base" --num-envs "$ENVS" --seed "$seed" --run-name "est_${arm}_s$seed" \
