@@ -19,10 +19,39 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from estimator_capacity import collect, error_stats  # noqa: E402
 from walk_vs_damping import parse_dampings  # noqa: E402
 
-__all__ = ["estimate_rollout", "main"]
+__all__ = ["add_flat_walk_arguments", "check_flat_walk_arguments", "estimate_rollout", "main", "policy_steps"]
 
 SETTLE_S = 2.0
 """Seconds from the reset before the estimate is compared (the start from standstill)."""
+
+
+def add_flat_walk_arguments(p: argparse.ArgumentParser, envs: int) -> None:
+    """The options of a tool that walks a policy on flat ground at fixed joint dampings: ``--envs`` (default
+    ``envs``), ``--seconds`` and ``--damping``."""
+    p.add_argument("--envs", type=int, default=envs, help="envs per condition (default: %(default)s)")
+    p.add_argument("--seconds", type=float, default=8.0, help=f"rollout length [s], the first {SETTLE_S:g} s left out (default: %(default)s)")
+    p.add_argument("--damping", default="0,2,4", help="flat-ground joint dampings [N·m·s/rad] (default: %(default)s)")
+
+
+def check_flat_walk_arguments(p: argparse.ArgumentParser, args) -> list[float]:
+    """The dampings of ``add_flat_walk_arguments``'s options; a bad value is a parser error naming it."""
+    if args.envs < 1:
+        p.error(f"--envs must be at least 1, got {args.envs}")
+    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S):
+        p.error(f"--seconds must be above {SETTLE_S:g} s, got {args.seconds}")
+    try:
+        return parse_dampings(args.damping, "--damping")
+    except ValueError as err:
+        p.error(str(err))
+
+
+def policy_steps(run: str, seconds: float) -> tuple[int, int]:
+    """``(settle, steps)``: the run's policy steps in ``SETTLE_S`` and in ``seconds``."""
+    from hfplp_newton.rl.policy import load_run_config
+
+    sim = load_run_config(run, [], "cpu")[0].env.sim
+    dt = sim.dt * sim.decimation  # the run's policy step [s]
+    return int(round(SETTLE_S / dt)), int(round(seconds / dt))
 
 
 def estimate_rollout(run: str, overrides: list[str], seconds: float, command: float | None = None):
@@ -30,11 +59,7 @@ def estimate_rollout(run: str, overrides: list[str], seconds: float, command: fl
     (samples, 3) [m/s] in the base frame, over the steps after ``SETTLE_S``. ``command``: a fixed v_x [m/s].
 
     Raises ValueError naming the run if its actor has no CENet (``estimator``)."""
-    from hfplp_newton.rl.policy import load_run_config
-
-    sim = load_run_config(run, overrides, "cpu")[0].env.sim
-    dt = sim.dt * sim.decimation  # the run's policy step [s]
-    settle, steps = int(round(SETTLE_S / dt)), int(round(seconds / dt))
+    settle, steps = policy_steps(run, seconds)
     data = collect(run, overrides, steps, command=command, cenet=True)
     return data["cenet"][settle:].reshape(-1, 3), data["velocity"][settle:].reshape(-1, 3)
 
@@ -50,21 +75,12 @@ def main(argv: list[str]) -> int:
     from hfplp_newton.evaluation.rollout import nominal_overrides
 
     p = argparse.ArgumentParser(prog="estimator_check.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--envs", type=int, default=64, help="envs per condition (default: %(default)s)")
-    p.add_argument("--seconds", type=float, default=8.0, help=f"rollout length [s], the first {SETTLE_S:g} s left out (default: %(default)s)")
-    p.add_argument("--damping", default="0,2,4", help="flat-ground joint dampings [N·m·s/rad] (default: %(default)s)")
+    add_flat_walk_arguments(p, envs=64)
     p.add_argument("--commands", default="0.5,1,1.5", help="flat-ground v_x commands [m/s] (default: %(default)s)")
     p.add_argument("out", metavar="OUT_CSV")
     p.add_argument("run", metavar="RUN")
     args = p.parse_args(argv)
-    if args.envs < 1:
-        p.error(f"--envs must be at least 1, got {args.envs}")
-    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S):
-        p.error(f"--seconds must be above {SETTLE_S:g} s, got {args.seconds}")
-    try:
-        dampings = parse_dampings(args.damping, "--damping")
-    except ValueError as err:
-        p.error(str(err))
+    dampings = check_flat_walk_arguments(p, args)
     try:
         commands = [float(c) for c in args.commands.split(",")]
     except ValueError:

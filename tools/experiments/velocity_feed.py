@@ -22,13 +22,10 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from estimator_capacity import FLAT_COMMAND, collect  # noqa: E402
+from estimator_check import SETTLE_S, add_flat_walk_arguments, check_flat_walk_arguments, policy_steps  # noqa: E402
 from push_margin import parse_run_arguments, run_each  # noqa: E402
-from walk_vs_damping import parse_dampings  # noqa: E402
 
 __all__ = ["feed_function", "feed_rows", "main", "parse_feeds", "table"]
-
-SETTLE_S = 2.0
-"""Seconds from the reset left out of the means (the start from standstill)."""
 
 
 def parse_feeds(text: str) -> list[str]:
@@ -67,11 +64,8 @@ def feed_rows(name: str, run: str, feeds: list[str], dampings: list[float], envs
     """One row per (feed, damping): the mean true v_x the policy walks, the v_x it was fed and CENet's own v_x
     [m/s], over every env and the steps after ``SETTLE_S``."""
     from hfplp_newton.evaluation.rollout import nominal_overrides
-    from hfplp_newton.rl.policy import load_run_config
 
-    sim = load_run_config(run, [], "cpu")[0].env.sim
-    dt = sim.dt * sim.decimation
-    settle, steps = int(round(SETTLE_S / dt)), int(round(seconds / dt))
+    settle, steps = policy_steps(run, seconds)
     rows = []
     for feed in feeds:
         fn = feed_function(feed)
@@ -104,19 +98,13 @@ def table(rows: list[dict]) -> str:
 
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="velocity_feed.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--envs", type=int, default=32, help="envs per walk (default: %(default)s)")
-    p.add_argument("--seconds", type=float, default=8.0, help=f"walk length [s], the first {SETTLE_S:g} s left out (default: %(default)s)")
-    p.add_argument("--damping", default="0,2,4", help="joint dampings [N·m·s/rad] (default: %(default)s)")
+    add_flat_walk_arguments(p, envs=32)
     p.add_argument("--feeds", default="cenet,true,offset:-0.3,offset:0.3", help="velocity feeds (default: %(default)s)")
     args, code = parse_run_arguments(p, argv, table)
     if args is None:
         return code
-    if args.envs < 1:
-        p.error(f"--envs must be at least 1, got {args.envs}")
-    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S):
-        p.error(f"--seconds must be above {SETTLE_S:g} s, got {args.seconds}")
+    dampings = check_flat_walk_arguments(p, args)
     try:
-        dampings = parse_dampings(args.damping, "--damping")
         feeds = parse_feeds(args.feeds)
     except ValueError as err:
         p.error(str(err))
