@@ -12,6 +12,7 @@ CENet against the MLP separates its loss from its training alongside PPO.
 
 Usage: python tools/experiments/estimator_capacity.py [--envs 128] [--steps 1500] [--histories 1,5,10,20]
            [--damping 0,2,4] [--epochs 30] [--models mlp] [--frames noisy,clean] [--rollouts NPZ] [--seed 0]
+``--frames`` also takes ``noisy_odometry`` and ``clean_odometry``: the frames with each leg's odometry velocity.
            OUT_CSV RUN
 ``--rollouts NPZ`` keeps the rollouts: written after collecting them, read instead of collecting when it exists.
 Writes one row per (model, frames, history) to OUT_CSV and prints them.
@@ -27,9 +28,10 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from leg_odometry import add_leg_odometry  # noqa: E402
 from walk_vs_damping import parse_dampings  # noqa: E402
 
-__all__ = ["MODELS", "collect", "error_stats", "fit_cenet", "fit_estimator", "histories", "load_rollouts", "main",
+__all__ = ["FRAMES", "MODELS", "collect", "error_stats", "fit_cenet", "fit_estimator", "histories", "load_rollouts", "main",
            "save_rollouts"]
 
 SKIP_STEPS = 50
@@ -38,6 +40,9 @@ FLAT_COMMAND = 1.0
 """v_x of the flat-ground walks [m/s]."""
 MODELS = ("mlp", "cenet", "cenet_detached")
 """The estimators ``--models`` can fit."""
+FRAMES = ("noisy", "clean", "noisy_odometry", "clean_odometry")
+"""The frame kinds ``--frames`` can fit on: as the actor sees them, without noise, and either with each leg's
+odometry velocity appended (``leg_odometry.py``)."""
 
 
 def collect(run: str, overrides: list[str], steps: int, command: float | None = None, cenet: bool = False,
@@ -242,7 +247,7 @@ def main(argv: list[str]) -> int:
     p.add_argument("--damping", default="0,2,4", help="joint dampings of the flat walks [N·m·s/rad] (default: %(default)s)")
     p.add_argument("--epochs", type=int, default=30, help="passes over the fitting data (default: %(default)s)")
     p.add_argument("--models", default="mlp", help=f"estimators to fit, of {','.join(MODELS)} (default: %(default)s)")
-    p.add_argument("--frames", default="noisy,clean", help="frame kinds to fit on, of noisy,clean (default: %(default)s)")
+    p.add_argument("--frames", default="noisy,clean", help=f"frame kinds to fit on, of {','.join(FRAMES)} (default: %(default)s)")
     p.add_argument("--rollouts", metavar="NPZ", help="keep the rollouts here; read them when it exists")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("out", metavar="OUT_CSV")
@@ -267,8 +272,8 @@ def main(argv: list[str]) -> int:
     if not set(models) <= set(MODELS):
         p.error(f"--models takes names of {','.join(MODELS)}, got {args.models!r}")
     frames = tuple(args.frames.split(","))
-    if not set(frames) <= {"noisy", "clean"}:
-        p.error(f"--frames takes noisy and/or clean, got {args.frames!r}")
+    if not set(frames) <= set(FRAMES):
+        p.error(f"--frames takes names of {','.join(FRAMES)}, got {args.frames!r}")
     if not os.path.exists(args.run):
         print(f"estimator_capacity.py: error: no run folder or checkpoint {args.run!r}", file=sys.stderr)
         return 2
@@ -281,6 +286,9 @@ def main(argv: list[str]) -> int:
                             flat_steps, command=FLAT_COMMAND) for d in dampings}
         if args.rollouts:
             save_rollouts(args.rollouts, trained, flats)
+    odometry = {k.removesuffix("_odometry") for k in frames if k.endswith("_odometry")}
+    if odometry:
+        add_leg_odometry(args.run, [trained, *flats.values()], odometry)
     rows = capacity_rows(trained, flats, lengths, args.epochs, args.seed, models, frames)
     save_csv(args.out, rows)
     for r in rows:
