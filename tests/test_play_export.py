@@ -190,3 +190,21 @@ def test_joint_report_writes_a_row_per_leg_and_phase(variant, tiny_variants, tmp
         assert any(s > 0.0 for s in shares)
     assert "tau_ff share" in capsys.readouterr().out
     assert play_main([tiny_variants[variant], "--joint-report", str(out), "--settle", "5", "--seconds", "1"]) == 2
+
+
+def test_an_oracle_run_trains_and_its_export_is_refused_in_one_line_while_a_teacher_run_exports(tmp_path, capsys):
+    from hfplp_newton.tools.export import main as export_main
+    from hfplp_newton.tools.train import parse_args, train
+
+    from .conftest import TINY_TRAIN, assert_one_error_line
+
+    runs = {}
+    for velocity in ("oracle", "teacher"):
+        result, _ = train(parse_args(["--task", "dreamwaq", "--logdir", str(tmp_path / velocity), *TINY_TRAIN,
+                                      "--max-iterations", "1", "--set", f"train.actor.velocity_input={velocity}"]))
+        runs[velocity] = result["run_dir"]
+    capsys.readouterr()
+    assert export_main([runs["oracle"], "--out", str(tmp_path / "x"), "--format", "jit"]) == 2
+    assert_one_error_line(capsys, "hfplp-export", "cannot be exported")
+    assert export_main([runs["teacher"], "--out", str(tmp_path / "t"), "--format", "jit"]) == 0
+    assert (tmp_path / "t" / "policy.pt").is_file()
