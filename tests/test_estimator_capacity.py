@@ -80,3 +80,12 @@ def test_bad_arguments_are_refused_by_name(tmp_path, capsys):
         assert needle in capsys.readouterr().err
     assert estimator_capacity.main([out, str(tmp_path / "missing")]) == 2
     assert not os.path.exists(out)
+
+
+def test_a_bad_rollout_override_is_named_in_one_line(tiny_variants, tmp_path, capsys):
+    from .conftest import assert_one_error_line
+
+    out = tmp_path / "c.csv"
+    code = estimator_capacity.main(["--set", "env.commands.lin_vel_q=[1,2]", str(out), tiny_variants["DreamWaQ-FT"]])
+    assert code == 2 and not out.exists()
+    assert_one_error_line(capsys, "estimator_capacity.py", "'env.commands.lin_vel_q'")

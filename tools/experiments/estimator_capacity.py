@@ -12,6 +12,7 @@ CENet against the MLP separates its loss from its training alongside PPO.
 
 Usage: python tools/experiments/estimator_capacity.py [--envs 128] [--steps 1500] [--histories 1,5,10,20]
            [--damping 0,2,4] [--epochs 30] [--models mlp] [--frames noisy,clean] [--rollouts NPZ] [--seed 0]
+           [--set KEY=VALUE ...]
 ``--frames`` also takes ``noisy_odometry`` and ``clean_odometry``: the frames with each leg's odometry velocity.
            OUT_CSV RUN
 ``--rollouts NPZ`` keeps the rollouts: written after collecting them, read instead of collecting when it exists.
@@ -250,6 +251,8 @@ def main(argv: list[str]) -> int:
     p.add_argument("--frames", default="noisy,clean", help=f"frame kinds to fit on, of {','.join(FRAMES)} (default: %(default)s)")
     p.add_argument("--rollouts", metavar="NPZ", help="keep the rollouts here; read them when it exists")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override of the as-trained rollout (repeatable), e.g. env.commands.lin_vel_x=[-1.5,1.5]")
     p.add_argument("out", metavar="OUT_CSV")
     p.add_argument("run", metavar="RUN")
     args = p.parse_args(argv)
@@ -280,7 +283,11 @@ def main(argv: list[str]) -> int:
     if args.rollouts and os.path.exists(args.rollouts):
         trained, flats = load_rollouts(args.rollouts)
     else:
-        trained = collect(args.run, [f"env.num_envs={args.envs}"], args.steps)
+        try:
+            trained = collect(args.run, [f"env.num_envs={args.envs}", *args.set], args.steps)
+        except ValueError as err:  # a bad --set (ConfigError) names the key or value
+            print(f"estimator_capacity.py: error: {err}", file=sys.stderr)
+            return 2
         flat_steps = 4 * SKIP_STEPS + 200
         flats = {d: collect(args.run, [*nominal_overrides(16, 0), f"env.domain_rand.joint_damping=[{d},{d}]"],
                             flat_steps, command=FLAT_COMMAND) for d in dampings}
