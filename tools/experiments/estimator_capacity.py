@@ -12,9 +12,8 @@ CENet against the MLP separates its loss from its training alongside PPO.
 
 Usage: python tools/experiments/estimator_capacity.py [--envs 128] [--steps 1500] [--histories 1,5,10,20]
            [--damping 0,2,4] [--epochs 30] [--models mlp] [--frames noisy,clean] [--rollouts NPZ] [--seed 0]
-           [--set KEY=VALUE ...]
+           [--set KEY=VALUE ...] OUT_CSV RUN
 ``--frames`` also takes ``noisy_odometry`` and ``clean_odometry``: the frames with each leg's odometry velocity.
-           OUT_CSV RUN
 ``--rollouts NPZ`` keeps the rollouts: written after collecting them, read instead of collecting when it exists.
 Writes one row per (model, frames, history) to OUT_CSV and prints them.
 """
@@ -74,7 +73,8 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
         env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
     obs = env.reset()
     frame = obs["proprio"].shape[1]
-    out = {k: [] for k in ("noisy", "clean", "velocity", "fresh", *(("cenet",) if cenet else ()), *(("fed",) if feed else ()))}
+    out = {k: [] for k in ("noisy", "clean", "velocity", "fresh", *(("cenet",) if cenet else ()),
+                           *(("fed",) if feed is not None else ()))}
     done = torch.ones(env.num_envs, dtype=torch.bool)
     with torch.inference_mode():
         for _ in range(steps):
@@ -84,9 +84,10 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
                 out[key].append(value.clone())
             if cenet or feed is not None:
                 estimate = estimator(actor.obs_normalizer(actor.history(td)))[:, :3]
-                for key, value in (("cenet", estimate), ("fed", feed(estimate, env.base_lin_vel) if feed else None)):
-                    if key in out:
-                        out[key].append(value.clone())
+                if cenet:
+                    out["cenet"].append(estimate.clone())
+                if feed is not None:
+                    out["fed"].append(feed(estimate, env.base_lin_vel).clone())
             obs, _, done, _ = env.step(policy(td))
     return {k: torch.stack(v).numpy() for k, v in out.items()}
 

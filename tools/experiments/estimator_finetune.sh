@@ -20,17 +20,19 @@ TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 . "$(dirname "$0")/paper_protocol.sh"
 MAXIT=$ITERS; mkdir -p "$OUT"
 for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
-for arm in $ARMS; do
-  case $arm in shared | detached | oracle | teacher) ;;
-    *) echo "estimator_finetune.sh: unknown arm '$arm' (shared, detached, oracle or teacher)" >&2; exit 2 ;;
+arm_settings() {  # ARM: its train.actor.detach_velocity and train.actor.velocity_input
+  case "$1" in
+    shared) echo "false estimate" ;; detached) echo "true estimate" ;;
+    oracle) echo "false oracle" ;; teacher) echo "true teacher" ;;
+    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle or teacher)" >&2; return 2 ;;
   esac
-done
+}
+for arm in $ARMS; do arm_settings "$arm" > /dev/null || exit 2; done  # every arm checked before anything starts
 seed=$(( ${FIRST_SEED:-1} - 1 ))
 for base in "$@"; do
   seed=$((seed + 1))
   for arm in $ARMS; do
-    case $arm in shared) detach=false velocity=estimate ;; detached) detach=true velocity=estimate ;;
-      oracle) detach=false velocity=oracle ;; teacher) detach=true velocity=teacher ;; esac
+    read -r detach velocity <<< "$(arm_settings "$arm")"
     # shellcheck disable=SC2046,SC2086
     train_run "$OUT/dreamwaq_est_${arm}_s$seed.log" "$OUT/logs/dreamwaq" "est_${arm}_s$seed" \
       --task dreamwaq --fine-tune "$base" --num-envs "$ENVS" --seed "$seed" --run-name "est_${arm}_s$seed" \
