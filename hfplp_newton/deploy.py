@@ -5,8 +5,10 @@ it can be carried to a robot or to another simulator (``hfplp-sim2sim``). One po
 
 1. :meth:`DeployController.observe` builds o_t from the IMU (base angular velocity, gravity in the
    base frame), the command, the joint state, the torque applied in the last substep and the last
-   action, scaled and clipped as in training, and pushes it into the H-step history;
-2. :meth:`DeployController.act` runs the policy on the history and maps the action to
+   action, scaled and clipped as in training, and pushes it into the H-step history; a policy that reads
+   the stance legs' odometry (``extra_inputs`` ``["stance_odometry"]``) also gets the foot contacts, and the
+   velocity estimate of ``hfplp_newton.leg_kinematics``;
+2. :meth:`DeployController.act` runs the policy on the history (and that estimate) and maps the action to
    q_ref = q_default + s_q a_q and tau_ff = tau_offset + s_tau a_tau (Eq. 5);
 3. :meth:`DeployController.torque`, every physics substep (or motor-control tick), evaluates Eq. 6,
    tau = clamp(tau_ff + Kp (q_ref - q) - Kd qd, -tau_max, tau_max).
@@ -24,7 +26,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-__all__ = ["DEPLOY_OBS_TERMS", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy", "spec_from_config"]
+from .leg_kinematics import stance_velocity
+
+__all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
+           "spec_from_config"]
 
 DEPLOY_OBS_TERMS = ("base_ang_vel", "projected_gravity", "velocity_command", "joint_pos", "joint_vel", "joint_torque", "last_action")
 """The proprioceptive terms a deploy loop can measure, in any order a policy was trained with."""
@@ -62,6 +67,8 @@ class DeploySpec:
     compensation_scale: float = 0.0
     """DAAC: delta_tau = compensation_scale * clip(a, +-compensation_clip) [N·m] (Eq. 9)."""
     compensation_clip: float = 0.0
+    legs: list[dict] = field(default_factory=list)
+    """Each foot's leg (``hfplp_newton.leg_kinematics``), for a policy whose extra input is ``stance_odometry``."""
 
     def save(self, path: str) -> str:
         from .io import atomic_write_text
@@ -88,9 +95,22 @@ class DeploySpec:
         return int(round(self.policy_dt / self.physics_dt))
 
 
-def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limits, tau_offset) -> DeploySpec:
-    """The :class:`DeploySpec` of a task config (``TaskCfg``) and its robot's joints."""
+ODOMETRY_INPUT = "stance_odometry"
+"""The extra input of a policy trained with ``train.actor.velocity_input = "odometry"``: the base velocity estimate
+of the stance legs [m/s, base frame], after the history."""
+
+
+def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limits, tau_offset,
+                     legs: list[dict] | None = None) -> DeploySpec:
+    """The :class:`DeploySpec` of a task config (``TaskCfg``) and its robot's joints; ``legs``: the robot's legs
+    (``LegOdometry.chains``), which a policy that reads the stance odometry needs.
+
+    Raises ValueError if such a policy gets no ``legs``."""
     a, o, s = cfg.env.actuator, cfg.env.observations, cfg.env.sim
+    odometry = cfg.train.actor.get("velocity_input") == "odometry"
+    if odometry and not legs:
+        raise ValueError("train.actor.velocity_input = 'odometry': the deploy spec needs the robot's legs")
+    extra = ["base_action"] if cfg.daac.base_checkpoint else [ODOMETRY_INPUT] if odometry else []
     return DeploySpec(
         joint_names=list(joint_names),
         default_joint_pos=[float(x) for x in default_joint_pos],
@@ -108,9 +128,10 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
         history_length=int(o.history_length),
         policy_dt=float(s.dt * s.decimation),
         physics_dt=float(s.dt),
-        extra_inputs=["base_action"] if cfg.daac.base_checkpoint else [],
+        extra_inputs=extra,
         compensation_scale=float(cfg.daac.torque_scale) if cfg.daac.base_checkpoint else 0.0,
         compensation_clip=DAAC_CLIP_ACTIONS if cfg.daac.base_checkpoint else 0.0,
+        legs=list(legs) if odometry else [],
     )
 
 
@@ -140,7 +161,10 @@ class DeployController:
                  compensation: tuple[DeploySpec, Callable[[np.ndarray], np.ndarray]] | None = None):
         if spec.mode not in ("hybrid", "position"):
             raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
-        if spec.extra_inputs:
+        if spec.extra_inputs == [ODOMETRY_INPUT]:
+            if not spec.legs:
+                raise ValueError(f"deploy spec: the policy reads {ODOMETRY_INPUT!r} but the spec holds no legs")
+        elif spec.extra_inputs:
             raise ValueError(f"deploy loop: the policy takes {spec.extra_inputs} too (a DAAC policy): give it as "
                              "compensation= on its base policy's controller")
         if compensation is not None:
@@ -168,6 +192,13 @@ class DeployController:
         self.tau_ff = self.tau_offset.copy() if self.spec.mode == "hybrid" else np.zeros(n)
         self.delta_tau = np.zeros(n)
         self.history: np.ndarray | None = None
+        self.velocity = np.zeros(3)
+        """The stance odometry of the last observation [m/s] (a policy that reads it)."""
+
+    @property
+    def reads_odometry(self) -> bool:
+        """Whether the policy reads the stance legs' odometry (``observe`` then needs the foot contacts)."""
+        return self.spec.extra_inputs == [ODOMETRY_INPUT]
 
     def observation(self, ang_vel_b, gravity_b, command, q, qd) -> np.ndarray:
         """o_t, scaled and clipped as in training (uses the last action and the last substep's torque)."""
@@ -183,8 +214,15 @@ class DeployController:
         parts = [values[t] * self.spec.obs_scales.get(t, 1.0) for t in self.spec.obs_terms]
         return np.clip(np.concatenate(parts), -self.spec.obs_clip, self.spec.obs_clip)
 
-    def observe(self, ang_vel_b, gravity_b, command, q, qd) -> np.ndarray:
-        """Push o_t into the history; returns the flat history (oldest first), the policy's input."""
+    def observe(self, ang_vel_b, gravity_b, command, q, qd, foot_contact=None) -> np.ndarray:
+        """Push o_t into the history; returns the flat history (oldest first), the policy's input. ``foot_contact``:
+        one flag per leg of ``spec.legs`` (a foot force above its threshold), for a policy that reads the stance
+        odometry; raises ValueError if such a policy gets none."""
+        if self.reads_odometry:
+            if foot_contact is None or len(foot_contact) != len(self.spec.legs):
+                raise ValueError(f"deploy loop: the policy reads the stance odometry: observe needs "
+                                 f"{len(self.spec.legs)} foot contact flags, got {foot_contact!r}")
+            self.velocity = stance_velocity(self.spec.legs, q, qd, ang_vel_b, gravity_b, foot_contact)
         obs = self.observation(ang_vel_b, gravity_b, command, q, qd)
         if self.history is None:
             self.history = np.tile(obs, (self.spec.history_length, 1))
@@ -196,7 +234,10 @@ class DeployController:
         """Run the policy on the history and set the targets; returns the (clipped) action."""
         if self.history is None:
             raise RuntimeError("DeployController.act before observe: there is no observation yet")
-        out = np.asarray(self.policy(self.history.reshape(1, -1).astype(np.float32)), dtype=float).reshape(-1)
+        x = self.history.reshape(-1)
+        if self.reads_odometry:
+            x = np.concatenate([x, self.velocity])
+        out = np.asarray(self.policy(x[None].astype(np.float32)), dtype=float).reshape(-1)
         a = np.clip(out, -self.spec.clip_actions, self.spec.clip_actions)
         n = self.spec.num_joints
         self.q_ref = self.default_joint_pos + self.spec.position_scale * a[:n]

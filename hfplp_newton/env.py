@@ -22,6 +22,7 @@ from .mdp.actions import ActionHistory
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
+from .mdp.odometry import CONTACT_FORCE_THRESHOLD, LegOdometry, stance_average
 from .mdp.randomization import randomize_actuator
 from .mdp.resets import check_episode_config, reset_robot_state
 from .mdp.rewards import REWARD_TERMS, advance_air_time
@@ -52,7 +53,8 @@ class LocomotionEnv:
 
     Observation groups: ``policy`` (noisy history of o_t, H x 69 = 345 for HFPLP), ``critic``
     (noise-free o_t plus privileged terms), ``labels`` (disturbance-observer targets, SI units),
-    ``proprio`` (noise-free o_t) and ``estimator`` (base velocity [m/s], DreamWaQ's CENet target).
+    ``proprio`` (noise-free o_t), ``estimator`` (base velocity [m/s], DreamWaQ's CENet target) and ``odometry``
+    (the stance legs' odometry [m/s], ``mdp.odometry``, with the newest policy frame's sensor noise).
     The env never needs gradients: its public methods run under ``torch.inference_mode``.
     """
 
@@ -110,6 +112,8 @@ class LocomotionEnv:
         self._foot_com = torch.as_tensor(com, dtype=torch.float32, device=dev)
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
+        self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius)
+        self._policy_columns: dict[str, slice] | None = None
 
         if cfg.actuator.feedforward_offset == "stance":
             # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order
@@ -231,7 +235,7 @@ class LocomotionEnv:
         lever = self.foot_pos - (calf_q[..., :3] + quat_rotate(rot, self._foot_com.expand_as(calf_q[..., :3])))
         self.foot_vel = calf_qd[..., :3] + torch.cross(calf_qd[..., 3:6], lever, dim=-1)
         self.foot_height = self.foot_pos[..., 2] - self.sim.heights_at(self.foot_pos) - self._foot_radius
-        self.foot_contact = sim.foot_contact_force[..., 2] > 1.0
+        self.foot_contact = sim.foot_contact_force[..., 2] > CONTACT_FORCE_THRESHOLD
         sim.height_scan(self._scan_points, self._wp_scan)
         force_w = sim.disturbance.force_ext + sim.payload_weight
         self.external_force_world = force_w
@@ -302,7 +306,24 @@ class LocomotionEnv:
             "labels": labels,
             "proprio": clean,
             "estimator": self.base_lin_vel.clone(),
+            "odometry": self._stance_odometry(obs - clean),
         }
+
+    def _stance_odometry(self, noise: torch.Tensor) -> torch.Tensor:
+        """The leg odometry averaged over the feet in contact (``mdp.odometry``) [m/s], as the sensors read it that
+        gave the policy's newest frame: with its joint-rate and gyro noise (``noise``: that frame less the clean one,
+        scaled)."""
+        if self._policy_columns is None:
+            self._policy_columns = {name: slice(start, start + width) for name, start, width in self.observation_layout()}
+        scales = self.cfg.observations.scales
+
+        def unscaled(term):
+            at = self._policy_columns.get(term)
+            return None if at is None else noise[:, at] / scales.get(term, 1.0)
+
+        legs = self.leg_odometry.leg_velocities(self.sim.body_q, self.sim.body_qd, unscaled("joint_vel"),
+                                                unscaled("base_ang_vel"))
+        return stance_average(legs, self.foot_contact)
 
     def get_observations(self) -> dict[str, torch.Tensor]:
         if self._step_graph is not None:  # the graph overwrites self.obs in place

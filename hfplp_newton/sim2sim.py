@@ -15,6 +15,7 @@ import numpy as np
 
 from .config import TerminationCfg
 from .deploy import DeployController, gravity_in_base
+from .leg_kinematics import CONTACT_FORCE_THRESHOLD
 
 __all__ = ["FALL_HEIGHT", "MujocoRobot", "Rollout", "load_mjcf_with_ground", "rollout", "rough_patch"]
 
@@ -145,6 +146,34 @@ class MujocoRobot:
         mujoco.mju_quat2Mat(rot, quat)
         return rot.reshape(3, 3).T @ data.qvel[self.base_dadr : self.base_dadr + 3]
 
+    def foot_contact(self, data, feet: list[str]) -> np.ndarray:
+        """Per foot of ``feet`` (geom names: the MJCF's ``FL``, or Newton's compiled ``/go2/FL_calf/FL_1``), whether
+        the vertical force of its contacts exceeds ``CONTACT_FORCE_THRESHOLD`` (a foot force sensor). Raises
+        ValueError naming a foot no single geom matches."""
+        import re
+
+        import mujoco
+
+        if getattr(self, "_feet", (None,))[0] != feet:
+            names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(self.model.ngeom)]
+            geoms = []
+            for foot in feet:
+                hits = [g for g, n in enumerate(names) if re.fullmatch(rf"(.*/)?{re.escape(foot)}(_\d+)?", n)]
+                if len(hits) != 1:
+                    raise ValueError(f"foot {foot!r}: {len(hits)} MuJoCo geoms match")
+                geoms.append(hits[0])
+            self._feet = (list(feet), np.array(geoms))
+        geoms = self._feet[1]
+        load = np.zeros(len(geoms))
+        force = np.zeros(6)
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            hit = np.flatnonzero((geoms == contact.geom1) | (geoms == contact.geom2))
+            if hit.size:
+                mujoco.mj_contactForce(self.model, data, i, force)
+                load[hit[0]] += abs(contact.frame.reshape(3, 3).T[2] @ force[:3])  # world z of the contact force
+        return load > CONTACT_FORCE_THRESHOLD
+
     def apply(self, data, tau: np.ndarray) -> None:
         if self.model.nu:
             data.ctrl[self.actuators] = tau
@@ -197,7 +226,8 @@ def rollout(
     def observe(t: float) -> np.ndarray:
         ang, grav = robot.imu(data)
         q, qd = robot.joints(data)
-        return controller.observe(ang, grav, command(t), q, qd)
+        contact = robot.foot_contact(data, [leg["foot"] for leg in spec.legs]) if controller.reads_odometry else None
+        return controller.observe(ang, grav, command(t), q, qd, contact)
 
     observe(0.0)
     for k in range(steps):

@@ -15,11 +15,14 @@ NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joi
 
 # The two simulators differ by float rounding (float32 MuJoCo-Warp and torch against float64 MuJoCo and
 # numpy): 1e-7 at the first step, growing about tenfold per second of walking, faster with DAAC on top.
-@pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50)])
+@pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50),
+                                         ("dreamwaq_rough_dist:odometry", 100)])
 def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
     (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
-    observations within 1e-3 over 2 s (1 s for DAAC on its base)."""
+    observations within 1e-3 over 2 s (1 s for DAAC on its base). ``:odometry``: the DreamWaQ policy reading the
+    stance legs' odometry instead of CENet's velocity, which the loop computes from MuJoCo's foot contacts and the
+    exported legs (``hfplp_newton.leg_kinematics``), the env from Newton's bodies (``mdp.odometry``)."""
     import mujoco
     from tensordict import TensorDict
 
@@ -30,11 +33,14 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     from hfplp_newton.tasks import make_env
     from hfplp_newton.tools.export import export
 
+    name, _, velocity_input = name.partition(":")
     checkpoint = os.path.join(CHECKPOINTS, name)
+    if velocity_input:
+        checkpoint = _with_actor_setting(checkpoint, str(tmp_path / "run"), "velocity_input", velocity_input)
     export(checkpoint, str(tmp_path), ["jit"])
     spec = DeploySpec.load(str(tmp_path / "deploy.json"))
     policy_file = load_exported_policy(str(tmp_path / "policy.pt"))
-    if spec.extra_inputs:  # DAAC: its compensation on top of the frozen base, exported in base/
+    if spec.extra_inputs == ["base_action"]:  # DAAC: its compensation on top of the frozen base, exported in base/
         base_spec = DeploySpec.load(str(tmp_path / "base" / "deploy.json"))
         controller = DeployController(base_spec, load_exported_policy(str(tmp_path / "base" / "policy.pt")),
                                       compensation=(spec, policy_file))
@@ -67,6 +73,19 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     assert trace.base_pos[-1, 0] > 0.25 * steps * spec.policy_dt  # it walks
     np.testing.assert_allclose(trace.base_pos, np.asarray(env_pos), rtol=0.0, atol=1e-5)
     np.testing.assert_allclose(trace.observations, np.asarray(env_obs), rtol=0.0, atol=1e-3)
+
+
+def _with_actor_setting(run: str, out: str, key: str, value) -> str:
+    """A copy of ``run`` (config and checkpoints) in ``out`` whose ``train.actor.<key>`` is ``value``."""
+    import shutil
+
+    shutil.copytree(run, out, ignore=shutil.ignore_patterns("progress.csv", "exported"))
+    with open(os.path.join(out, "config.json")) as f:
+        cfg = json.load(f)
+    cfg["train"]["actor"][key] = value
+    with open(os.path.join(out, "config.json"), "w") as f:
+        json.dump(cfg, f)
+    return out
 
 
 def _spec(**changes):
@@ -214,3 +233,45 @@ def test_the_deploy_loop_imports_neither_newton_nor_warp_nor_torch():
             "print(sorted(m for m in ('warp', 'newton', 'torch') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_policy_that_reads_the_stance_odometry_gets_it_after_the_history_and_needs_the_contacts():
+    from hfplp_newton.deploy import ODOMETRY_INPUT, DeployController
+    from hfplp_newton.leg_kinematics import stance_velocity
+
+    # two one-joint legs: a hinge about y at the base origin, its foot 0.3 m below (radius 0)
+    legs = [{"columns": [k], "parent_frames": [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]],
+             "child_frames": [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]], "axes": [[0.0, 1.0, 0.0]], "foot": f"F{k}",
+             "foot_offset": [0.0, 0.0, -0.3], "foot_radius": 0.0} for k in range(2)]
+    seen = []
+    controller = DeployController(_spec(extra_inputs=[ODOMETRY_INPUT], legs=legs), lambda x: seen.append(x) or np.zeros((1, 4)))
+    args = ([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [0.1, -0.2], [2.0, 0.0])
+    with pytest.raises(ValueError, match="foot contact"):
+        controller.observe(*args)
+    history = controller.observe(*args, foot_contact=[True, False])
+    controller.act()
+    # leg 0 swings its foot back at 2 rad/s x 0.3 m: the base moves forward at 0.6 m/s over that stance foot
+    np.testing.assert_allclose(controller.velocity, [0.3 * 2.0 * np.cos(0.1), 0.0, -0.3 * 2.0 * np.sin(0.1)], atol=1e-12)
+    np.testing.assert_allclose(controller.velocity, stance_velocity(legs, *args[3:], args[0], args[1], [1, 0]))
+    np.testing.assert_allclose(seen[0][0], np.concatenate([history, controller.velocity]).astype(np.float32))
+    with pytest.raises(ValueError, match="no legs"):
+        DeployController(_spec(extra_inputs=[ODOMETRY_INPUT]), lambda x: np.zeros((1, 4)))
+
+
+def test_mujoco_foot_contacts_are_the_planted_feet():
+    import mujoco
+
+    from hfplp_newton.sim2sim import MujocoRobot, load_mjcf_with_ground
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
+
+    model = load_mjcf_with_ground(DEFAULT_MJCF)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)  # "home": standing on its four feet
+    mujoco.mj_forward(model, data)
+    robot = MujocoRobot(model, [f"{leg}_{j}_joint" for leg in ("FL", "FR", "RL", "RR") for j in ("hip", "thigh", "calf")])
+    assert robot.foot_contact(data, ["FL", "FR", "RL", "RR"]).all()
+    data.qpos[2] += 0.2  # lifted clear of the ground
+    mujoco.mj_forward(model, data)
+    assert not robot.foot_contact(data, ["FL", "FR", "RL", "RR"]).any()
+    with pytest.raises(ValueError, match="'paw'"):
+        robot.foot_contact(data, ["paw"])

@@ -59,3 +59,17 @@ def test_the_teacher_input_learns_on_the_true_velocity_and_acts_on_the_estimate_
     torch.testing.assert_close(actor.get_latent(obs)[:, FRAME:], actor.estimator(obs["policy"]))
     exported = actor.as_jit()  # deployed on the estimate: it exports, and acts as in eval mode
     torch.testing.assert_close(exported(obs["policy"]), actor(obs))
+
+
+def test_the_odometry_input_reads_the_odometry_observation_and_its_export_takes_it_after_the_history():
+    actor = _actor("odometry")
+    obs = _obs(torch.full((4, 3), 1.5))  # the true velocity, which this input must not read
+    odometry = torch.tensor([[0.5, 0.0, 0.0], [1.0, 0.1, 0.0], [1.2, -0.1, 0.0], [0.0, 0.0, 0.2]])
+    obs["odometry"] = odometry
+    actor.eval()
+    code = actor.get_latent(obs)[:, FRAME:]
+    torch.testing.assert_close(code[:, :3], odometry)
+    torch.testing.assert_close(code[:, 3:], actor.estimator(obs["policy"])[:, 3:])
+    exported = actor.as_jit()
+    assert exported.input_size == FRAME * HISTORY + 3
+    torch.testing.assert_close(exported(torch.cat([obs["policy"], odometry], dim=-1)), actor(obs))

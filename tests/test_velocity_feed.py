@@ -5,6 +5,8 @@ import importlib.util
 import os
 import sys
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -20,17 +22,31 @@ import estimator_capacity  # noqa: E402
 def test_feeds_replace_only_what_they_name():
     estimate = torch.tensor([[0.5, 0.1, 0.0], [1.0, -0.2, 0.1]])
     true = torch.tensor([[0.7, 0.0, 0.0], [1.3, 0.0, 0.0]])
+    env = SimpleNamespace(base_lin_vel=true)
     assert velocity_feed.feed_function("cenet") is None
-    torch.testing.assert_close(velocity_feed.feed_function("true")(estimate, true), true)
-    fed = velocity_feed.feed_function("offset:-0.3")(estimate, true)
+    torch.testing.assert_close(velocity_feed.feed_function("true")(estimate, env, {}), true)
+    fed = velocity_feed.feed_function("offset:-0.3")(estimate, env, {})
     torch.testing.assert_close(fed, estimate - torch.tensor([0.3, 0.0, 0.0]))
-    fed = velocity_feed.feed_function("const:2")(estimate, true)
+    fed = velocity_feed.feed_function("const:2")(estimate, env, {})
     torch.testing.assert_close(fed[:, 0], torch.tensor([2.0, 2.0]))
     torch.testing.assert_close(fed[:, 1:], estimate[:, 1:])
     assert estimate[0, 0] == 0.5  # the estimate itself is left alone
 
 
-@pytest.mark.parametrize("bad", ["oracle", "offset:", "const:x", "offset:nan"])
+def test_the_odometry_feed_averages_the_stance_legs_and_low_passes_them():
+    legs = np.array([[1.0, 0.0, 0.0, 3.0, 0.0, 0.0, 9.0, 0.0, 0.0, 9.0, 0.0, 0.0]], dtype=np.float32)
+    kinematics = SimpleNamespace(velocities=lambda frames, contact_point: legs.repeat(len(frames), 0))
+    env = SimpleNamespace(foot_contact=torch.tensor([[True, True, False, False]]), dt=0.02)
+    obs = {"proprio": torch.zeros(1, 5), "policy": torch.zeros(1, 10)}
+    raw = velocity_feed.feed_function("odometry", kinematics)
+    torch.testing.assert_close(raw(torch.zeros(1, 3), env, obs), torch.tensor([[2.0, 0.0, 0.0]]))
+    smooth = velocity_feed.feed_function("odometry_noisy:0.02", kinematics)  # half way to the raw value each step
+    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, obs), torch.tensor([[2.0, 0.0, 0.0]]))  # starts there
+    env.foot_contact = torch.tensor([[False, False, True, True]])
+    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, obs), torch.tensor([[5.5, 0.0, 0.0]]))
+
+
+@pytest.mark.parametrize("bad", ["oracle", "offset:", "const:x", "offset:nan", "odometry:-1", "odometry_noisy:x"])
 def test_a_bad_feed_is_named(bad):
     with pytest.raises(ValueError, match=repr(bad)):
         velocity_feed.parse_feeds(f"cenet,{bad}")

@@ -1,7 +1,8 @@
 """Export a trained policy for deployment: TorchScript and ONNX, through rsl-rl's exporters.
 
 The exported module maps the flat observation (the ``policy`` history; for DAAC the history followed by
-the base policy's action) to actions. A DAAC run's frozen base is exported beside it, in ``base/``.
+the base policy's action; for a DreamWaQ policy that reads the stance odometry the history followed by that
+velocity) to actions. A DAAC run's frozen base is exported beside it, in ``base/``.
 
 Example:
     hfplp-export logs/hfplp/<run> --out exported/
@@ -31,7 +32,8 @@ def export(checkpoint: str, out_dir: str, formats: list[str]) -> list[str]:
     base = getattr(env, "env", env)
     lay = base.sim.layout
     os.makedirs(out_dir, exist_ok=True)
-    spec = spec_from_config(cfg, lay.joint_names, lay.default_joint_pos, lay.torque_limits, base.sim.actuator.tau_offset.cpu().numpy())
+    spec = spec_from_config(cfg, lay.joint_names, lay.default_joint_pos, lay.torque_limits,
+                            base.sim.actuator.tau_offset.cpu().numpy(), base.leg_odometry.chains)
     written = []
     if "jit" in formats:
         runner.export_policy_to_jit(out_dir, "policy.pt")

@@ -133,9 +133,9 @@ def run_sweep(args: argparse.Namespace, sweep: str, spec, policy) -> list[dict]:
 
 def _controller(args: argparse.Namespace, spec, policy):
     """The deploy loop of the exported folder: a stage-1 policy, or a DAAC policy on its base (``base/``)."""
-    from hfplp_newton.deploy import DeployController, DeploySpec, load_exported_policy
+    from hfplp_newton.deploy import ODOMETRY_INPUT, DeployController, DeploySpec, load_exported_policy
 
-    if not spec.extra_inputs:
+    if spec.extra_inputs in ([], [ODOMETRY_INPUT]):  # a stage-1 policy; the loop computes the stance odometry
         return DeployController(spec, policy)
     base_dir = os.path.join(args.exported, "base")
     if not os.path.isfile(os.path.join(base_dir, "deploy.json")):

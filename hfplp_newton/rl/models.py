@@ -110,10 +110,13 @@ class DreamWaQActor(MLPModel):
     ``"oracle"``: the true base velocity of the ``velocity_group`` observation, an ablation with privileged input
     and an upper bound for any estimator; such a policy cannot be exported to a robot. ``"teacher"``: the true
     velocity in train mode (rollouts and PPO updates) and CENet's estimate in eval mode (play, evaluation, export),
-    so the policy learns on an exact velocity and is deployed on the estimate. CENet learns in all three.
+    so the policy learns on an exact velocity and is deployed on the estimate. ``"odometry"``: the stance legs'
+    odometry of the ``odometry_group`` observation (``hfplp_newton.mdp.odometry``: joint encoders, gyro and foot
+    contact sensors, with the frame's sensor noise), a deployable kinematic estimate; its export takes the history
+    followed by that velocity. CENet learns in every mode, and its latent z is always the policy's.
     """
 
-    VELOCITY_INPUTS = ("estimate", "oracle", "teacher")
+    VELOCITY_INPUTS = ("estimate", "oracle", "teacher", "odometry")
 
     def __init__(
         self,
@@ -130,6 +133,7 @@ class DreamWaQActor(MLPModel):
         velocity_input: str = "estimate",
         velocity_group: str = "estimator",
         next_obs_group: str = "proprio",
+        odometry_group: str = "odometry",
         **kwargs,
     ):
         if velocity_input not in self.VELOCITY_INPUTS:
@@ -143,6 +147,7 @@ class DreamWaQActor(MLPModel):
         self.code_dim = 3 + latent_dim
         self.velocity_group = velocity_group
         self.next_obs_group = next_obs_group
+        self.odometry_group = odometry_group
         super().__init__(obs, obs_groups, obs_set, output_dim, **kwargs)
         self.estimator = CENet(
             history_dim, self.frame_dim, latent_dim, tuple(encoder_dims), tuple(decoder_dims), beta,
@@ -161,6 +166,8 @@ class DreamWaQActor(MLPModel):
             code = self.estimator(history)
         if self.velocity_input == "oracle" or (self.velocity_input == "teacher" and self.training):
             code = torch.cat([obs[self.velocity_group], code[:, 3:]], dim=-1)
+        elif self.velocity_input == "odometry":
+            code = torch.cat([obs[self.odometry_group], code[:, 3:]], dim=-1)
         return torch.cat([history[:, -self.frame_dim :], code], dim=-1)
 
     # auxiliary learning (see hfplp_newton.rl.ppo.AuxiliaryPPO)
@@ -190,7 +197,8 @@ class DreamWaQActor(MLPModel):
 
 
 class _DreamWaQExport(ExportInterface, nn.Module):
-    """History -> deterministic action, for TorchScript and ONNX export."""
+    """History -> deterministic action, for TorchScript and ONNX export; with ``velocity_input="odometry"``
+    [history, stance odometry (3, m/s)] (concatenated) -> action."""
 
     def __init__(self, model: DreamWaQActor, onnx: bool = False):
         super().__init__()
@@ -205,10 +213,14 @@ class _DreamWaQExport(ExportInterface, nn.Module):
         self.deterministic_output = model.distribution.as_deterministic_output_module()
         self.frame_dim = model.frame_dim
         self.code_dim = model.code_dim
-        self.input_size = model.obs_dim
+        self.history_dim = model.obs_dim
+        self.velocity_dim = 3 if model.velocity_input == "odometry" else 0
+        self.input_size = model.obs_dim + self.velocity_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.obs_normalizer(x)
-        code = self.encoder(x)[:, : self.code_dim]
-        out = self.mlp(torch.cat([x[:, -self.frame_dim :], code], dim=-1))
+        history = self.obs_normalizer(x[:, : self.history_dim])
+        code = self.encoder(history)[:, : self.code_dim]
+        if self.velocity_dim > 0:
+            code = torch.cat([x[:, self.history_dim :], code[:, 3:]], dim=-1)
+        out = self.mlp(torch.cat([history[:, -self.frame_dim :], code], dim=-1))
         return self.deterministic_output(out)

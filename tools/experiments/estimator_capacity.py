@@ -50,8 +50,10 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
     """Roll the run's deterministic policy out in its env with ``overrides``: per step (steps, envs, ...) the newest
     observation frame as the actor sees it (``noisy``) and without noise (``clean``), the base velocity in the base
     frame (``velocity``, m/s) and whether the frame starts an episode (``fresh``); with ``cenet`` also the actor's CENet
-    velocity estimate (``cenet``, m/s). ``command``: a fixed v_x [m/s]. ``feed(estimate, true)``: the velocity
-    [m/s] (envs, 3) the actor acts on instead of CENet's estimate, recorded as ``fed`` (``cenet`` stays CENet's own).
+    velocity estimate (``cenet``, m/s). ``command``: a fixed v_x [m/s]. ``feed(estimate, env, obs)``: the velocity
+    [m/s] (envs, 3) the actor acts on instead of CENet's estimate, from CENet's estimate, the env after its last step
+    and the observation the actor reads; called once per step, so it may keep state, and recorded as ``fed``
+    (``cenet`` stays CENet's own).
 
     Raises ValueError naming the run if ``cenet`` or ``feed`` is asked of a policy without CENet (``estimator``)."""
     import torch
@@ -67,8 +69,9 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
     if (cenet or feed is not None) and not hasattr(actor, "estimator"):
         raise ValueError(f"{run!r}: its policy has no CENet velocity estimator (a DreamWaQ task has one)")
     estimator = getattr(actor, "estimator", None)
+    fed_now = []  # this step's fed velocity, which the actor's CENet carries
     if feed is not None:
-        actor.estimator = fed_estimator(estimator, lambda estimate: feed(estimate, env.base_lin_vel))
+        actor.estimator = fed_estimator(estimator, lambda estimate: fed_now[-1])
     if command is not None:
         env.commands_manager.set_fixed(torch.tensor([command, 0.0, 0.0]))
     obs = env.reset()
@@ -87,7 +90,8 @@ def collect(run: str, overrides: list[str], steps: int, command: float | None = 
                 if cenet:
                     out["cenet"].append(estimate.clone())
                 if feed is not None:
-                    out["fed"].append(feed(estimate, env.base_lin_vel).clone())
+                    fed_now[:] = [feed(estimate, env, obs).clone()]
+                    out["fed"].append(fed_now[-1])
             obs, _, done, _ = env.step(policy(td))
     return {k: torch.stack(v).numpy() for k, v in out.items()}
 

@@ -5,8 +5,9 @@
 # reading the velocity estimate detached (arm "detached": train.actor.detach_velocity=true), and once with the
 # policy reading the true base velocity instead of CENet's (arm "oracle": train.actor.velocity_input=oracle, the
 # upper bound of any estimator; not exportable), and once with the policy learning on the true velocity and deployed
-# on the detached CENet's estimate (arm "teacher": train.actor.velocity_input=teacher, detach_velocity=true), all
-# side by side.
+# on the detached CENet's estimate (arm "teacher": train.actor.velocity_input=teacher, detach_velocity=true), and
+# once with the policy reading the stance legs' odometry (arm "odometry": train.actor.velocity_input=odometry, a
+# deployable kinematic estimate from the joints, gyro and foot contacts), all side by side.
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...,
@@ -23,8 +24,8 @@ for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1
 arm_settings() {  # ARM: its train.actor.detach_velocity and train.actor.velocity_input
   case "$1" in
     shared) echo "false estimate" ;; detached) echo "true estimate" ;;
-    oracle) echo "false oracle" ;; teacher) echo "true teacher" ;;
-    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle or teacher)" >&2; return 2 ;;
+    oracle) echo "false oracle" ;; teacher) echo "true teacher" ;; odometry) echo "false odometry" ;;
+    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle, teacher or odometry)" >&2; return 2 ;;
   esac
 }
 for arm in $ARMS; do arm_settings "$arm" > /dev/null || exit 2; done  # every arm checked before anything starts

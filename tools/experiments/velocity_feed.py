@@ -5,7 +5,12 @@ velocity it is fed (slower when told it is fast), the policy closes the loop on 
 would flatten its speed curve over the damping; if not, the policy has learned to ignore the estimate.
 
 Feeds: ``cenet`` (as trained), ``true`` (the true base velocity), ``offset:D`` (CENet's v_x + D m/s) and
-``const:V`` (v_x = V m/s); v_y and v_z stay CENet's except for ``true``. The latent z is always CENet's.
+``const:V`` (v_x = V m/s); v_y and v_z stay CENet's except for ``true`` and the odometry feeds. The latent z is always
+CENet's. The odometry feeds are a kinematic estimator a robot can run: ``odometry`` and ``odometry_noisy`` average
+the leg odometry (``leg_odometry.py``, at each foot's contact point) over the feet in contact (the sim's vertical
+foot force > 1 N, as a Go2's foot force sensors tell it), from the noise-free frame or from the frame the actor
+reads (with its training noise); ``odometry:T`` and ``odometry_noisy:T`` low-pass it with time constant T [s]. With
+no foot in contact the last value holds.
 
 Usage: python tools/experiments/velocity_feed.py [--envs 32] [--seconds 8] [--damping 0,2,4]
            [--feeds cenet,true,offset:-0.3,offset:0.3] OUT_CSV NAME=RUN [NAME=RUN ...]
@@ -22,10 +27,11 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from estimator_capacity import FLAT_COMMAND, collect  # noqa: E402
+from leg_odometry import LegKinematics, run_spec  # noqa: E402
 from estimator_check import SETTLE_S, add_flat_walk_arguments, check_flat_walk_arguments, policy_steps  # noqa: E402
 from push_margin import parse_run_arguments, run_each  # noqa: E402
 
-__all__ = ["feed_function", "feed_rows", "main", "parse_feeds", "table"]
+__all__ = ["ODOMETRY_FEEDS", "StanceOdometry", "feed_function", "feed_rows", "main", "parse_feeds", "table"]
 
 
 def parse_feeds(text: str) -> list[str]:
@@ -36,23 +42,32 @@ def parse_feeds(text: str) -> list[str]:
     return list(dict.fromkeys(feeds))
 
 
-def feed_function(name: str):
-    """The feed ``name`` as ``(estimate, true) -> fed velocity`` (both (envs, 3) [m/s]); None for ``cenet``.
+ODOMETRY_FEEDS = ("odometry", "odometry_noisy")
+"""The kinematic feeds; ``feed_function`` needs the run's leg kinematics for them."""
+
+
+def feed_function(name: str, kinematics=None):
+    """The feed ``name`` as ``(estimate, env, obs) -> fed velocity`` ((envs, 3) [m/s]; ``collect``'s ``feed``); None
+    for ``cenet``. ``kinematics``: the run's ``LegKinematics``, which the odometry feeds need (without it they are
+    only checked).
 
     Raises ValueError naming ``name`` if it is none of the module docstring's feeds."""
     if name == "cenet":
         return None
     if name == "true":
-        return lambda estimate, true: true.clone()
-    kind, _, value = name.partition(":")
+        return lambda estimate, env, obs: env.base_lin_vel.clone()
+    kind, colon, value = name.partition(":")
     try:
-        number = float(value)
+        number = float(value) if colon or kind not in ODOMETRY_FEEDS else 0.0
     except ValueError:
         number = math.nan
+    if kind in ODOMETRY_FEEDS and math.isfinite(number) and number >= 0.0:
+        return None if kinematics is None else StanceOdometry(kinematics, kind == "odometry_noisy", number)
     if kind not in ("offset", "const") or not math.isfinite(number):
-        raise ValueError(f"--feeds takes cenet, true, offset:D or const:V (D, V in m/s), got {name!r}")
+        raise ValueError(f"--feeds takes cenet, true, offset:D, const:V (D, V in m/s), odometry[:T] or "
+                         f"odometry_noisy[:T] (T >= 0 s), got {name!r}")
 
-    def fed(estimate, true):
+    def fed(estimate, env, obs):
         out = estimate.clone()
         out[:, 0] = out[:, 0] + number if kind == "offset" else number
         return out
@@ -60,24 +75,54 @@ def feed_function(name: str):
     return fed
 
 
+class StanceOdometry:
+    """The odometry feeds: each step, the mean of the leg-odometry velocities of the feet in contact, low-passed
+    with time constant ``time_constant`` [s] (0: none); with no foot in contact the last value holds."""
+
+    def __init__(self, kinematics, noisy: bool, time_constant: float):
+        self.kinematics, self.noisy, self.time_constant = kinematics, noisy, time_constant
+        self.value = None
+
+    def __call__(self, estimate, env, obs):
+        import torch
+
+        clean = obs["proprio"]
+        frame = obs["policy"][:, -clean.shape[1]:] if self.noisy else clean
+        legs = torch.as_tensor(self.kinematics.velocities(frame.cpu().numpy(), contact_point=True)).view(-1, 4, 3)
+        contact = env.foot_contact.cpu().float().unsqueeze(-1)
+        count = contact.sum(1)
+        raw = (legs * contact).sum(1) / count.clamp(min=1.0)
+        if self.value is None:
+            self.value = raw.clone()
+        blend = 1.0 if self.time_constant == 0.0 else env.dt / (self.time_constant + env.dt)
+        self.value = torch.where(count > 0, self.value + blend * (raw - self.value), self.value)
+        return self.value.to(estimate.device, estimate.dtype)
+
+
 def feed_rows(name: str, run: str, feeds: list[str], dampings: list[float], envs: int, seconds: float) -> list[dict]:
-    """One row per (feed, damping): the mean true v_x the policy walks, the v_x it was fed and CENet's own v_x
-    [m/s], over every env and the steps after ``SETTLE_S``."""
+    """One row per (feed, damping): the mean true v_x the policy walks, the v_x it was fed, CENet's own v_x and the
+    rms error of the fed v_x [m/s], over every env and the steps after ``SETTLE_S``."""
     from hfplp_newton.evaluation.rollout import nominal_overrides
+    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     settle, steps = policy_steps(run, seconds)
+    kinematics = None
+    if any(f.partition(":")[0] in ODOMETRY_FEEDS for f in feeds):
+        kinematics = LegKinematics(run_spec(run), DEFAULT_MJCF)
     rows = []
     for feed in feeds:
-        fn = feed_function(feed)
         for d in dampings:
+            fn = feed_function(feed, kinematics)  # a fresh one per walk: the odometry feeds keep state
             data = collect(run, [*nominal_overrides(envs, 0), f"env.domain_rand.joint_damping=[{d},{d}]"], steps,
                            command=FLAT_COMMAND, cenet=True, feed=fn)
             true, cenet = data["velocity"][settle:, :, 0], data["cenet"][settle:, :, 0]
             fed = data["fed"][settle:, :, 0] if fn else cenet
             rows.append({"policy": name, "feed": feed, "damping": d, "speed_mps": float(true.mean()),
-                         "fed_vx_mps": float(fed.mean()), "cenet_vx_mps": float(cenet.mean())})
+                         "fed_vx_mps": float(fed.mean()), "cenet_vx_mps": float(cenet.mean()),
+                         "fed_rms_error_mps": float(((fed - true) ** 2).mean() ** 0.5)})
             print(f"{name} feed {feed:12s} damping {d:g}: speed {rows[-1]['speed_mps']:.3f} m/s, fed v_x "
-                  f"{rows[-1]['fed_vx_mps']:.3f}, CENet v_x {rows[-1]['cenet_vx_mps']:.3f}", flush=True)
+                  f"{rows[-1]['fed_vx_mps']:.3f} (rms error {rows[-1]['fed_rms_error_mps']:.3f}), CENet v_x "
+                  f"{rows[-1]['cenet_vx_mps']:.3f}", flush=True)
     return rows
 
 

@@ -1,0 +1,121 @@
+"""Leg odometry: the base velocity each leg's kinematics give if its foot's contact point stands still, and its
+average over the feet in contact, a velocity estimate a legged robot computes from its joint encoders, gyro and
+foot contact sensors (the Go2's foot force sensors).
+
+For leg k with contact point p_k (the foot sphere's lowest point), the leg's estimate in the base frame is
+v_k = -(v_rel,k + omega x r_k) [m/s], where v_rel,k = sum_i qd_i a_i x (p_k - p_i) is the contact point's velocity
+relative to the base from the leg's joint rates (axes a_i through anchors p_i) and r_k its position from the base
+origin. With exact sensors v_k = R^T (v_origin - v_point,k): the base origin's velocity less the slip of that point.
+The sensors' noise enters through the same Jacobian: a joint-rate error n_i adds -n_i a_i x (p_k - p_i), a gyro error
+n_omega adds -n_omega x r_k. ``hfplp_newton.deploy`` computes the same estimate from the robot's sensors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..leg_kinematics import CONTACT_FORCE_THRESHOLD
+from ..math import quat_rotate, quat_rotate_inv
+
+__all__ = ["CONTACT_FORCE_THRESHOLD", "LegOdometry", "stance_average"]
+
+
+def stance_average(legs: torch.Tensor, contact: torch.Tensor) -> torch.Tensor:
+    """Mean of the leg estimates ``legs`` (..., feet, 3) over the feet in ``contact`` (..., feet) [m/s]; over all
+    feet where none is in contact (a flight phase: no leg knows better)."""
+    weight = contact.to(legs.dtype)
+    weight = torch.where(weight.sum(-1, keepdim=True) > 0, weight, torch.ones_like(weight)).unsqueeze(-1)
+    return (legs * weight).sum(-2) / weight.sum(-2)
+
+
+class LegOdometry:
+    """The legs of one robot of a Newton model: for each foot, the joints from the base down to its body.
+
+    Args:
+        model: The Newton model, after domain randomization (world 0's joints and feet are read, each world's base
+            COM).
+        layout: The env's ``RobotLayout`` (base body, foot bodies, joint order).
+        foot_offset: Each foot sphere's centre in its body's frame (feet, 3) [m].
+        foot_radius: Each foot sphere's radius (feet,) [m].
+    """
+
+    def __init__(self, model, layout, foot_offset: torch.Tensor, foot_radius: torch.Tensor):
+        parent, child = model.joint_parent.numpy(), model.joint_child.numpy()
+        x_p, x_c, axis = model.joint_X_p.numpy(), model.joint_X_c.numpy(), model.joint_axis.numpy()
+        qd_start = model.joint_qd_start.numpy()
+        joint_of_child = {int(c): j for j, c in enumerate(child[: len(layout.joint_names) + 1])}
+        bodies, anchors, axes, columns = [], [], [], []
+        self.chains: list[dict] = []
+        """Per foot, its leg as ``hfplp_newton.leg_kinematics`` reads it (``DeploySpec.legs``): the joints from the
+        base down, with their frames and axes, and the foot sphere."""
+        for k, foot in enumerate(layout.foot_bodies):
+            chain, body = [], int(foot)
+            while body != layout.base_body:
+                if body not in joint_of_child:
+                    raise ValueError(f"body {body} of a foot's leg has no joint to its parent")
+                chain.append(joint_of_child[body])
+                body = int(parent[chain[-1]])
+            bodies.append([int(child[j]) for j in chain])
+            anchors.append([x_c[j, :3] for j in chain])
+            frame = [torch.as_tensor(x_c[j, 3:7], dtype=torch.float32) for j in chain]
+            axes.append([quat_rotate(q, torch.as_tensor(axis[qd_start[j]], dtype=torch.float32)).numpy()
+                         for q, j in zip(frame, chain)])
+            columns.append([int(qd_start[j]) - layout.dof_offset for j in chain])
+            top_down = chain[::-1]
+            self.chains.append({
+                "columns": columns[-1][::-1], "parent_frames": [x_p[j].tolist() for j in top_down],
+                "child_frames": [x_c[j].tolist() for j in top_down], "axes": [axis[qd_start[j]].tolist() for j in top_down],
+                "foot": str(model.shape_label[layout.foot_shapes[k]]).rsplit("/", 1)[-1],
+                "foot_offset": foot_offset[k].tolist(), "foot_radius": float(foot_radius[k]),
+            })
+        if len({len(c) for c in bodies}) != 1:
+            raise ValueError(f"the legs have different joint counts {[len(c) for c in bodies]}")
+        device = foot_offset.device
+        as_tensor = lambda x, dtype=torch.float32: torch.as_tensor(np.asarray(x), dtype=dtype, device=device)  # noqa: E731
+        self.joint_bodies = as_tensor(bodies, torch.long)
+        """(feet, joints) the child body of each leg joint."""
+        self.joint_anchors = as_tensor(anchors)
+        """(feet, joints, 3) each joint's anchor in its child body's frame [m]."""
+        self.joint_axes = as_tensor(axes)
+        """(feet, joints, 3) each joint's axis in its child body's frame."""
+        self.joint_columns = as_tensor(columns, torch.long)
+        """(feet, joints) each joint's column in the env's joint_vel."""
+        self.base_body, self.foot_bodies = layout.base_body, as_tensor(layout.foot_bodies, torch.long)
+        com = model.body_com.numpy().reshape(-1, layout.body_stride, 3)
+        self.base_com = as_tensor(com[:, layout.base_body])
+        """(envs, 3) each world's base COM in the base frame [m] (domain randomization shifts it)."""
+        self.foot_com = as_tensor(com[0, layout.foot_bodies])
+        self.foot_offset, self.foot_radius = foot_offset, foot_radius
+
+    def leg_velocities(self, body_q: torch.Tensor, body_qd: torch.Tensor, joint_vel_noise: torch.Tensor | None = None,
+                       gyro_noise: torch.Tensor | None = None) -> torch.Tensor:
+        """Each leg's estimate of the base-origin velocity in the base frame (envs, feet, 3) [m/s], from the bodies'
+        poses ``body_q`` (envs, bodies, 7: position, quaternion xyzw) and velocities ``body_qd`` (envs, bodies, 6:
+        COM linear velocity, angular velocity; world frame), as sensors with the joint-rate errors
+        ``joint_vel_noise`` (envs, joints) [rad/s] and gyro error ``gyro_noise`` (envs, 3, base frame) [rad/s] read
+        them (default: exact)."""
+        base_q, base_qd = body_q[:, self.base_body], body_qd[:, self.base_body]
+        origin, rot = base_q[:, :3], base_q[:, 3:7]
+        omega = base_qd[:, 3:6]
+        v_origin = base_qd[:, :3] + torch.cross(omega, -quat_rotate(rot, self.base_com), dim=-1)
+        foot_q, foot_qd = body_q[:, self.foot_bodies], body_qd[:, self.foot_bodies]
+        foot_rot = foot_q[..., 3:7]
+        centre = foot_q[..., :3] + quat_rotate(foot_rot, self.foot_offset.expand_as(foot_q[..., :3]))
+        point = centre.clone()
+        point[..., 2] -= self.foot_radius
+        com = foot_q[..., :3] + quat_rotate(foot_rot, self.foot_com.expand_as(foot_q[..., :3]))
+        v_point = foot_qd[..., :3] + torch.cross(foot_qd[..., 3:6], point - com, dim=-1)
+        base_rot = rot.unsqueeze(1).expand(-1, point.shape[1], -1)
+        legs = quat_rotate_inv(base_rot, v_origin.unsqueeze(1) - v_point)
+        if joint_vel_noise is not None:
+            joint_q = body_q[:, self.joint_bodies]  # (envs, feet, joints, 7)
+            anchor = joint_q[..., :3] + quat_rotate(joint_q[..., 3:7], self.joint_anchors.expand_as(joint_q[..., :3]))
+            axis = quat_rotate(joint_q[..., 3:7], self.joint_axes.expand_as(joint_q[..., :3]))
+            lever = torch.cross(axis, point.unsqueeze(2) - anchor, dim=-1)  # (envs, feet, joints, 3) per unit rate
+            error = (joint_vel_noise[:, self.joint_columns].unsqueeze(-1) * lever).sum(2)
+            legs = legs - quat_rotate_inv(base_rot, error)
+        if gyro_noise is not None:
+            r = quat_rotate_inv(base_rot, point - origin.unsqueeze(1))
+            legs = legs - torch.cross(gyro_noise.unsqueeze(1).expand_as(r), r, dim=-1)
+        return legs

@@ -1,0 +1,53 @@
+"""Leg odometry: the env's (hfplp_newton/mdp/odometry.py, torch, from Newton's bodies) against the deploy loop's
+(hfplp_newton/leg_kinematics.py, numpy, from the joint encoders, gyro and the exported legs)."""
+
+import numpy as np
+import pytest
+import torch
+
+from .conftest import make_env
+from hfplp_newton.leg_kinematics import leg_velocities, stance_velocity
+from hfplp_newton.mdp.odometry import stance_average
+
+
+@pytest.fixture(scope="module")
+def stepping_env():
+    """A 3-world DreamWaQ env after 25 steps of random actions (feet in and out of contact, bodies spinning)."""
+    env = make_env(3, "dreamwaq", ["env.disturbance.enabled=false"])
+    env.reset()
+    g = torch.Generator().manual_seed(0)
+    for _ in range(25):
+        obs, _, _, _ = env.step(torch.randn(env.num_envs, env.num_actions, generator=g))
+    return env, obs
+
+
+def test_each_legs_estimate_is_the_same_from_newtons_bodies_and_from_the_sensors(stepping_env):
+    env, _ = stepping_env
+    torch_legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.sim.body_qd).numpy()
+    for i in range(env.num_envs):
+        numpy_legs = leg_velocities(env.leg_odometry.chains, env.joint_pos[i].numpy(), env.joint_vel[i].numpy(),
+                                    env.base_ang_vel[i].numpy(), env.projected_gravity[i].numpy())
+        np.testing.assert_allclose(numpy_legs, torch_legs[i], rtol=0.0, atol=2e-5)
+    assert np.abs(torch_legs).max() > 0.3  # the legs were moving: the check is not of zeros
+
+
+def test_the_env_odometry_carries_the_noise_of_the_policy_frame(stepping_env):
+    """obs["odometry"] is what the deploy loop computes from the noisy frame's joint rates and gyro (with the true
+    joint positions and gravity: the env leaves their noise out of the kinematics) over the feet in contact."""
+    env, obs = stepping_env
+    cols = {name: slice(start, start + width) for name, start, width in env.observation_layout()}
+    frame = obs["policy"][:, -obs["proprio"].shape[1]:]
+    scales = env.cfg.observations.scales
+    qd = frame[:, cols["joint_vel"]] / scales["joint_vel"]
+    gyro = frame[:, cols["base_ang_vel"]] / scales["base_ang_vel"]
+    assert (qd - env.joint_vel).abs().max() > 0.5  # the frame is noisy
+    for i in range(env.num_envs):
+        expected = stance_velocity(env.leg_odometry.chains, env.joint_pos[i].numpy(), qd[i].numpy(), gyro[i].numpy(),
+                                   env.projected_gravity[i].numpy(), env.foot_contact[i].numpy())
+        np.testing.assert_allclose(obs["odometry"][i].numpy(), expected, rtol=0.0, atol=1e-4)
+
+
+def test_the_stance_average_takes_the_feet_in_contact_or_all_when_none_is():
+    legs = torch.tensor([[[1.0, 0.0, 0.0], [3.0, 0.0, 0.0], [5.0, 1.0, 0.0], [7.0, 0.0, 0.0]]]).repeat(2, 1, 1)
+    contact = torch.tensor([[True, False, True, False], [False, False, False, False]])
+    torch.testing.assert_close(stance_average(legs, contact), torch.tensor([[3.0, 0.5, 0.0], [4.0, 0.25, 0.0]]))
