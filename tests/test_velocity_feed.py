@@ -33,17 +33,25 @@ def test_feeds_replace_only_what_they_name():
     assert estimate[0, 0] == 0.5  # the estimate itself is left alone
 
 
-def test_the_odometry_feed_averages_the_stance_legs_and_low_passes_them():
-    legs = np.array([[1.0, 0.0, 0.0, 3.0, 0.0, 0.0, 9.0, 0.0, 0.0, 9.0, 0.0, 0.0]], dtype=np.float32)
-    kinematics = SimpleNamespace(velocities=lambda frames, contact_point: legs.repeat(len(frames), 0))
-    env = SimpleNamespace(foot_contact=torch.tensor([[True, True, False, False]]), dt=0.02)
-    obs = {"proprio": torch.zeros(1, 5), "policy": torch.zeros(1, 10)}
-    raw = velocity_feed.feed_function("odometry", kinematics)
-    torch.testing.assert_close(raw(torch.zeros(1, 3), env, obs), torch.tensor([[2.0, 0.0, 0.0]]))
-    smooth = velocity_feed.feed_function("odometry_noisy:0.02", kinematics)  # half way to the raw value each step
-    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, obs), torch.tensor([[2.0, 0.0, 0.0]]))  # starts there
-    env.foot_contact = torch.tensor([[False, False, True, True]])
-    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, obs), torch.tensor([[5.5, 0.0, 0.0]]))
+def test_the_odometry_feeds_read_the_env_odometry_and_low_pass_it():
+    velocity = torch.tensor([[1.0, 0.0, 0.0]])
+    env = SimpleNamespace(dt=0.02)
+    raw = velocity_feed.feed_function("odometry_noisy")
+    torch.testing.assert_close(raw(torch.zeros(1, 3), env, {"odometry": velocity}), velocity)
+    smooth = velocity_feed.feed_function("odometry_noisy:0.02")  # half way to the new value each step
+    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, {"odometry": velocity}), velocity)  # starts there
+    torch.testing.assert_close(smooth(torch.zeros(1, 3), env, {"odometry": 3 * velocity}), 2 * velocity)
+
+
+def test_the_exact_odometry_feed_reads_the_base_velocity_once_the_feet_stand(tiny_variants):
+    """The stance legs' exact odometry is the base velocity less the feet's slip: after the drop of the reset (the
+    first 10 steps of a 20-step walk of the tiny DreamWaQ) it follows the true velocity, and it is what the actor
+    is fed."""
+    run = tiny_variants["DreamWaQ-FT"]
+    walk = estimator_capacity.collect(run, ["env.num_envs=2"], 20, command=1.0, cenet=True,
+                                      feed=velocity_feed.feed_function("odometry"))
+    assert np.abs(walk["fed"][10:] - walk["velocity"][10:]).mean() < 0.05
+    assert np.abs(walk["cenet"][10:] - walk["velocity"][10:]).mean() > 0.05  # CENet's (untrained) estimate does not
 
 
 @pytest.mark.parametrize("bad", ["oracle", "offset:", "const:x", "offset:nan", "odometry:-1", "odometry_noisy:x"])

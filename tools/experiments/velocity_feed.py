@@ -6,11 +6,11 @@ would flatten its speed curve over the damping; if not, the policy has learned t
 
 Feeds: ``cenet`` (as trained), ``true`` (the true base velocity), ``offset:D`` (CENet's v_x + D m/s) and
 ``const:V`` (v_x = V m/s); v_y and v_z stay CENet's except for ``true`` and the odometry feeds. The latent z is always
-CENet's. The odometry feeds are a kinematic estimator a robot can run: ``odometry`` and ``odometry_noisy`` average
-the leg odometry (``leg_odometry.py``, at each foot's contact point) over the feet in contact (the sim's vertical
-foot force > 1 N, as a Go2's foot force sensors tell it), from the noise-free frame or from the frame the actor
-reads (with its training noise); ``odometry:T`` and ``odometry_noisy:T`` low-pass it with time constant T [s]. With
-no foot in contact the last value holds.
+CENet's. The odometry feeds are the kinematic estimator a robot can run (``hfplp_newton.mdp.odometry``, the input
+of ``train.actor.velocity_input=odometry``): the legs' odometry at each foot's contact point averaged over the feet in
+contact (the sim's vertical foot force > 1 N, as a Go2's foot force sensors tell it), exact (``odometry``) or with
+the sensor noise of the frame the actor reads (``odometry_noisy``, the env's ``odometry`` observation);
+``odometry:T`` and ``odometry_noisy:T`` low-pass it with time constant T [s].
 
 Usage: python tools/experiments/velocity_feed.py [--envs 32] [--seconds 8] [--damping 0,2,4]
            [--feeds cenet,true,offset:-0.3,offset:0.3] OUT_CSV NAME=RUN [NAME=RUN ...]
@@ -27,7 +27,6 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from estimator_capacity import FLAT_COMMAND, collect  # noqa: E402
-from leg_odometry import LegKinematics, run_spec  # noqa: E402
 from estimator_check import SETTLE_S, add_flat_walk_arguments, check_flat_walk_arguments, policy_steps  # noqa: E402
 from push_margin import parse_run_arguments, run_each  # noqa: E402
 
@@ -43,13 +42,12 @@ def parse_feeds(text: str) -> list[str]:
 
 
 ODOMETRY_FEEDS = ("odometry", "odometry_noisy")
-"""The kinematic feeds; ``feed_function`` needs the run's leg kinematics for them."""
+"""The kinematic feeds (``StanceOdometry``)."""
 
 
-def feed_function(name: str, kinematics=None):
+def feed_function(name: str):
     """The feed ``name`` as ``(estimate, env, obs) -> fed velocity`` ((envs, 3) [m/s]; ``collect``'s ``feed``); None
-    for ``cenet``. ``kinematics``: the run's ``LegKinematics``, which the odometry feeds need (without it they are
-    only checked).
+    for ``cenet``. A fresh one per walk: the low-passed feeds keep state.
 
     Raises ValueError naming ``name`` if it is none of the module docstring's feeds."""
     if name == "cenet":
@@ -62,7 +60,7 @@ def feed_function(name: str, kinematics=None):
     except ValueError:
         number = math.nan
     if kind in ODOMETRY_FEEDS and math.isfinite(number) and number >= 0.0:
-        return None if kinematics is None else StanceOdometry(kinematics, kind == "odometry_noisy", number)
+        return StanceOdometry(kind == "odometry_noisy", number)
     if kind not in ("offset", "const") or not math.isfinite(number):
         raise ValueError(f"--feeds takes cenet, true, offset:D, const:V (D, V in m/s), odometry[:T] or "
                          f"odometry_noisy[:T] (T >= 0 s), got {name!r}")
@@ -76,26 +74,22 @@ def feed_function(name: str, kinematics=None):
 
 
 class StanceOdometry:
-    """The odometry feeds: each step, the mean of the leg-odometry velocities of the feet in contact, low-passed
-    with time constant ``time_constant`` [s] (0: none); with no foot in contact the last value holds."""
+    """The odometry feeds: the stance legs' odometry of the env, exact or as the actor's frame reads it (``noisy``),
+    low-passed with time constant ``time_constant`` [s] (0: none)."""
 
-    def __init__(self, kinematics, noisy: bool, time_constant: float):
-        self.kinematics, self.noisy, self.time_constant = kinematics, noisy, time_constant
+    def __init__(self, noisy: bool, time_constant: float):
+        self.noisy, self.time_constant = noisy, time_constant
         self.value = None
 
     def __call__(self, estimate, env, obs):
-        import torch
+        from hfplp_newton.mdp.odometry import stance_average
 
-        clean = obs["proprio"]
-        frame = obs["policy"][:, -clean.shape[1]:] if self.noisy else clean
-        legs = torch.as_tensor(self.kinematics.velocities(frame.cpu().numpy(), contact_point=True)).view(-1, 4, 3)
-        contact = env.foot_contact.cpu().float().unsqueeze(-1)
-        count = contact.sum(1)
-        raw = (legs * contact).sum(1) / count.clamp(min=1.0)
-        if self.value is None:
-            self.value = raw.clone()
-        blend = 1.0 if self.time_constant == 0.0 else env.dt / (self.time_constant + env.dt)
-        self.value = torch.where(count > 0, self.value + blend * (raw - self.value), self.value)
+        if self.noisy:
+            raw = obs["odometry"].clone()
+        else:
+            raw = stance_average(env.leg_odometry.leg_velocities(env.sim.body_q, env.sim.body_qd), env.foot_contact)
+        blend = 1.0 if self.time_constant == 0.0 or self.value is None else env.dt / (self.time_constant + env.dt)
+        self.value = raw if self.value is None else self.value + blend * (raw - self.value)
         return self.value.to(estimate.device, estimate.dtype)
 
 
@@ -103,16 +97,12 @@ def feed_rows(name: str, run: str, feeds: list[str], dampings: list[float], envs
     """One row per (feed, damping): the mean true v_x the policy walks, the v_x it was fed, CENet's own v_x and the
     rms error of the fed v_x [m/s], over every env and the steps after ``SETTLE_S``."""
     from hfplp_newton.evaluation.rollout import nominal_overrides
-    from hfplp_newton.tools.sim2sim import DEFAULT_MJCF
 
     settle, steps = policy_steps(run, seconds)
-    kinematics = None
-    if any(f.partition(":")[0] in ODOMETRY_FEEDS for f in feeds):
-        kinematics = LegKinematics(run_spec(run), DEFAULT_MJCF)
     rows = []
     for feed in feeds:
         for d in dampings:
-            fn = feed_function(feed, kinematics)  # a fresh one per walk: the odometry feeds keep state
+            fn = feed_function(feed)  # a fresh one per walk: the low-passed feeds keep state
             data = collect(run, [*nominal_overrides(envs, 0), f"env.domain_rand.joint_damping=[{d},{d}]"], steps,
                            command=FLAT_COMMAND, cenet=True, feed=fn)
             true, cenet = data["velocity"][settle:, :, 0], data["cenet"][settle:, :, 0]
