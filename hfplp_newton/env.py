@@ -22,7 +22,7 @@ from .mdp.actions import ActionHistory
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
 from .mdp.observations import OBSERVATION_TERMS
-from .mdp.odometry import CONTACT_FORCE_THRESHOLD, LegOdometry, stance_average
+from .mdp.odometry import CONTACT_FORCE_THRESHOLD, LegOdometry
 from .mdp.randomization import randomize_actuator
 from .mdp.resets import check_episode_config, reset_robot_state
 from .mdp.rewards import REWARD_TERMS, advance_air_time
@@ -113,7 +113,6 @@ class LocomotionEnv:
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
         self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius)
-        self._policy_columns: dict[str, slice] | None = None
 
         if cfg.actuator.feedforward_offset == "stance":
             # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order
@@ -306,24 +305,8 @@ class LocomotionEnv:
             "labels": labels,
             "proprio": clean,
             "estimator": self.base_lin_vel.clone(),
-            "odometry": self._stance_odometry(obs - clean),
+            "odometry": self.leg_odometry.policy_frame_estimate(self, obs - clean),
         }
-
-    def _stance_odometry(self, noise: torch.Tensor) -> torch.Tensor:
-        """The leg odometry averaged over the feet in contact (``mdp.odometry``) [m/s], as the sensors read it that
-        gave the policy's newest frame: with its joint-rate and gyro noise (``noise``: that frame less the clean one,
-        scaled)."""
-        if self._policy_columns is None:
-            self._policy_columns = {name: slice(start, start + width) for name, start, width in self.observation_layout()}
-        scales = self.cfg.observations.scales
-
-        def unscaled(term):
-            at = self._policy_columns.get(term)
-            return None if at is None else noise[:, at] / scales.get(term, 1.0)
-
-        legs = self.leg_odometry.leg_velocities(self.sim.body_q, self.sim.body_qd, unscaled("joint_vel"),
-                                                unscaled("base_ang_vel"))
-        return stance_average(legs, self.foot_contact)
 
     def get_observations(self) -> dict[str, torch.Tensor]:
         if self._step_graph is not None:  # the graph overwrites self.obs in place

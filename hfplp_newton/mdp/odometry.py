@@ -87,6 +87,7 @@ class LegOdometry:
         """(envs, 3) each world's base COM in the base frame [m] (domain randomization shifts it)."""
         self.foot_com = as_tensor(com[0, layout.foot_bodies])
         self.foot_offset, self.foot_radius = foot_offset, foot_radius
+        self._policy_columns: dict[str, slice] | None = None
 
     def leg_velocities(self, body_q: torch.Tensor, body_qd: torch.Tensor, joint_vel_noise: torch.Tensor | None = None,
                        gyro_noise: torch.Tensor | None = None) -> torch.Tensor:
@@ -119,3 +120,18 @@ class LegOdometry:
             r = quat_rotate_inv(base_rot, point - origin.unsqueeze(1))
             legs = legs - torch.cross(gyro_noise.unsqueeze(1).expand_as(r), r, dim=-1)
         return legs
+
+    def policy_frame_estimate(self, env, noise: torch.Tensor) -> torch.Tensor:
+        """The stance legs' estimate (envs, 3) [m/s] of ``env`` (a ``LocomotionEnv`` after its state refresh) as the
+        sensors read it that gave the policy's newest frame: with that frame's joint-rate and gyro noise (``noise``:
+        the noisy frame less the clean one, scaled as observed)."""
+        if self._policy_columns is None:
+            self._policy_columns = {name: slice(start, start + width) for name, start, width in env.observation_layout()}
+        scales = env.cfg.observations.scales
+
+        def unscaled(term):
+            at = self._policy_columns.get(term)
+            return None if at is None else noise[:, at] / scales.get(term, 1.0)
+
+        legs = self.leg_velocities(env.sim.body_q, env.sim.body_qd, unscaled("joint_vel"), unscaled("base_ang_vel"))
+        return stance_average(legs, env.foot_contact)
