@@ -5,9 +5,10 @@ foot contact sensors (the Go2's foot force sensors).
 For leg k with contact point p_k (the foot sphere's lowest point), the leg's estimate in the base frame is
 v_k = -(v_rel,k + omega x r_k) [m/s], where v_rel,k = sum_i qd_i a_i x (p_k - p_i) is the contact point's velocity
 relative to the base from the leg's joint rates (axes a_i through anchors p_i) and r_k its position from the base
-origin. With exact sensors v_k = R^T (v_origin - v_point,k): the base origin's velocity less the slip of that point.
-The sensors' noise enters through the same Jacobian: a joint-rate error n_i adds -n_i a_i x (p_k - p_i), a gyro error
-n_omega adds -n_omega x r_k. ``hfplp_newton.deploy`` computes the same estimate from the robot's sensors.
+origin. With exact sensors it is the base origin's velocity less the slip of that point. The pose (anchors, axes,
+points) comes from Newton's bodies, the rates from the joint state and the gyro as the sensors give them, so a
+sensor's noise enters as it does on the robot. ``hfplp_newton.leg_kinematics`` computes the same estimate in the
+deploy loop.
 """
 
 from __future__ import annotations
@@ -33,8 +34,7 @@ class LegOdometry:
     """The legs of one robot of a Newton model: for each foot, the joints from the base down to its body.
 
     Args:
-        model: The Newton model, after domain randomization (world 0's joints and feet are read, each world's base
-            COM).
+        model: The Newton model (world 0's joints are read).
         layout: The env's ``RobotLayout`` (base body, foot bodies, joint order).
         foot_offset: Each foot sphere's centre in its body's frame (feet, 3) [m].
         foot_radius: Each foot sphere's radius (feet,) [m].
@@ -82,56 +82,39 @@ class LegOdometry:
         self.joint_columns = as_tensor(columns, torch.long)
         """(feet, joints) each joint's column in the env's joint_vel."""
         self.base_body, self.foot_bodies = layout.base_body, as_tensor(layout.foot_bodies, torch.long)
-        com = model.body_com.numpy().reshape(-1, layout.body_stride, 3)
-        self.base_com = as_tensor(com[:, layout.base_body])
-        """(envs, 3) each world's base COM in the base frame [m] (domain randomization shifts it)."""
-        self.foot_com = as_tensor(com[0, layout.foot_bodies])
         self.foot_offset, self.foot_radius = foot_offset, foot_radius
         self._policy_columns: dict[str, slice] | None = None
 
-    def leg_velocities(self, body_q: torch.Tensor, body_qd: torch.Tensor, joint_vel_noise: torch.Tensor | None = None,
-                       gyro_noise: torch.Tensor | None = None) -> torch.Tensor:
-        """Each leg's estimate of the base-origin velocity in the base frame (envs, feet, 3) [m/s], from the bodies'
-        poses ``body_q`` (envs, bodies, 7: position, quaternion xyzw) and velocities ``body_qd`` (envs, bodies, 6:
-        COM linear velocity, angular velocity; world frame), as sensors with the joint-rate errors
-        ``joint_vel_noise`` (envs, joints) [rad/s] and gyro error ``gyro_noise`` (envs, 3, base frame) [rad/s] read
-        them (default: exact)."""
-        base_q, base_qd = body_q[:, self.base_body], body_qd[:, self.base_body]
-        origin, rot = base_q[:, :3], base_q[:, 3:7]
-        omega = base_qd[:, 3:6]
-        v_origin = base_qd[:, :3] + torch.cross(omega, -quat_rotate(rot, self.base_com), dim=-1)
-        foot_q, foot_qd = body_q[:, self.foot_bodies], body_qd[:, self.foot_bodies]
-        foot_rot = foot_q[..., 3:7]
-        centre = foot_q[..., :3] + quat_rotate(foot_rot, self.foot_offset.expand_as(foot_q[..., :3]))
-        point = centre.clone()
-        point[..., 2] -= self.foot_radius
-        com = foot_q[..., :3] + quat_rotate(foot_rot, self.foot_com.expand_as(foot_q[..., :3]))
-        v_point = foot_qd[..., :3] + torch.cross(foot_qd[..., 3:6], point - com, dim=-1)
-        base_rot = rot.unsqueeze(1).expand(-1, point.shape[1], -1)
-        legs = quat_rotate_inv(base_rot, v_origin.unsqueeze(1) - v_point)
-        if joint_vel_noise is not None:
-            joint_q = body_q[:, self.joint_bodies]  # (envs, feet, joints, 7)
-            anchor = joint_q[..., :3] + quat_rotate(joint_q[..., 3:7], self.joint_anchors.expand_as(joint_q[..., :3]))
-            axis = quat_rotate(joint_q[..., 3:7], self.joint_axes.expand_as(joint_q[..., :3]))
-            lever = torch.cross(axis, point.unsqueeze(2) - anchor, dim=-1)  # (envs, feet, joints, 3) per unit rate
-            error = (joint_vel_noise[:, self.joint_columns].unsqueeze(-1) * lever).sum(2)
-            legs = legs - quat_rotate_inv(base_rot, error)
-        if gyro_noise is not None:
-            r = quat_rotate_inv(base_rot, point - origin.unsqueeze(1))
-            legs = legs - torch.cross(gyro_noise.unsqueeze(1).expand_as(r), r, dim=-1)
-        return legs
+    def leg_velocities(self, body_q: torch.Tensor, joint_vel: torch.Tensor, gyro: torch.Tensor) -> torch.Tensor:
+        """Each leg's estimate of the base-origin velocity in the base frame (envs, feet, 3) [m/s]: the pose from the
+        bodies' ``body_q`` (envs, bodies, 7: position, quaternion xyzw; world frame), the rates from the joint rates
+        ``joint_vel`` (envs, joints) [rad/s] and the gyro ``gyro`` (envs, 3) [rad/s, base frame], as sensors read
+        them."""
+        base_q = body_q[:, self.base_body]
+        origin = base_q[:, :3]
+        foot_q = body_q[:, self.foot_bodies]
+        point = foot_q[..., :3] + quat_rotate(foot_q[..., 3:7], self.foot_offset.expand_as(foot_q[..., :3]))
+        point[..., 2] -= self.foot_radius  # the sphere's lowest point
+        joint_q = body_q[:, self.joint_bodies]  # (envs, feet, joints, 7)
+        anchor = joint_q[..., :3] + quat_rotate(joint_q[..., 3:7], self.joint_anchors.expand_as(joint_q[..., :3]))
+        axis = quat_rotate(joint_q[..., 3:7], self.joint_axes.expand_as(joint_q[..., :3]))
+        lever = torch.cross(axis, point.unsqueeze(2) - anchor, dim=-1)  # (envs, feet, joints, 3) per unit rate
+        v_rel = (joint_vel[:, self.joint_columns].unsqueeze(-1) * lever).sum(2)
+        base_rot = base_q[:, 3:7].unsqueeze(1).expand(-1, point.shape[1], -1)
+        r = quat_rotate_inv(base_rot, point - origin.unsqueeze(1))
+        return -(quat_rotate_inv(base_rot, v_rel) + torch.cross(gyro.unsqueeze(1).expand_as(r), r, dim=-1))
 
     def policy_frame_estimate(self, env, noise: torch.Tensor) -> torch.Tensor:
         """The stance legs' estimate (envs, 3) [m/s] of ``env`` (a ``LocomotionEnv`` after its state refresh) as the
-        sensors read it that gave the policy's newest frame: with that frame's joint-rate and gyro noise (``noise``:
-        the noisy frame less the clean one, scaled as observed)."""
+        sensors read it that gave the policy's newest frame: its joint rates and gyro with that frame's noise
+        (``noise``: the noisy frame less the clean one, scaled as observed)."""
         if self._policy_columns is None:
             self._policy_columns = {name: slice(start, start + width) for name, start, width in env.observation_layout()}
         scales = env.cfg.observations.scales
 
-        def unscaled(term):
+        def sensed(term, value):
             at = self._policy_columns.get(term)
-            return None if at is None else noise[:, at] / scales.get(term, 1.0)
+            return value if at is None else value + noise[:, at] / scales.get(term, 1.0)
 
-        legs = self.leg_velocities(env.sim.body_q, env.sim.body_qd, unscaled("joint_vel"), unscaled("base_ang_vel"))
+        legs = self.leg_velocities(env.sim.body_q, sensed("joint_vel", env.joint_vel), sensed("base_ang_vel", env.base_ang_vel))
         return stance_average(legs, env.foot_contact)

@@ -87,7 +87,8 @@ class StanceOdometry:
         if self.noisy:
             raw = obs["odometry"].clone()
         else:
-            raw = stance_average(env.leg_odometry.leg_velocities(env.sim.body_q, env.sim.body_qd), env.foot_contact)
+            legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.joint_vel, env.base_ang_vel)
+            raw = stance_average(legs, env.foot_contact)
         blend = 1.0 if self.time_constant == 0.0 or self.value is None else env.dt / (self.time_constant + env.dt)
         self.value = raw if self.value is None else self.value + blend * (raw - self.value)
         return self.value.to(estimate.device, estimate.dtype)
