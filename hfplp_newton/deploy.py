@@ -161,7 +161,8 @@ class DeployController:
                  compensation: tuple[DeploySpec, Callable[[np.ndarray], np.ndarray]] | None = None):
         if spec.mode not in ("hybrid", "position"):
             raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
-        if spec.extra_inputs == [ODOMETRY_INPUT]:
+        self.spec = spec
+        if self.reads_odometry:
             if not spec.legs:
                 raise ValueError(f"deploy spec: the policy reads {ODOMETRY_INPUT!r} but the spec holds no legs")
         elif spec.extra_inputs:
@@ -174,7 +175,6 @@ class DeployController:
             if (daac.obs_terms, daac.history_length, daac.joint_names) != (spec.obs_terms, spec.history_length, spec.joint_names):
                 raise ValueError("compensation: the DAAC policy was trained on another observation layout than its base")
         self.compensation = compensation
-        self.spec = spec
         self.policy = policy
         n = spec.num_joints
         self.default_joint_pos = np.asarray(spec.default_joint_pos, dtype=float)

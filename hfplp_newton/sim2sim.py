@@ -117,6 +117,8 @@ class MujocoRobot:
         self.actuators = np.array([motor.get(j, -1) for j in joints])
         if model.nu and (self.actuators < 0).any():
             raise ValueError("the MJCF has actuators, but not a plain motor on every policy joint")
+        self._foot_geoms: dict[tuple[str, ...], np.ndarray] = {}
+        """The foot geoms of each foot-name list ``foot_contact`` was asked for."""
 
     def set_state(self, data, base_pos, base_quat_wxyz, q, qd=None) -> None:
         import mujoco
@@ -154,7 +156,8 @@ class MujocoRobot:
 
         import mujoco
 
-        if getattr(self, "_feet", (None,))[0] != feet:
+        key = tuple(feet)
+        if key not in self._foot_geoms:
             names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(self.model.ngeom)]
             geoms = []
             for foot in feet:
@@ -162,8 +165,8 @@ class MujocoRobot:
                 if len(hits) != 1:
                     raise ValueError(f"foot {foot!r}: {len(hits)} MuJoCo geoms match")
                 geoms.append(hits[0])
-            self._feet = (list(feet), np.array(geoms))
-        geoms = self._feet[1]
+            self._foot_geoms[key] = np.array(geoms)
+        geoms = self._foot_geoms[key]
         load = np.zeros(len(geoms))
         force = np.zeros(6)
         for i in range(data.ncon):
@@ -223,10 +226,12 @@ def rollout(
     low_steps, fell_at = 0, float("nan")
     limit_steps = max(1, int(np.ceil(FALL_SECONDS / spec.policy_dt - 1e-6)))
 
+    feet = [leg["foot"] for leg in spec.legs]
+
     def observe(t: float) -> np.ndarray:
         ang, grav = robot.imu(data)
         q, qd = robot.joints(data)
-        contact = robot.foot_contact(data, [leg["foot"] for leg in spec.legs]) if controller.reads_odometry else None
+        contact = robot.foot_contact(data, feet) if controller.reads_odometry else None
         return controller.observe(ang, grav, command(t), q, qd, contact)
 
     observe(0.0)

@@ -25,7 +25,7 @@ def test_each_legs_estimate_is_the_same_from_newtons_bodies_and_from_the_deploy_
     """The env takes the legs' pose from Newton's bodies, the deploy loop from its forward kinematics of the joint
     positions over the exported legs: the same estimate."""
     env, _ = stepping_env
-    torch_legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.joint_vel, env.base_ang_vel).numpy()
+    torch_legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.foot_pos, env.joint_vel, env.base_ang_vel).numpy()
     for i in range(env.num_envs):
         numpy_legs = leg_velocities(env.leg_odometry.chains, env.joint_pos[i].numpy(), env.joint_vel[i].numpy(),
                                     env.base_ang_vel[i].numpy(), env.projected_gravity[i].numpy())

@@ -81,20 +81,21 @@ class LegOdometry:
         """(feet, joints, 3) each joint's axis in its child body's frame."""
         self.joint_columns = as_tensor(columns, torch.long)
         """(feet, joints) each joint's column in the env's joint_vel."""
-        self.base_body, self.foot_bodies = layout.base_body, as_tensor(layout.foot_bodies, torch.long)
-        self.foot_offset, self.foot_radius = foot_offset, foot_radius
+        self.base_body = layout.base_body
+        self._down_radius = torch.nn.functional.pad(foot_radius.unsqueeze(-1), (2, 0))
+        """(feet, 3) each foot sphere's centre less its lowest point [m]: (0, 0, r)."""
         self._policy_columns: dict[str, slice] | None = None
 
-    def leg_velocities(self, body_q: torch.Tensor, joint_vel: torch.Tensor, gyro: torch.Tensor) -> torch.Tensor:
+    def leg_velocities(self, body_q: torch.Tensor, foot_pos: torch.Tensor, joint_vel: torch.Tensor,
+                       gyro: torch.Tensor) -> torch.Tensor:
         """Each leg's estimate of the base-origin velocity in the base frame (envs, feet, 3) [m/s]: the pose from the
-        bodies' ``body_q`` (envs, bodies, 7: position, quaternion xyzw; world frame), the rates from the joint rates
+        bodies' ``body_q`` (envs, bodies, 7: position, quaternion xyzw; world frame) and the foot spheres' centres
+        ``foot_pos`` (envs, feet, 3; world frame, the env's ``foot_pos``), the rates from the joint rates
         ``joint_vel`` (envs, joints) [rad/s] and the gyro ``gyro`` (envs, 3) [rad/s, base frame], as sensors read
         them."""
         base_q = body_q[:, self.base_body]
         origin = base_q[:, :3]
-        foot_q = body_q[:, self.foot_bodies]
-        point = foot_q[..., :3] + quat_rotate(foot_q[..., 3:7], self.foot_offset.expand_as(foot_q[..., :3]))
-        point[..., 2] -= self.foot_radius  # the sphere's lowest point
+        point = foot_pos - self._down_radius  # the spheres' lowest points
         joint_q = body_q[:, self.joint_bodies]  # (envs, feet, joints, 7)
         anchor = joint_q[..., :3] + quat_rotate(joint_q[..., 3:7], self.joint_anchors.expand_as(joint_q[..., :3]))
         axis = quat_rotate(joint_q[..., 3:7], self.joint_axes.expand_as(joint_q[..., :3]))
@@ -116,5 +117,6 @@ class LegOdometry:
             at = self._policy_columns.get(term)
             return value if at is None else value + noise[:, at] / scales.get(term, 1.0)
 
-        legs = self.leg_velocities(env.sim.body_q, sensed("joint_vel", env.joint_vel), sensed("base_ang_vel", env.base_ang_vel))
+        legs = self.leg_velocities(env.sim.body_q, env.foot_pos, sensed("joint_vel", env.joint_vel),
+                                   sensed("base_ang_vel", env.base_ang_vel))
         return stance_average(legs, env.foot_contact)

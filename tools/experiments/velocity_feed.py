@@ -87,7 +87,7 @@ class StanceOdometry:
         if self.noisy:
             raw = obs["odometry"].clone()
         else:
-            legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.joint_vel, env.base_ang_vel)
+            legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.foot_pos, env.joint_vel, env.base_ang_vel)
             raw = stance_average(legs, env.foot_contact)
         blend = 1.0 if self.time_constant == 0.0 or self.value is None else env.dt / (self.time_constant + env.dt)
         self.value = raw if self.value is None else self.value + blend * (raw - self.value)
