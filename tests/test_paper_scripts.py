@@ -75,6 +75,12 @@ def test_the_closing_phase_fine_tunes_each_stage1_run_on_the_sampled_charge(tmp_
         assert line.index('action_terms_target="mean"') < line.index('action_terms_target="sampled"')
         assert line.index('joint_tracking_target="mean"') < line.index('joint_tracking_target="sampled"')
         assert "env.disturbance.enabled=false" in line
+        assert "train.algorithm.learning_rate=1.7e-4" in line  # where stage 1's schedule ended, not 1e-3
+    assert _close(tmp_path / "lr", SEEDS="1", LR="5e-5").returncode == 2  # no stage-1 run there
+    (tmp_path / "lr" / "logs" / "hfplp" / "2026-12-20_paper_s1").mkdir(parents=True)
+    (tmp_path / "lr" / "logs" / "hfplp" / "2026-12-20_paper_s1" / "model_9.pt").touch()
+    assert _close(tmp_path / "lr", SEEDS="1", LR="5e-5").returncode == 0
+    assert "train.algorithm.learning_rate=5e-5 " in (tmp_path / "lr" / "hfplp_closing_s1.log").read_text()
     closing = runs / "2026-12-20_06-00-00_closing_s1"
     closing.mkdir()
     (closing / "model_50.pt").touch()
