@@ -47,10 +47,19 @@ if [ -f "$F/s1_logs.tar" ]; then
   fi
 fi
 # stage 2 (the s2train stage): its logs, with the DAAC runs' bases, and the newest checkpoint of each run, into
-# logs/s2/<task>/<run>/ (not carried: a session's stage-2 runs finish on its warm machine)
+# logs/s2/<task>/<run>/ (carry ["logs/s2"] on a warm call, and its s2train stage resumes them)
 if [ -f "$F/s2_logs.tar" ]; then
   mkdir -p logs && tar -xf "$F/s2_logs.tar" -C logs
   restore_latest logs "$DEST"/call_logs/s2_*_latest.txt
+  # each run keeps its newest checkpoint alone, so that logs/s2 stays small enough to carry to a resuming call (older
+  # ones move to DEST/s2.replaced/<task>/<run>/)
+  for run in logs/s2/*/*/; do
+    older=$(ls -v "$run"model_*.pt 2>/dev/null | head -n -1)
+    [ -n "$older" ] || continue
+    rel=${run#logs/s2/}; mkdir -p "$DEST/s2.replaced/$rel"
+    # shellcheck disable=SC2086
+    mv $older "$DEST/s2.replaced/$rel" && echo "older checkpoints of $run -> $DEST/s2.replaced/$rel"
+  done
 fi
 # the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
 # logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)

@@ -38,6 +38,8 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $L/gpu.tx
 mark setup done
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $L/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
+# stage-2 runs of an earlier session (carry ["logs/s2"]: device_ingest.sh leaves each run's newest checkpoint there)
+if [ -d logs/s2 ] && [ ! -d /tmp/s2 ]; then cp -r logs/s2 /tmp/; fi
 # cold start (issue 19 item 5): the call's time to the first training iteration of any stage
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
 ( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
@@ -109,8 +111,8 @@ pack_s2() {
 stage_s2train() {
   # stage 2 as the paper defines it (tools/experiments/stage2_paper.sh): SEEDS (default 1) of S2_VARIANTS (default
   # all five) side by side on the stage-1 bases S2_H / S2_D (default .device/base/{hfplp,dreamwaq}_rough), resuming
-  # /tmp/s2 (a warm machine); ENVS2 (4096) envs and MAXIT2 (1000) iterations a run. Not in a call that also trains
-  # stage 1 (the 8 files)
+  # /tmp/s2 (a warm machine, or a carried logs/s2); ENVS2 (4096) envs and MAXIT2 (1000) iterations a run. Not in a call
+  # that also trains stage 1 (the 8 files)
   local variants=${S2_VARIANTS:-hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac}
   local runs=$(( $(wc -w <<< "$variants") * $(wc -w <<< "${SEEDS:-1}") ))
   if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi

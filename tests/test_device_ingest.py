@@ -1,0 +1,44 @@
+"""tools/experiments/device_ingest.sh unpacks a device call's files so that the next call resumes from them: the
+stage-2 runs keep their newest checkpoint alone in logs/s2 (small enough to carry), the older ones kept aside."""
+
+import os
+import shutil
+import subprocess
+import tarfile
+
+_INGEST = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "device_ingest.sh")
+
+
+def _tar(path, root, members):
+    with tarfile.open(path, "w") as t:
+        for m in members:
+            t.add(os.path.join(root, m), arcname=m)
+
+
+def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "tools" / "experiments").mkdir(parents=True)
+    shutil.copy(_INGEST, repo / "tools" / "experiments" / "device_ingest.sh")
+    run = "s2/hfplp_ft/2026-12-21_18-41-38_seed1"
+    (repo / "logs" / run).mkdir(parents=True)
+    (repo / "logs" / run / "model_236.pt").write_bytes(b"older")  # from the call before
+    # what a resuming call brings back
+    call = tmp_path / "call"
+    (call / "call_logs").mkdir(parents=True)
+    (call / "call_logs" / "gpu.txt").write_text("NVIDIA H100\n")
+    (call / "call_logs" / "s2_hfplp_ft_seed1_latest.txt").write_text(f"/tmp/{run}/model_480.pt\n")
+    (call / run).mkdir(parents=True)
+    (call / run / "progress.csv").write_text("iteration\n480\n")
+    files = tmp_path / "files"
+    files.mkdir()
+    _tar(files / "call_logs.tar", call, ["call_logs"])
+    _tar(files / "s2_logs.tar", call, ["s2"])
+    (files / "s2_hfplp_ft_seed1_latest.pt").write_bytes(b"newest")
+    r = subprocess.run(["bash", str(repo / "tools" / "experiments" / "device_ingest.sh"), str(files), "logs/device/c1"],
+                       capture_output=True, text=True, cwd=repo)
+    assert r.returncode == 0, r.stderr
+    kept = sorted(p.name for p in (repo / "logs" / run).glob("model_*.pt"))
+    assert kept == ["model_480.pt"] and (repo / "logs" / run / "model_480.pt").read_bytes() == b"newest"
+    assert (repo / "logs" / run / "progress.csv").read_text() == "iteration\n480\n"
+    aside = repo / "logs" / "device" / "c1" / "s2.replaced" / "hfplp_ft" / "2026-12-21_18-41-38_seed1" / "model_236.pt"
+    assert aside.read_bytes() == b"older"  # nothing is lost
