@@ -117,6 +117,19 @@ def test_the_estimator_ab_fine_tunes_each_seed_base_in_every_arm(tmp_path):
             assert "train.critic_warmup_iterations=20" in line  # the seed-2 bases are actor-only
 
 
+def test_the_wide_command_arm_is_the_odometry_arm_with_commands_to_1_5_m_s(tmp_path):
+    (tmp_path / "d1").mkdir()
+    assert _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="odometry odometry_wide").returncode == 0
+    plain = (tmp_path / "est" / "dreamwaq_est_odometry_s1.log").read_text()
+    wide = (tmp_path / "est" / "dreamwaq_est_odometry_wide_s1.log").read_text()
+    assert "--run-name est_odometry_wide_s1" in wide and "train.actor.velocity_input=odometry" in wide
+    assert "env.commands.lin_vel_x=[-1.5,1.5]" in wide and "lin_vel_x" not in plain
+    # one change: the same arguments once the run names and the command range are left out
+    strip = lambda line: line.replace("est_odometry_wide_s1", "est_odometry_s1").replace(
+        " --set env.commands.lin_vel_x=[-1.5,1.5]", "")
+    assert strip(wide) == plain
+
+
 def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):
     (tmp_path / "d1").mkdir()
     r = _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="shared frozen")

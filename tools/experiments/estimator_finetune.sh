@@ -7,7 +7,8 @@
 # upper bound of any estimator; not exportable), and once with the policy learning on the true velocity and deployed
 # on the detached CENet's estimate (arm "teacher": train.actor.velocity_input=teacher, detach_velocity=true), and
 # once with the policy reading the stance legs' odometry (arm "odometry": train.actor.velocity_input=odometry, a
-# deployable kinematic estimate from the joints, gyro and foot contacts), all side by side.
+# deployable kinematic estimate from the joints, gyro and foot contacts), and once on the odometry with the forward
+# command range widened to ±1.5 m/s (arm "odometry_wide": 1 m/s inside the range), all side by side.
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...,
@@ -21,11 +22,13 @@ TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 . "$(dirname "$0")/paper_protocol.sh"
 MAXIT=$ITERS; mkdir -p "$OUT"
 for base in "$@"; do [ -e "$base" ] || { echo "estimator_finetune.sh: no stage-1 run $base" >&2; exit 2; }; done
-arm_settings() {  # ARM: its train.actor.detach_velocity and train.actor.velocity_input
+arm_settings() {  # ARM: its train.actor.detach_velocity, train.actor.velocity_input and further settings
   case "$1" in
     shared) echo "false estimate" ;; detached) echo "true estimate" ;;
     oracle) echo "false oracle" ;; teacher) echo "true teacher" ;; odometry) echo "false odometry" ;;
-    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle, teacher or odometry)" >&2; return 2 ;;
+    odometry_wide) echo "false odometry --set env.commands.lin_vel_x=[-1.5,1.5]" ;;
+    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle, teacher, odometry or odometry_wide)" >&2
+       return 2 ;;
   esac
 }
 for arm in $ARMS; do arm_settings "$arm" > /dev/null || exit 2; done  # every arm checked before anything starts
@@ -33,13 +36,14 @@ seed=$(( ${FIRST_SEED:-1} - 1 ))
 for base in "$@"; do
   seed=$((seed + 1))
   for arm in $ARMS; do
-    read -r detach velocity <<< "$(arm_settings "$arm")"
+    read -r detach velocity settings <<< "$(arm_settings "$arm")"
     # shellcheck disable=SC2046,SC2086
     train_run "$OUT/dreamwaq_est_${arm}_s$seed.log" "$OUT/logs/dreamwaq" "est_${arm}_s$seed" \
       --task dreamwaq --fine-tune "$base" --num-envs "$ENVS" --seed "$seed" --run-name "est_${arm}_s$seed" \
       --logdir "$OUT/logs" --set env.disturbance.enabled=false --set env.sim.capture_env_step=true \
       --set train.save_interval=50 --set train.actor.detach_velocity=$detach \
-      --set train.actor.velocity_input=$velocity --set train.critic_warmup_iterations=$WARMUP $(paper_args dreamwaq) &
+      --set train.actor.velocity_input=$velocity --set train.critic_warmup_iterations=$WARMUP $(paper_args dreamwaq) \
+      $settings &
   done
 done
 status=0
