@@ -377,3 +377,45 @@ def test_a_chunk_ends_on_the_save_interval_and_the_last_one_at_the_max_minutes_d
     assert chunk_iterations(101, 100, 3000, seconds_left=12.0, seconds_per_it=0.5) == 24  # what fits before it
     assert chunk_iterations(101, 100, 3000, seconds_left=-3.0, seconds_per_it=0.5) == 1  # past it: one, then the stop
     assert chunk_iterations(101, 100, 3000, seconds_left=12.0) == 100  # no timing yet (the first chunk)
+
+
+def test_a_tf32_update_holds_tf32_for_the_update_alone_and_puts_the_setting_back():
+    from hfplp_newton.rl.runner import update_in_tf32
+
+    seen = []
+
+    class Alg:
+        fail = False
+
+        def update(self):
+            seen.append(torch.backends.cuda.matmul.allow_tf32)
+            if self.fail:
+                raise RuntimeError("update failed")
+            return {"loss": 1.0}
+
+    before = torch.backends.cuda.matmul.allow_tf32
+    try:
+        torch.backends.cuda.matmul.allow_tf32 = False
+        alg = Alg()
+        update_in_tf32(alg)
+        assert alg.update() == {"loss": 1.0} and seen == [True]
+        assert torch.backends.cuda.matmul.allow_tf32 is False  # the rollout after it runs in full float32
+        alg.fail = True
+        with pytest.raises(RuntimeError, match="update failed"):
+            alg.update()
+        assert seen == [True, True] and torch.backends.cuda.matmul.allow_tf32 is False
+    finally:
+        torch.backends.cuda.matmul.allow_tf32 = before
+
+
+def test_the_tf32_setting_reaches_the_runner():
+    from hfplp_newton.env import LocomotionEnv
+    from hfplp_newton.rl.runner import make_runner
+
+    cfg = load_task("hfplp", ["env.terrain.kind=plane", "train.tf32_update=true"])
+    cfg.env.num_envs = 2
+    runner = make_runner(cfg, LocomotionEnv(cfg.env, "cpu"), "cpu", verbose=False)
+    assert runner.alg.update.__name__ == "tf32_update"
+    cfg.train.tf32_update = False
+    plain = make_runner(cfg, LocomotionEnv(cfg.env, "cpu"), "cpu", verbose=False)
+    assert plain.alg.update.__name__ != "tf32_update"

@@ -25,6 +25,7 @@ __all__ = [
     "runner_config",
     "seed_rngs",
     "slim_checkpoint",
+    "update_in_tf32",
     "validate_train_config",
 ]
 
@@ -264,6 +265,22 @@ def hold_actor(alg, updates: int) -> None:
     alg.update = critic_only_update
 
 
+def update_in_tf32(alg) -> None:
+    """Make every later call of ``alg.update()`` compute its float32 CUDA matmuls in TF32, and put the process's
+    setting back when the update returns or raises: the rollouts between updates keep full float32."""
+    update = alg.update
+
+    def tf32_update() -> dict[str, float]:
+        before = torch.backends.cuda.matmul.allow_tf32
+        torch.backends.cuda.matmul.allow_tf32 = True
+        try:
+            return update()
+        finally:
+            torch.backends.cuda.matmul.allow_tf32 = before
+
+    alg.update = tf32_update
+
+
 def make_runner(
     cfg: TaskCfg, env, device: str, log_dir: str | None = None, tensorboard: bool = True, verbose: bool = True
 ):
@@ -287,6 +304,8 @@ def make_runner(
         )
     if cfg.train.fused_optimizer:
         fuse_optimizers(runner.alg)
+    if cfg.train.tf32_update:
+        update_in_tf32(runner.alg)
     if isinstance(env, LocomotionEnv) and env.uses_action_mean:
         # rsl-rl samples from the actor's distribution in alg.act(); its mean is that of the step's observations
         vec_env.action_mean_source = lambda: runner.alg.actor.output_mean.detach()

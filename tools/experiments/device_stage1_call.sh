@@ -157,7 +157,7 @@ stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
   # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
   # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2) | fused (and
-  # train.fused_optimizer=true)
+  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true)
   for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
     n=${case%%:*}; v=${case#*:}
     case $v in
@@ -166,6 +166,7 @@ stage_tp() {
       compile) extra=(--set train.check_for_nan=false --set train.torch_compile_mode=default) ;;
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
       fused) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true) ;;
+      tf32) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true) ;;
       *) mark "unknown TP case $case"; continue ;;
     esac
     LEFT=$(left); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
