@@ -399,8 +399,8 @@ class TrainCfg:
     tf32_update: bool = False
     """PPO's update (with the auxiliary networks' own) runs its float32 matmuls on TF32 tensor cores
     (``torch.backends.cuda.matmul.allow_tf32``, 10-bit mantissa); the rollouts, the env and every exported policy
-    stay in full float32. At 16384 envs the update's matmuls are about 7.6 TFLOP per iteration, which float32
-    without tensor cores takes most of its 0.29 s for (H100). No effect on the CPU."""
+    stay in full float32. At 16384 envs the update's matmuls are about 7.6 TFLOP per iteration: at least 0.11 s of
+    its 0.29 s at an H100's 67 TFLOP/s float32 peak, against a few hundredths on TF32. No effect on the CPU."""
     critic_warmup_iterations: int = 0
     """The run's first iterations whose PPO update trains the critic alone: the actor, its action std and PPO's
     learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``
