@@ -26,6 +26,12 @@ CHECKPOINTS = {
     "HFPLP-FT": "hfplp_ft",
     "HFPLP-DAAC w/o DO": "hfplp_daac_wo_do",
     "HFPLP-DAAC": "hfplp_daac",
+    "DreamWaQ (rough, odometry input)": "dreamwaq_rough_odometry",
+    "DreamWaQ-FT (rough base)": "dreamwaq_ft_rough",
+    "DreamWaQ-DAAC (rough base)": "dreamwaq_daac_rough",
+    "HFPLP-FT (rough base)": "hfplp_ft_rough",
+    "HFPLP-DAAC w/o DO (rough base)": "hfplp_daac_wo_do_rough",
+    "HFPLP-DAAC (rough base)": "hfplp_daac_rough",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
