@@ -62,7 +62,8 @@ def main(out: str) -> int:
     os.makedirs(out, exist_ok=True)
     save_csv(os.path.join(out, "sweeps.csv"), rows)
     for sweep in SWEEPS:
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig, ax = plt.subplots(figsize=(9, 4))
+        ax.set_prop_cycle(color=plt.cm.tab20.colors)  # one colour per checkpoint (the default cycle has 10)
         for name in CHECKPOINTS:
             pts = [r for r in rows if r["variant"] == name and r["sweep"] == sweep]
             xs, ys = [r["value"] for r in pts], [r["vel_tracking_error_mps"] for r in pts]
@@ -73,7 +74,7 @@ def main(out: str) -> int:
         ax.set_xlabel(LABELS[sweep])
         ax.set_ylabel("tracking error [m/s] (x: fell)")
         ax.set_title(f"sim2sim on the shipped Menagerie Go2: {sweep} sweep")
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         save_figure(fig, os.path.join(out, f"sweep_{sweep}.png"))
     print(f"[sim2sim-sweeps] wrote {out}/sweeps.csv and sweep_*.png")
     return 0
