@@ -21,7 +21,7 @@ from .mdp import terminations
 from .mdp.actions import ActionHistory
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
-from .mdp.observations import OBSERVATION_TERMS
+from .mdp.observation_groups import ObservationGroups
 from .mdp.odometry import CONTACT_FORCE_THRESHOLD, LegOdometry
 from .mdp.randomization import randomize_actuator
 from .mdp.resets import check_episode_config, reset_robot_state
@@ -39,13 +39,6 @@ _EAGER_WARMUP_STEPS = 2
 def _cloned(tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """Copies the caller may keep: the step graph overwrites its outputs in place on every replay."""
     return {k: v.clone() for k, v in tensors.items()}
-
-
-def _resolve_terms(names, registry: dict, key: str) -> list:
-    unknown = [n for n in names if n not in registry]
-    if unknown:
-        raise ConfigError(f"{key}: unknown term(s) {unknown}; available: {sorted(registry)}")
-    return [registry[n] for n in names]
 
 
 class LocomotionEnv:
@@ -87,19 +80,7 @@ class LocomotionEnv:
         self.env_origins = torch.zeros(n, 3, device=dev)
         self.env_origins[:, :2] = torch.as_tensor(self.sim.spawn_origins, dtype=torch.float32, device=dev)
 
-        self._label_terms = _resolve_terms(cfg.observations.labels, OBSERVATION_TERMS, "env.observations.labels")
-        self._obs_groups = {
-            group: (_resolve_terms(names, OBSERVATION_TERMS, f"env.observations.{group}"), names)
-            for group, names in (("policy", cfg.observations.policy), ("privileged", cfg.observations.privileged))
-        }
-        self._obs_scale: dict[str, torch.Tensor] = {}
-        self._obs_noise: dict[str, torch.Tensor] = {}
-        for key in ("scales", "noise"):
-            unknown = sorted(set(getattr(cfg.observations, key)) - set(OBSERVATION_TERMS))
-            if unknown:
-                raise ConfigError(f"env.observations.{key}: unknown term(s) {unknown}; available: {sorted(OBSERVATION_TERMS)}")
-        if cfg.observations.history_length < 1:
-            raise ConfigError(f"env.observations.history_length must be at least 1, got {cfg.observations.history_length}")
+        self.observation_groups = ObservationGroups(cfg.observations, dev, self.generator)
         self.reward_ramp = RewardWeightRamp(cfg.rewards.ramp_steps, cfg.rewards.weights, dev)
         self._reward_terms = self._bind_rewards()
 
@@ -259,54 +240,13 @@ class LocomotionEnv:
         ``group`` is ``"policy"`` (one step o_t; the actor's input holds ``history_length`` of them,
         oldest first) or ``"privileged"`` (the terms the critic reads after one noise-free o_t).
         """
-        if group not in self._obs_groups:
-            raise ConfigError(f"observation group {group!r} is unknown; available: {sorted(self._obs_groups)}")
-        terms, names = self._obs_groups[group]
-        layout, start = [], 0
-        for name, fn in zip(names, terms):
-            width = fn(self).shape[1]
-            layout.append((name, start, width))
-            start += width
-        return layout
-
-    def _scaled_terms(self, group: str) -> torch.Tensor:
-        """The terms of an observation group, concatenated and scaled (not yet clipped)."""
-        ocfg = self.cfg.observations
-        terms, names = self._obs_groups[group]
-        values = [fn(self) for fn in terms]
-        if group not in self._obs_scale:
-            # per-column scale and noise vectors, built once the term widths are known
-            widths = [v.shape[1] for v in values]
-            rep = lambda table, default: torch.repeat_interleave(  # noqa: E731
-                torch.tensor([table.get(n, default) for n in names], device=self.device), torch.tensor(widths, device=self.device)
-            )
-            self._obs_scale[group] = rep(ocfg.scales, 1.0)
-            self._obs_noise[group] = rep(ocfg.noise, 0.0) * self._obs_scale[group]
-        return torch.cat(values, dim=1) * self._obs_scale[group]
+        return self.observation_groups.layout(self, group)
 
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
-        ocfg = self.cfg.observations
-        scaled = self._scaled_terms("policy")
-        u = torch.rand(scaled.shape, generator=self.generator, device=self.device)
-        obs = (scaled + (2.0 * u - 1.0) * self._obs_noise["policy"]).clamp(-ocfg.clip, ocfg.clip)
-        clean = scaled.clamp(-ocfg.clip, ocfg.clip)
-        if self.obs_history is None:
-            self.obs_history = obs.unsqueeze(1).repeat(1, ocfg.history_length, 1)
-        else:
-            self.obs_history = torch.cat([self.obs_history[:, 1:], obs.unsqueeze(1)], dim=1)
-            # a fresh episode has no past: fill its history with the first observation
-            fresh = obs.unsqueeze(1).expand_as(self.obs_history)
-            self.obs_history = torch.where(reset_mask.view(-1, 1, 1), fresh, self.obs_history)
-        privileged = self._scaled_terms("privileged").clamp(-ocfg.clip, ocfg.clip)
-        labels = torch.cat([fn(self) for fn in self._label_terms], dim=1)
-        return {
-            "policy": self.obs_history.flatten(1),
-            "critic": torch.cat([clean, privileged], dim=1),
-            "labels": labels,
-            "proprio": clean,
-            "estimator": self.base_lin_vel.clone(),
-            "odometry": self.leg_odometry.policy_frame_estimate(self, obs - clean),
-        }
+        obs, self.obs_history, frame_noise = self.observation_groups.compute(self, self.obs_history, reset_mask)
+        obs["estimator"] = self.base_lin_vel.clone()
+        obs["odometry"] = self.leg_odometry.policy_frame_estimate(self, frame_noise)
+        return obs
 
     def get_observations(self) -> dict[str, torch.Tensor]:
         if self._step_graph is not None:  # the graph overwrites self.obs in place
