@@ -87,12 +87,17 @@ class MujocoRobot:
     Args:
         model: The ``MjModel``; its first free joint is the robot's base.
         joint_names: The policy's joints; each matches the one MuJoCo joint whose name ends with it.
+        contact_threshold: The vertical foot force [N] above which :meth:`foot_contact` counts a foot as standing
+            (the training env's is ``CONTACT_FORCE_THRESHOLD``).
     """
 
-    def __init__(self, model, joint_names: list[str]):
+    def __init__(self, model, joint_names: list[str], contact_threshold: float = CONTACT_FORCE_THRESHOLD):
         import mujoco
 
+        if not contact_threshold > 0.0:
+            raise ValueError(f"the foot contact threshold must be a force above 0 N, got {contact_threshold}")
         self.model = model
+        self.contact_threshold = float(contact_threshold)
         free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         if not free:
             raise ValueError("the MJCF has no free joint: the robot must have a floating base")
@@ -150,7 +155,7 @@ class MujocoRobot:
 
     def foot_contact(self, data, feet: list[str]) -> np.ndarray:
         """Per foot of ``feet`` (geom names: the MJCF's ``FL``, or Newton's compiled ``/go2/FL_calf/FL_1``), whether
-        the vertical force of its contacts exceeds ``CONTACT_FORCE_THRESHOLD`` (a foot force sensor). Raises
+        the vertical force of its contacts exceeds ``contact_threshold`` (a foot force sensor). Raises
         ValueError naming a foot no single geom matches."""
         import re
 
@@ -175,7 +180,7 @@ class MujocoRobot:
             if hit.size:
                 mujoco.mj_contactForce(self.model, data, i, force)
                 load[hit[0]] += abs(contact.frame.reshape(3, 3).T[2] @ force[:3])  # world z of the contact force
-        return load > CONTACT_FORCE_THRESHOLD
+        return load > self.contact_threshold
 
     def apply(self, data, tau: np.ndarray) -> None:
         if self.model.nu:

@@ -275,3 +275,26 @@ def test_mujoco_foot_contacts_are_the_planted_feet():
     assert not robot.foot_contact(data, ["FL", "FR", "RL", "RR"]).any()
     with pytest.raises(ValueError, match="'paw'"):
         robot.foot_contact(data, ["paw"])
+
+
+def test_sim2sim_reports_how_far_the_stance_odometry_is_from_the_truth(tmp_path, capsys):
+    import csv
+
+    from hfplp_newton.tools.export import export
+    from hfplp_newton.tools.sim2sim import main
+
+    out = tmp_path / "exported"
+    export(os.path.join(CHECKPOINTS, "dreamwaq_rough_odometry"), str(out), ["jit"])
+    rows = {}
+    for threshold in ("1", "20"):
+        table = tmp_path / f"walk_{threshold}.csv"
+        assert main([str(out), "--scenario", "walk", "stand", "--seconds", "3", "--contact-threshold", threshold,
+                     "--csv", str(table)]) == 0
+        rows[threshold] = {r["scenario"]: r for r in csv.DictReader(table.open())}
+    err = {t: float(r["walk"]["odometry_error_mps"]) for t, r in rows.items()}
+    # a standing robot's estimate is exact; walking on the MJCF's soft contacts, feet that touch the ground with a
+    # few newtons while they still swing make the estimate err, and a foot-force threshold of 20 N keeps them out
+    assert float(rows["1"]["stand"]["odometry_error_mps"]) < 0.02
+    assert err["20"] < 0.75 * err["1"], err
+    assert main([str(out), "--contact-threshold", "0"]) == 2
+    assert "--contact-threshold must be a force above 0 N, got 0.0" in capsys.readouterr().err
