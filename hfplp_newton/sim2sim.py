@@ -205,6 +205,8 @@ class Rollout:
     same way: its episode ends at the fall)."""
     fell: bool
     fell_at: float
+    odometry: np.ndarray | None = None
+    """A policy on the stance odometry: the loop's estimate at each step (after the step), base frame [m/s]."""
 
 
 def rollout(
@@ -226,7 +228,7 @@ def rollout(
     model.opt.timestep = spec.physics_dt
     controller.reset()
     steps = int(round(seconds / spec.policy_dt))
-    t_log, pos, vel, cmd_log, obs_log = [], [], [], [], []
+    t_log, pos, vel, cmd_log, obs_log, odometry = [], [], [], [], [], []
     at_limit, total = 0, 0
     low_steps, fell_at = 0, float("nan")
     limit_steps = max(1, int(np.ceil(FALL_SECONDS / spec.policy_dt - 1e-6)))
@@ -265,6 +267,8 @@ def rollout(
         vel.append(robot.base_velocity(data))
         cmd_log.append(np.asarray(command(t), dtype=float))
         obs_log.append(controller.history[-1].copy())
+        if controller.reads_odometry:
+            odometry.append(controller.velocity.copy())
     return Rollout(
         time=np.asarray(t_log),
         base_pos=np.asarray(pos),
@@ -274,4 +278,5 @@ def rollout(
         torque_limit_share=at_limit / max(total, 1),
         fell=not np.isnan(fell_at),
         fell_at=fell_at,
+        odometry=np.asarray(odometry) if controller.reads_odometry else None,
     )

@@ -27,6 +27,8 @@ import argparse
 import os
 import sys
 
+from hfplp_newton.leg_kinematics import CONTACT_FORCE_THRESHOLD
+
 __all__ = ["MAX_PUSH_TRIALS", "PUSH_AT_S", "PUSH_S", "PUSH_TRIAL_STEP_S", "SCENARIOS", "SWEEPS", "main", "push_trials",
            "run_scenario", "run_sweep"]
 
@@ -71,9 +73,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--terrain", choices=["plane", "rough"], default="plane",
                    help="rough: a 24 m square of the training curriculum's random rough ground (a MuJoCo heightfield)")
     p.add_argument("--roughness", type=float, default=0.05, help="rough terrain: height amplitude [m] (training: 0.02-0.08)")
-    p.add_argument("--contact-threshold", type=float, default=None,
+    p.add_argument("--contact-threshold", type=float, default=CONTACT_FORCE_THRESHOLD,
                    help="a policy on the stance odometry: the vertical foot force [N] above which a foot counts as "
-                        "standing (default: the training env's 1 N)")
+                        f"standing (default: the training env's {CONTACT_FORCE_THRESHOLD:g} N)")
     p.add_argument("--csv", default=None, help="write one row per scenario (or sweep value)")
     p.add_argument("--mp4", default=None, help="render the (first) scenario offscreen to this MP4")
     p.add_argument("--viewer", action="store_true", help="show the (first) scenario in mujoco.viewer")
@@ -157,7 +159,7 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
     terrain = rough_patch(args.roughness) if args.terrain == "rough" else None
     model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF, terrain=terrain)
     data = mujoco.MjData(model)
-    robot = MujocoRobot(model, spec.joint_names, *([] if args.contact_threshold is None else [args.contact_threshold]))
+    robot = MujocoRobot(model, spec.joint_names, args.contact_threshold)
     controller = _controller(args, spec, policy)
     if args.kp is not None:  # a Kp mismatch: the robot's gains differ from training's (the paper's Fig. 7)
         import dataclasses
@@ -171,25 +173,20 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
         data.qpos[robot.base_qadr + 2] += float(terrain.heights.max()) + 0.02
         mujoco.mj_forward(model, data)
 
-    odometry = [] if controller.reads_odometry else None  # (t, estimate - truth) in the base frame's xy
-
     def on_step(d, t):
         if scenario == "push":
             d.xfrc_applied[robot.base_body, 1] = args.push if args.push_at <= t < args.push_at + PUSH_S else 0.0
         if frames is not None:
             frames(d, t)
-        if odometry is not None:  # the estimate of the observation at t, against the base velocity at t
-            odometry.append((t, *(controller.velocity[:2] - robot.base_velocity(d)[:2])))
 
     ground = None if terrain is None else (lambda x, y: float(terrain.height_at(np.array([x]), np.array([y]))[0]))
     tr = rollout(model, data, robot, controller, args.seconds, lambda t: command, on_step=on_step, ground_height=ground)
     keep = (tr.time >= SETTLE_S) & ((tr.time < tr.fell_at) if tr.fell else True)
     err = np.linalg.norm(tr.command[keep, :2] - tr.base_lin_vel[keep, :2], axis=1)
     odometry_error = ""
-    if odometry:
-        t, dx, dy = np.asarray(odometry).T
-        seen = (t >= SETTLE_S) & ((t < tr.fell_at) if tr.fell else True)
-        odometry_error = round(float(np.hypot(dx[seen], dy[seen]).mean()), 4) if seen.any() else float("nan")
+    if tr.odometry is not None:  # the estimate against the base velocity, on the steps of the tracking error
+        off = np.linalg.norm(tr.odometry[keep, :2] - tr.base_lin_vel[keep, :2], axis=1)
+        odometry_error = round(float(off.mean()), 4) if off.size else float("nan")
     return {
         "scenario": scenario, "terrain": args.terrain,
         "command_x": command[0], "command_y": command[1], "command_yaw": command[2],
@@ -247,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seconds must be above the {SETTLE_S} s start-up, got {args.seconds}")
         if not 1 <= args.push_trials <= MAX_PUSH_TRIALS:
             raise ValueError(f"--push-trials must be 1..{MAX_PUSH_TRIALS}, got {args.push_trials}")
-        if args.contact_threshold is not None and not args.contact_threshold > 0.0:
+        if not args.contact_threshold > 0.0:
             raise ValueError(f"--contact-threshold must be a force above 0 N, got {args.contact_threshold}")
         last_push = args.push_at + (args.push_trials - 1) * PUSH_TRIAL_STEP_S
         pushed = args.sweep == "push" or bool({"push", "all"} & set(args.scenario))
