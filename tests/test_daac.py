@@ -56,6 +56,11 @@ def test_daac_run_is_self_contained(tiny_hfplp_run, tmp_path):
         assert torch.equal(copy["actor_state_dict"][name], tensor)
     resumed, _ = train(parse_args(["--resume", str(moved), *TINY_TRAIN]))
     assert resumed["iterations"] == 2
+    # the resumed run still names its base inside itself: it moves again (a run resumed on another machine)
+    with open(os.path.join(str(moved), "config.json")) as f:
+        assert json.load(f)["daac"]["base_checkpoint"] == os.path.join("base", "model_1.pt")
+    again = shutil.move(str(moved), tmp_path / "moved_again")
+    assert load_run_config(str(again))[0].daac.base_checkpoint == os.path.join(str(again), "base", "model_1.pt")
 
 
 def test_daac_without_observer_sees_93_inputs(tiny_hfplp_run, tmp_path):

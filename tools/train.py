@@ -144,6 +144,8 @@ def train(args: argparse.Namespace):
         saved = config_to_dict(cfg)
         if args.base is not None and not resume_ckpt:
             saved["daac"]["base_checkpoint"] = _copy_base(cfg.daac.base_checkpoint, run_dir)
+        elif _inside(cfg.daac.base_checkpoint, run_dir):  # a resumed run's own base/ copy stays relative
+            saved["daac"]["base_checkpoint"] = os.path.relpath(cfg.daac.base_checkpoint, run_dir)
         atomic_write_json(os.path.join(run_dir, "config.json"), saved)
     where = f" (rank {rank} of {world})" if world > 1 else ""
     print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device}{where} | run {run_dir}", flush=True)
@@ -271,6 +273,14 @@ def _count_updates(runner, last: int) -> list[int]:
 
     runner.alg.update = counted_update
     return finished
+
+
+def _inside(path: str, folder: str) -> bool:
+    """Whether ``path`` (non-empty) lies inside ``folder``."""
+    if not path:
+        return False
+    path, folder = os.path.abspath(path), os.path.abspath(folder)
+    return os.path.commonpath([path, folder]) == folder and path != folder
 
 
 def _copy_base(base_ckpt: str, run_dir: str) -> str:
