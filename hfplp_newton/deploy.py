@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .leg_kinematics import stance_velocity
+from .leg_kinematics import CONTACT_FORCE_THRESHOLD, stance_velocity
 
 __all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
            "spec_from_config"]
@@ -69,6 +69,9 @@ class DeploySpec:
     compensation_clip: float = 0.0
     legs: list[dict] = field(default_factory=list)
     """Each foot's leg (``hfplp_newton.leg_kinematics``), for a policy whose extra input is ``stance_odometry``."""
+    odometry_contact_force: float = CONTACT_FORCE_THRESHOLD
+    """[N] the vertical foot force above which the stance odometry counts a foot as standing (training's
+    ``env.observations.odometry_contact_force``)."""
 
     def save(self, path: str) -> str:
         from .io import atomic_write_text
@@ -132,6 +135,7 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
         compensation_scale=float(cfg.daac.torque_scale) if cfg.daac.base_checkpoint else 0.0,
         compensation_clip=DAAC_CLIP_ACTIONS if cfg.daac.base_checkpoint else 0.0,
         legs=list(legs) if odometry else [],
+        odometry_contact_force=float(o.odometry_contact_force),
     )
 
 

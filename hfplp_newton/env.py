@@ -93,7 +93,8 @@ class LocomotionEnv:
         self._foot_com = torch.as_tensor(com, dtype=torch.float32, device=dev)
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
-        self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius)
+        self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius,
+                                        cfg.observations.odometry_contact_force)
 
         if cfg.actuator.feedforward_offset == "stance":
             # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order

@@ -296,5 +296,17 @@ def test_sim2sim_reports_how_far_the_stance_odometry_is_from_the_truth(tmp_path,
     # few newtons while they still swing make the estimate err, and a foot-force threshold of 20 N keeps them out
     assert float(rows["1"]["stand"]["odometry_error_mps"]) < 0.02
     assert err["20"] < 0.75 * err["1"], err
+    # without --contact-threshold the loop takes the training env's (deploy.json's; 1 N in older exports)
+    spec = json.loads((out / "deploy.json").read_text())
+    assert spec["odometry_contact_force"] == 1.0
+    (out / "deploy.json").write_text(json.dumps({**spec, "odometry_contact_force": 20.0}))
+    table = tmp_path / "walk_spec.csv"
+    assert main([str(out), "--scenario", "walk", "--seconds", "3", "--csv", str(table)]) == 0
+    assert float(next(csv.DictReader(table.open()))["odometry_error_mps"]) == err["20"]
+    del spec["odometry_contact_force"]
+    (out / "deploy.json").write_text(json.dumps(spec))
+    from hfplp_newton.deploy import DeploySpec
+
+    assert DeploySpec.load(str(out / "deploy.json")).odometry_contact_force == 1.0
     assert main([str(out), "--contact-threshold", "0"]) == 2
     assert "--contact-threshold must be a force above 0 N, got 0.0" in capsys.readouterr().err

@@ -53,3 +53,26 @@ def test_the_stance_average_takes_the_feet_in_contact_or_all_when_none_is():
     legs = torch.tensor([[[1.0, 0.0, 0.0], [3.0, 0.0, 0.0], [5.0, 1.0, 0.0], [7.0, 0.0, 0.0]]]).repeat(2, 1, 1)
     contact = torch.tensor([[True, False, True, False], [False, False, False, False]])
     torch.testing.assert_close(stance_average(legs, contact), torch.tensor([[3.0, 0.5, 0.0], [4.0, 0.25, 0.0]]))
+
+
+def test_the_env_odometry_counts_a_foot_as_standing_above_its_own_contact_force(stepping_env):
+    """``env.observations.odometry_contact_force`` moves the odometry's stance flag alone: the estimate averages the
+    legs whose vertical foot force exceeds it (the rewards' foot_contact keeps 1 N)."""
+    from hfplp_newton.mdp.odometry import LegOdometry
+
+    env, _ = stepping_env
+    force = env.sim.foot_contact_force[..., 2]
+    threshold = float(force[force > 1.0].median())  # some standing feet fall below it, some stay above
+    legs = env.leg_odometry.leg_velocities(env.sim.body_q, env.foot_pos, env.joint_vel, env.base_ang_vel)
+    noise = torch.zeros(env.num_envs, sum(w for _, _, w in env.observation_layout()))
+    default = env.leg_odometry.contact_force
+    try:
+        env.leg_odometry.contact_force = threshold
+        strict = env.leg_odometry.policy_frame_estimate(env, noise)
+    finally:
+        env.leg_odometry.contact_force = default
+    torch.testing.assert_close(strict, stance_average(legs, force > threshold))
+    assert not torch.allclose(strict, stance_average(legs, env.foot_contact))  # the flag moved the estimate
+    assert ((force > 1.0) != env.foot_contact).sum() == 0
+    with pytest.raises(ValueError, match="above 0 N, got 0.0"):
+        LegOdometry(None, None, None, None, contact_force=0.0)

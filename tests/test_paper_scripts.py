@@ -130,6 +130,17 @@ def test_the_wide_command_arm_is_the_odometry_arm_with_commands_to_1_5_m_s(tmp_p
     assert strip(wide) == plain
 
 
+def test_the_20_n_arm_is_the_odometry_arm_with_a_20_n_foot_contact(tmp_path):
+    (tmp_path / "d1").mkdir()
+    assert _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="odometry odometry_20n").returncode == 0
+    plain = (tmp_path / "est" / "dreamwaq_est_odometry_s1.log").read_text()
+    strict = (tmp_path / "est" / "dreamwaq_est_odometry_20n_s1.log").read_text()
+    assert "env.observations.odometry_contact_force=20" in strict and "odometry_contact_force" not in plain
+    strip = lambda line: line.replace("est_odometry_20n_s1", "est_odometry_s1").replace(
+        " --set env.observations.odometry_contact_force=20", "")
+    assert strip(strict) == plain
+
+
 def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):
     (tmp_path / "d1").mkdir()
     r = _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="shared frozen")

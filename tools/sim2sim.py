@@ -73,9 +73,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--terrain", choices=["plane", "rough"], default="plane",
                    help="rough: a 24 m square of the training curriculum's random rough ground (a MuJoCo heightfield)")
     p.add_argument("--roughness", type=float, default=0.05, help="rough terrain: height amplitude [m] (training: 0.02-0.08)")
-    p.add_argument("--contact-threshold", type=float, default=CONTACT_FORCE_THRESHOLD,
+    p.add_argument("--contact-threshold", type=float, default=None,
                    help="a policy on the stance odometry: the vertical foot force [N] above which a foot counts as "
-                        f"standing (default: the training env's {CONTACT_FORCE_THRESHOLD:g} N)")
+                        "standing (default: the training env's, deploy.json's odometry_contact_force; "
+                        f"{CONTACT_FORCE_THRESHOLD:g} N in exports that predate it)")
     p.add_argument("--csv", default=None, help="write one row per scenario (or sweep value)")
     p.add_argument("--mp4", default=None, help="render the (first) scenario offscreen to this MP4")
     p.add_argument("--viewer", action="store_true", help="show the (first) scenario in mujoco.viewer")
@@ -159,7 +160,8 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
     terrain = rough_patch(args.roughness) if args.terrain == "rough" else None
     model = load_mjcf_with_ground(args.mjcf or DEFAULT_MJCF, terrain=terrain)
     data = mujoco.MjData(model)
-    robot = MujocoRobot(model, spec.joint_names, args.contact_threshold)
+    threshold = spec.odometry_contact_force if args.contact_threshold is None else args.contact_threshold
+    robot = MujocoRobot(model, spec.joint_names, threshold)
     controller = _controller(args, spec, policy)
     if args.kp is not None:  # a Kp mismatch: the robot's gains differ from training's (the paper's Fig. 7)
         import dataclasses
@@ -244,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seconds must be above the {SETTLE_S} s start-up, got {args.seconds}")
         if not 1 <= args.push_trials <= MAX_PUSH_TRIALS:
             raise ValueError(f"--push-trials must be 1..{MAX_PUSH_TRIALS}, got {args.push_trials}")
-        if not args.contact_threshold > 0.0:
+        if args.contact_threshold is not None and not args.contact_threshold > 0.0:
             raise ValueError(f"--contact-threshold must be a force above 0 N, got {args.contact_threshold}")
         last_push = args.push_at + (args.push_trials - 1) * PUSH_TRIAL_STEP_S
         pushed = args.sweep == "push" or bool({"push", "all"} & set(args.scenario))

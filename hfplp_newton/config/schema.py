@@ -259,6 +259,10 @@ class ObsCfg:
     )
     """Uniform noise half-width per term, before scaling."""
     clip: float = 100.0
+    odometry_contact_force: float = 1.0
+    """The vertical foot force [N] above which the stance legs' odometry (``train.actor.velocity_input =
+    "odometry"``) counts a foot as standing; the deploy loop reads it from ``deploy.json``. The rewards' and the
+    critic's ``foot_contact`` keep ``CONTACT_FORCE_THRESHOLD`` (1 N)."""
 
 
 @dataclass

@@ -38,9 +38,14 @@ class LegOdometry:
         layout: The env's ``RobotLayout`` (base body, foot bodies, joint order).
         foot_offset: Each foot sphere's centre in its body's frame (feet, 3) [m].
         foot_radius: Each foot sphere's radius (feet,) [m].
+        contact_force: The vertical foot force [N] above which a foot counts as standing (``ObsCfg.odometry_contact_force``).
     """
 
-    def __init__(self, model, layout, foot_offset: torch.Tensor, foot_radius: torch.Tensor):
+    def __init__(self, model, layout, foot_offset: torch.Tensor, foot_radius: torch.Tensor,
+                 contact_force: float = CONTACT_FORCE_THRESHOLD):
+        if not contact_force > 0.0:
+            raise ValueError(f"the odometry's foot contact force must be above 0 N, got {contact_force}")
+        self.contact_force = float(contact_force)
         parent, child = model.joint_parent.numpy(), model.joint_child.numpy()
         x_p, x_c, axis = model.joint_X_p.numpy(), model.joint_X_c.numpy(), model.joint_axis.numpy()
         qd_start = model.joint_qd_start.numpy()
@@ -119,4 +124,4 @@ class LegOdometry:
 
         legs = self.leg_velocities(env.sim.body_q, env.foot_pos, sensed("joint_vel", env.joint_vel),
                                    sensed("base_ang_vel", env.base_ang_vel))
-        return stance_average(legs, env.foot_contact)
+        return stance_average(legs, env.sim.foot_contact_force[..., 2] > self.contact_force)

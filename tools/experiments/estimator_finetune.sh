@@ -8,7 +8,10 @@
 # on the detached CENet's estimate (arm "teacher": train.actor.velocity_input=teacher, detach_velocity=true), and
 # once with the policy reading the stance legs' odometry (arm "odometry": train.actor.velocity_input=odometry, a
 # deployable kinematic estimate from the joints, gyro and foot contacts), and once on the odometry with the forward
-# command range widened to ±1.5 m/s (arm "odometry_wide": 1 m/s inside the range), all side by side.
+# command range widened to ±1.5 m/s (arm "odometry_wide": 1 m/s inside the range), and once on the odometry with
+# the feet counted as standing from 20 N of vertical force rather than 1 N (arm "odometry_20n":
+# env.observations.odometry_contact_force=20; on the shipped MJCF's soft contacts a 1 N flag counts swinging feet),
+# all side by side.
 # Runs <date>_est_<arm>_s<seed> in OUT_DIR/logs/dreamwaq/; each resumes itself when its folder exists.
 #
 # Usage: tools/experiments/estimator_finetune.sh OUT_DIR BASE_S1 [BASE_S2 ...]   (the stage-1 run of seed 1, 2, ...,
@@ -27,7 +30,9 @@ arm_settings() {  # ARM: its train.actor.detach_velocity, train.actor.velocity_i
     shared) echo "false estimate" ;; detached) echo "true estimate" ;;
     oracle) echo "false oracle" ;; teacher) echo "true teacher" ;; odometry) echo "false odometry" ;;
     odometry_wide) echo "false odometry --set env.commands.lin_vel_x=[-1.5,1.5]" ;;
-    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle, teacher, odometry or odometry_wide)" >&2
+    odometry_20n) echo "false odometry --set env.observations.odometry_contact_force=20" ;;
+    *) echo "estimator_finetune.sh: unknown arm '$1' (shared, detached, oracle, teacher, odometry, odometry_wide or" \
+            "odometry_20n)" >&2
        return 2 ;;
   esac
 }
