@@ -13,6 +13,8 @@
 #   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
 #   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
 #          detached from the reconstruction, side by side (estimator_finetune.sh)
+#   tf32ab the learning-curve A/B of the TF32 update (issue 19 item 2): HFPLP's stage 1 from scratch, AB_SEEDS of a
+#          float32 and a TF32 arm (both fused Adam, NaN check off), side by side; brings back their progress.csv
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
@@ -42,7 +44,7 @@ if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
 if [ -d logs/s2 ] && [ ! -d /tmp/s2 ]; then cp -r logs/s2 /tmp/; fi
 # cold start (issue 19 item 5): the call's time to the first training iteration of any stage
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
-( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
+( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs /tmp/ab -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
     sleep 1; done; mark first iteration ) &
 pack_latest() {
   # PREFIX RUN_DIR...: the newest checkpoint of each run this call trained, as <PREFIX><task>_<run name>_latest.pt
@@ -152,6 +154,32 @@ stage_est() {
     > $L/driver_est.log 2>&1 &
   watch_packing $! pack
   mark end est
+}
+pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
+  local f arm run
+  for f in /tmp/ab/*/logs/hfplp/*/progress.csv; do
+    [ -f "$f" ] || continue
+    arm=$(basename "$(dirname "$(dirname "$(dirname "$(dirname "$f")")")")"); run=$(basename "$(dirname "$f")" | cut -c21-)
+    cp "$f" "$L/ab_${arm}_${run#paper_}_progress.csv"
+  done
+  pack_logs
+}
+stage_tf32ab() {
+  # HFPLP's stage 1 as the paper defines it (stage1_paper.sh), from scratch: AB_SEEDS (default "1 2") in a float32 and
+  # a TF32 arm, AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, all side by side
+  local m arm sets pids=()
+  m=$(minutes_left)
+  mark start tf32ab
+  for arm in f32 tf32; do
+    sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
+    [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
+    SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
+      tools/experiments/stage1_paper.sh /tmp/ab/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
+    pids+=($!)
+  done
+  while kill -0 "${pids[0]}" 2>/dev/null || kill -0 "${pids[1]}" 2>/dev/null; do sleep 20; pack_ab; done
+  pack_ab
+  mark end tf32ab
 }
 stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
