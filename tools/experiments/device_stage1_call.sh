@@ -14,7 +14,8 @@
 #   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
 #          detached from the reconstruction, side by side (estimator_finetune.sh)
 #   tf32ab the learning-curve A/B of the TF32 update (issue 19 item 2): HFPLP's stage 1 from scratch, AB_SEEDS of a
-#          float32 and a TF32 arm (both fused Adam, NaN check off), side by side; brings back their progress.csv
+#          float32 and a TF32 arm (AB_ARMS, default "f32 tf32"; both fused Adam, NaN check off), side by side; brings
+#          back their progress.csv (AB_ARMS=tf32 AB_SEEDS=1: one run alone, its time to the plateau)
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
@@ -157,7 +158,7 @@ stage_est() {
 }
 pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
   local f arm run
-  for f in /tmp/ab/*/logs/hfplp/*/progress.csv; do
+  for f in ${AB_DIR:-/tmp/ab}/*/logs/hfplp/*/progress.csv; do
     [ -f "$f" ] || continue
     arm=$(basename "$(dirname "$(dirname "$(dirname "$(dirname "$f")")")")"); run=$(basename "$(dirname "$f")" | cut -c21-)
     cp "$f" "$L/ab_${arm}_${run#paper_}_progress.csv"
@@ -165,19 +166,26 @@ pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
   pack_logs
 }
 stage_tf32ab() {
-  # HFPLP's stage 1 as the paper defines it (stage1_paper.sh), from scratch: AB_SEEDS (default "1 2") in a float32 and
-  # a TF32 arm, AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, all side by side
-  local m arm sets pids=()
+  # HFPLP's stage 1 as the paper defines it (stage1_paper.sh), from scratch: AB_SEEDS (default "1 2") in each arm of
+  # AB_ARMS (f32, tf32), AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, side by side
+  local m arm sets pids=() alive p
+  for arm in ${AB_ARMS:-f32 tf32}; do  # every arm checked before any starts
+    case $arm in f32|tf32) ;; *) mark "tf32ab: unknown arm $arm (f32 or tf32); not trained"; return 0 ;; esac
+  done
   m=$(minutes_left)
   mark start tf32ab
-  for arm in f32 tf32; do
+  for arm in ${AB_ARMS:-f32 tf32}; do
     sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
     [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
     SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
-      tools/experiments/stage1_paper.sh /tmp/ab/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
+      tools/experiments/stage1_paper.sh ${AB_DIR:-/tmp/ab}/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
     pids+=($!)
   done
-  while kill -0 "${pids[0]}" 2>/dev/null || kill -0 "${pids[1]}" 2>/dev/null; do sleep 20; pack_ab; done
+  while true; do
+    alive=0; for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ $alive = 1 ] || break
+    sleep ${AB_POLL_S:-20}; pack_ab
+  done
   pack_ab
   mark end tf32ab
 }

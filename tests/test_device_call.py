@@ -1,0 +1,57 @@
+"""Stages of tools/experiments/device_stage1_call.sh run on the CPU with a stand-in trainer: each stage's functions
+are taken out of the script (it sets up a GPU machine when run whole) and called with ``mark`` and ``pack_logs``
+recording instead of packing."""
+
+import os
+import re
+import subprocess
+
+_CALL = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "device_stage1_call.sh")
+_REPO = os.path.join(os.path.dirname(__file__), "..")
+
+# writes a progress.csv where hfplp-train would, and its arguments to the run's log (stage1_paper.sh's LOG)
+_FAKE_TRAIN = """#!/usr/bin/env bash
+echo "ARGS $*"
+while [ $# -gt 0 ]; do case $1 in --logdir) d=$2; shift;; --run-name) r=$2; shift;; --task) t=$2; shift;; esac; shift; done
+mkdir -p "$d/$t/2026-12-21_00-00-00_$r" && printf 'iteration,mean_reward\\n0,1.0\\n' > "$d/$t/2026-12-21_00-00-00_$r/progress.csv"
+"""
+
+
+def _functions(*names):
+    text = open(_CALL).read()
+    return "\n".join(re.search(rf"^{name}\(\) {{.*?^}}", text, re.S | re.M).group(0) for name in names)
+
+
+def _stage(tmp_path, call, **env):
+    fake = tmp_path / "train.sh"
+    fake.write_text(_FAKE_TRAIN)
+    fake.chmod(0o755)
+    logs = tmp_path / "call_logs"
+    logs.mkdir(exist_ok=True)
+    script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; pack_logs() {{ :; }}; minutes_left() {{ echo 1; }}\n'
+              f'{_functions("pack_ab", "stage_tf32ab")}\n{call}\n')
+    r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
+                       env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "AB_POLL_S": "0.2", **env})
+    assert r.returncode == 0, r.stderr
+    return logs
+
+
+def test_the_tf32_ab_trains_every_seed_in_both_arms_and_brings_back_their_progress(tmp_path):
+    logs = _stage(tmp_path, "stage_tf32ab", AB_SEEDS="1 2", AB_ENVS="256")
+    assert sorted(p.name for p in logs.glob("ab_*_progress.csv")) == [
+        "ab_f32_s1_progress.csv", "ab_f32_s2_progress.csv", "ab_tf32_s1_progress.csv", "ab_tf32_s2_progress.csv"]
+    for arm in ("f32", "tf32"):
+        for seed in (1, 2):
+            line = (tmp_path / "ab" / arm / f"hfplp_paper_s{seed}.log").read_text()
+            # stage 1 as the paper defines it, from scratch, both arms on fused Adam: TF32 is the one difference
+            assert f"--seed {seed} --run-name paper_s{seed}" in line and "--num-envs 256" in line
+            assert "joint_tracking=-0.2" in line and "--fine-tune" not in line and "--resume" not in line
+            assert "train.fused_optimizer=true" in line
+            assert ("train.tf32_update=true" in line) == (arm == "tf32")
+    assert (logs / "gpu.txt").read_text().splitlines() == ["start tf32ab", "end tf32ab"]
+
+
+def test_the_tf32_ab_refuses_an_unknown_arm_before_it_starts_any(tmp_path):
+    logs = _stage(tmp_path, "stage_tf32ab", AB_ARMS="f32 fp16")
+    assert "unknown arm fp16" in (logs / "gpu.txt").read_text()
+    assert not (tmp_path / "ab").exists() and not list(logs.glob("ab_*"))
