@@ -181,6 +181,11 @@ def test_learning_curves_mean_and_std(tmp_path):
     assert curves_main(["--group", f"A={runs[0]},{runs[1]}", "--out", str(tmp_path / "lc")]) == 0
     assert (tmp_path / "lc.png").is_file() and (tmp_path / "lc.csv").is_file()
     assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2
+    # a progress file given itself (a device call brings them back renamed) reads as its run folder
+    renamed = tmp_path / "ab_tf32_s1_progress.csv"
+    renamed.write_text((tmp_path / "run1" / "progress.csv").read_text())
+    np.testing.assert_allclose(learning_curves({"A": [str(renamed)]})["A"]["mean"], [3.0, 4.0, 5.0, 6.0])
+    assert curves_main(["--group", f"A={tmp_path / 'missing_progress.csv'}"]) == 2
 
 
 def test_plateau_is_where_the_smoothed_curve_reaches_most_of_its_final_level():

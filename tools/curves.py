@@ -21,7 +21,7 @@ __all__ = ["learning_curves", "main", "plateau_iteration"]
 
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
     """Per group: iterations, the mean and std of ``metric`` and the mean wall time over its runs (up to the
-    shortest run)."""
+    shortest run). A run is a run folder or a ``.csv`` file with a progress.csv's columns."""
     from hfplp_newton.rl.logging import EPISODE_COLUMNS, PROGRESS_COLUMNS, REWARD_TERM_PREFIX, read_progress
 
     if metric not in PROGRESS_COLUMNS and not metric.startswith(REWARD_TERM_PREFIX):
@@ -31,9 +31,10 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
     for name, runs in groups.items():
         series, walls = [], []
         for run in runs:
-            path = os.path.join(run, "progress.csv")
+            # a run folder, or a progress file itself (a device call's call_logs/<run>_progress.csv)
+            path = run if run.endswith(".csv") else os.path.join(run, "progress.csv")
             if not os.path.isfile(path):
-                raise FileNotFoundError(f"{name}: no progress.csv in {run!r}")
+                raise FileNotFoundError(f"{name}: no progress.csv in {run!r}" if path != run else f"{name}: no file {run!r}")
             rows = read_progress(path)
             if metric.startswith(REWARD_TERM_PREFIX) and rows and metric not in rows[0]:
                 raise ValueError(f"{name}: {run!r} has no column {metric!r} in its progress.csv")
@@ -105,7 +106,8 @@ def _trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hfplp-curves", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--group", action="append", default=[], metavar="NAME=RUN[,RUN...]", help="a variant and its runs")
+    p.add_argument("--group", action="append", default=[], metavar="NAME=RUN[,RUN...]",
+                   help="a variant and its runs (run folders, or their progress CSV files)")
     p.add_argument("--metric", default="mean_reward")
     p.add_argument("--out", default="learning_curves", help="output path without extension (.png and .csv)")
     p.add_argument("--plateau", action="store_true", help="locate and mark each curve's plateau (higher-is-better metrics)")
