@@ -65,10 +65,11 @@ class Experiment:
 
 
 def save_csv(path: str, rows: list[dict]) -> str:
-    """Write ``rows`` (dicts with the same keys) atomically; returns the path."""
+    """Write ``rows`` (dicts) atomically, one column per key in the order keys first appear, a row without a key
+    leaving its cell empty (a table extended by rows that carry a newer column); returns the path."""
     buf = io.StringIO()
     if rows:
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(buf, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), restval="")
         writer.writeheader()
         writer.writerows(rows)
     atomic_write_text(path, buf.getvalue())

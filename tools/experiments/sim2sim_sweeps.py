@@ -3,9 +3,11 @@
 Every committed checkpoint is exported and driven through the deploy loop in CPU MuJoCo on the shipped
 Menagerie Go2 (``hfplp-sim2sim --sweep``). The payload sweep is 0-20 kg at v_x = 1 m/s, the Kp sweep
 10-40 N·m/rad at v_x = 1 m/s, and the push sweep a lateral 0-100 N for 1 s at 0.5 m/s. MuJoCo is
-deterministic, so each value is one trial. Writes ``OUT/sweeps.csv`` and one PNG per sweep.
+deterministic, so each value is one trial. Writes ``OUT/sweeps.csv`` and one PNG per sweep. With
+``--only CHECKPOINT,...`` (folder names under ``checkpoints/``) only those run again; the other checkpoints keep
+their rows of the ``OUT/sweeps.csv`` already there.
 
-Usage: python tools/experiments/sim2sim_sweeps.py [OUT]   (default docs/sim2sim)
+Usage: python tools/experiments/sim2sim_sweeps.py [OUT] [--only CHECKPOINT,...]   (OUT default docs/sim2sim)
 """
 
 from __future__ import annotations
@@ -36,7 +38,22 @@ CHECKPOINTS = {
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
 
-def main(out: str) -> int:
+def kept_rows(path: str, only: list[str]) -> list[dict]:
+    """The rows of the sweeps table at ``path`` of every checkpoint not in ``only``, with their numbers as numbers.
+    Raises ValueError naming a checkpoint of ``only`` that is not in ``CHECKPOINTS``."""
+    from hfplp_newton.io import read_csv_rows
+
+    unknown = [c for c in only if c not in CHECKPOINTS.values()]
+    if unknown:
+        raise ValueError(f"--only: {unknown} not among the checkpoints {sorted(CHECKPOINTS.values())}")
+    rows = read_csv_rows(path, ["variant", "checkpoint", "sweep", "value", "vel_tracking_error_mps", "fell"],
+                         hint="run sim2sim_sweeps.py without --only first")
+    numeric = ("value", "vel_tracking_error_mps", "fell", "torque_limit_share", "distance_m")
+    return [{k: (float(v) if k in numeric and v != "" else v) for k, v in r.items()}
+            for r in rows if r["checkpoint"] not in only]
+
+
+def main(out: str, only: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -48,9 +65,11 @@ def main(out: str) -> int:
     from hfplp_newton.tools.sim2sim import SWEEPS, parse_args, run_sweep
 
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "checkpoints")
-    rows = []
+    rows = kept_rows(os.path.join(out, "sweeps.csv"), only) if only else []
     with tempfile.TemporaryDirectory() as tmp:
         for name, folder in CHECKPOINTS.items():
+            if only and folder not in only:
+                continue
             exported = os.path.join(tmp, folder)
             export(os.path.join(root, folder), exported, ["jit"])
             args = parse_args([exported])
@@ -60,6 +79,8 @@ def main(out: str) -> int:
                 rows += [{"variant": name, "checkpoint": folder, **r} for r in run_sweep(args, sweep, spec, policy)]
             print(f"[sim2sim-sweeps] {name}: done", flush=True)
     os.makedirs(out, exist_ok=True)
+    order = {folder: k for k, folder in enumerate(CHECKPOINTS.values())}
+    rows.sort(key=lambda r: order[r["checkpoint"]])  # stable: each checkpoint's rows stay in sweep order
     save_csv(os.path.join(out, "sweeps.csv"), rows)
     for sweep in SWEEPS:
         fig, ax = plt.subplots(figsize=(9, 4))
@@ -81,4 +102,13 @@ def main(out: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "docs/sim2sim"))
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("out", nargs="?", default="docs/sim2sim")
+    parser.add_argument("--only", default="", help="comma-separated checkpoint folders to run again")
+    a = parser.parse_args()
+    try:
+        sys.exit(main(a.out, [c for c in a.only.split(",") if c]))
+    except (OSError, ValueError) as e:
+        parser.error(str(e))

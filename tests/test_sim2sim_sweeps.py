@@ -1,0 +1,38 @@
+"""The sweeps table of tools/experiments/sim2sim_sweeps.py: ``--only`` runs some checkpoints again and keeps the rows
+of the others from the table already written."""
+
+import importlib.util
+import os
+
+import pytest
+
+from hfplp_newton.evaluation.common import save_csv
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "sim2sim_sweeps.py")
+_spec = importlib.util.spec_from_file_location("sim2sim_sweeps", _PATH)
+sweeps = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(sweeps)
+
+
+def test_only_keeps_the_other_checkpoints_rows_as_numbers(tmp_path):
+    table = tmp_path / "sweeps.csv"
+    save_csv(str(table), [
+        {"variant": "HFPLP", "checkpoint": "hfplp_rough", "sweep": "payload", "value": 5.0, "vel_tracking_error_mps": 0.2,
+         "fell": 0, "fell_at_s": "", "torque_limit_share": 0.0, "distance_m": 7.5},
+        {"variant": "HFPLP-DAAC", "checkpoint": "hfplp_daac_rough", "sweep": "push", "value": 80.0,
+         "vel_tracking_error_mps": 0.4, "fell": 1, "fell_at_s": 3.4, "torque_limit_share": 0.01, "distance_m": 2.0},
+    ])
+    rows = sweeps.kept_rows(str(table), ["hfplp_daac_rough"])
+    assert [r["checkpoint"] for r in rows] == ["hfplp_rough"]
+    assert rows[0]["value"] == 5.0 and rows[0]["fell"] == 0.0 and rows[0]["fell_at_s"] == ""
+    # the rows run again may carry a column the kept ones predate: the table takes it, the kept rows' cells empty
+    save_csv(str(table), rows + [{**rows[0], "checkpoint": "hfplp_daac_rough", "odometry_error_mps": 0.05}])
+    again = table.read_text().splitlines()
+    assert again[0].endswith(",odometry_error_mps") and again[1].endswith(",") and again[2].endswith(",0.05")
+
+
+def test_only_names_an_unknown_checkpoint_and_a_missing_table(tmp_path):
+    with pytest.raises(ValueError, match="'hfplp_nope'"):
+        sweeps.kept_rows(str(tmp_path / "sweeps.csv"), ["hfplp_nope"])
+    with pytest.raises(FileNotFoundError, match="without --only first"):
+        sweeps.kept_rows(str(tmp_path / "sweeps.csv"), ["hfplp_rough"])
