@@ -29,9 +29,9 @@ def _stage(tmp_path, call, **env):
     logs = tmp_path / "call_logs"
     logs.mkdir(exist_ok=True)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; pack_logs() {{ :; }}; minutes_left() {{ echo 1; }}\n'
-              f'{_functions("pack_ab", "stage_tf32ab")}\n{call}\n')
+              f'{_functions("watch_packing", "pack_ab", "stage_tf32ab")}\n{call}\n')
     r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
-                       env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "AB_POLL_S": "0.2", **env})
+                       env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "POLL_S": "0.2", **env})
     assert r.returncode == 0, r.stderr
     return logs
 

@@ -5,6 +5,8 @@ base."""
 import os
 import subprocess
 
+import pytest
+
 _HERE = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
 _SCRIPT = os.path.join(_HERE, "stage2_paper.sh")
 _CLOSING = os.path.join(_HERE, "stage1_closing.sh")
@@ -117,28 +119,20 @@ def test_the_estimator_ab_fine_tunes_each_seed_base_in_every_arm(tmp_path):
             assert "train.critic_warmup_iterations=20" in line  # the seed-2 bases are actor-only
 
 
-def test_the_wide_command_arm_is_the_odometry_arm_with_commands_to_1_5_m_s(tmp_path):
+@pytest.mark.parametrize("arm, setting, key", [
+    ("odometry_wide", "env.commands.lin_vel_x=[-1.5,1.5]", "lin_vel_x"),  # commands to ±1.5 m/s
+    ("odometry_20n", "env.observations.odometry_contact_force=20", "odometry_contact_force"),  # a foot stands from 20 N
+])
+def test_each_odometry_variant_arm_is_the_odometry_arm_with_one_setting_more(tmp_path, arm, setting, key):
     (tmp_path / "d1").mkdir()
-    assert _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="odometry odometry_wide").returncode == 0
+    assert _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS=f"odometry {arm}").returncode == 0
     plain = (tmp_path / "est" / "dreamwaq_est_odometry_s1.log").read_text()
-    wide = (tmp_path / "est" / "dreamwaq_est_odometry_wide_s1.log").read_text()
-    assert "--run-name est_odometry_wide_s1" in wide and "train.actor.velocity_input=odometry" in wide
-    assert "env.commands.lin_vel_x=[-1.5,1.5]" in wide and "lin_vel_x" not in plain
-    # one change: the same arguments once the run names and the command range are left out
-    strip = lambda line: line.replace("est_odometry_wide_s1", "est_odometry_s1").replace(
-        " --set env.commands.lin_vel_x=[-1.5,1.5]", "")
-    assert strip(wide) == plain
-
-
-def test_the_20_n_arm_is_the_odometry_arm_with_a_20_n_foot_contact(tmp_path):
-    (tmp_path / "d1").mkdir()
-    assert _estimator(tmp_path / "est", str(tmp_path / "d1"), ARMS="odometry odometry_20n").returncode == 0
-    plain = (tmp_path / "est" / "dreamwaq_est_odometry_s1.log").read_text()
-    strict = (tmp_path / "est" / "dreamwaq_est_odometry_20n_s1.log").read_text()
-    assert "env.observations.odometry_contact_force=20" in strict and "odometry_contact_force" not in plain
-    strip = lambda line: line.replace("est_odometry_20n_s1", "est_odometry_s1").replace(
-        " --set env.observations.odometry_contact_force=20", "")
-    assert strip(strict) == plain
+    variant = (tmp_path / "est" / f"dreamwaq_est_{arm}_s1.log").read_text()
+    assert f"--run-name est_{arm}_s1" in variant and "train.actor.velocity_input=odometry" in variant
+    assert setting in variant and key not in plain
+    # one change: the same arguments once the run names and the setting are left out
+    strip = lambda line: line.replace(f"est_{arm}_s1", "est_odometry_s1").replace(f" --set {setting}", "")
+    assert strip(variant) == plain
 
 
 def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):

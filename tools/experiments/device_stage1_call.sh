@@ -58,8 +58,8 @@ pack_latest() {
     echo "$f" > $L/${n}_latest.txt
   done
 }
-watch_packing() {  # PID PACK: run PACK every 20 s while PID lives, and once after it ends
-  while kill -0 $1 2>/dev/null; do sleep 20; $2; done
+watch_packing() {  # PID PACK: run PACK every POLL_S (20) s while PID lives, and once after it ends
+  while kill -0 $1 2>/dev/null; do sleep ${POLL_S:-20}; $2; done
   $2
 }
 pack() {
@@ -157,36 +157,34 @@ stage_est() {
   mark end est
 }
 pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
-  local f arm run
-  for f in ${AB_DIR:-/tmp/ab}/*/logs/hfplp/*/progress.csv; do
-    [ -f "$f" ] || continue
-    arm=$(basename "$(dirname "$(dirname "$(dirname "$(dirname "$f")")")")"); run=$(basename "$(dirname "$f")" | cut -c21-)
-    cp "$f" "$L/ab_${arm}_${run#paper_}_progress.csv"
+  local d f run
+  for d in ${AB_DIR:-/tmp/ab}/*/; do
+    for f in "$d"logs/hfplp/*/progress.csv; do
+      [ -f "$f" ] || continue
+      run=$(basename "$(dirname "$f")" | cut -c21-)
+      cp "$f" "$L/ab_$(basename "$d")_${run#paper_}_progress.csv"
+    done
   done
   pack_logs
 }
 stage_tf32ab() {
   # HFPLP's stage 1 as the paper defines it (stage1_paper.sh), from scratch: AB_SEEDS (default "1 2") in each arm of
   # AB_ARMS (f32, tf32), AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, side by side
-  local m arm sets pids=() alive p
+  local m arm sets
   for arm in ${AB_ARMS:-f32 tf32}; do  # every arm checked before any starts
     case $arm in f32|tf32) ;; *) mark "tf32ab: unknown arm $arm (f32 or tf32); not trained"; return 0 ;; esac
   done
   m=$(minutes_left)
   mark start tf32ab
-  for arm in ${AB_ARMS:-f32 tf32}; do
-    sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
-    [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
-    SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
-      tools/experiments/stage1_paper.sh ${AB_DIR:-/tmp/ab}/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
-    pids+=($!)
-  done
-  while true; do
-    alive=0; for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-    [ $alive = 1 ] || break
-    sleep ${AB_POLL_S:-20}; pack_ab
-  done
-  pack_ab
+  # the arms side by side in one subshell, which waits for them: watch_packing follows that one process
+  ( for arm in ${AB_ARMS:-f32 tf32}; do
+      sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
+      [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
+      SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
+        tools/experiments/stage1_paper.sh ${AB_DIR:-/tmp/ab}/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
+    done
+    wait ) &
+  watch_packing $! pack_ab
   mark end tf32ab
 }
 stage_tp() {
