@@ -1,5 +1,6 @@
 """Every experiment of the paper runs end to end on CPU with tiny policies and writes its files."""
 
+import csv
 import os
 
 import numpy as np
@@ -173,13 +174,17 @@ def test_learning_curves_mean_and_std(tmp_path):
     runs = []
     for seed, rewards in enumerate(([1.0, 2.0, 3.0], [3.0, 4.0, 5.0, 6.0])):
         run = tmp_path / f"run{seed}"
-        atomic_write_text(run / "progress.csv", header + "".join(f"{i},0,0,{r},,,,\n" for i, r in enumerate(rewards)))
+        atomic_write_text(run / "progress.csv", header + "".join(f"{i},{30 * i},0,{r},,,,\n" for i, r in enumerate(rewards)))
         runs.append(str(run))
     c = learning_curves({"A": runs})["A"]
     np.testing.assert_allclose(c["mean"], [2.0, 3.0, 4.0])  # up to the shortest run
     np.testing.assert_allclose(c["std"], [1.0, 1.0, 1.0])
     assert curves_main(["--group", f"A={runs[0]},{runs[1]}", "--out", str(tmp_path / "lc")]) == 0
     assert (tmp_path / "lc.png").is_file() and (tmp_path / "lc.csv").is_file()
+    # against wall time (runs of other env counts): the CSV keeps each iteration's mean wall time over the runs
+    assert curves_main(["--group", f"A={runs[0]},{runs[1]}", "--x-axis", "minutes", "--out", str(tmp_path / "lw")]) == 0
+    with open(tmp_path / "lw.csv") as f:
+        assert [float(r["wall_time_s"]) for r in csv.DictReader(f)] == [0.0, 30.0, 60.0]
     assert curves_main(["--group", f"A={tmp_path / 'none'}"]) == 2
     # a progress file given itself (a device call brings them back renamed) reads as its run folder
     renamed = tmp_path / "ab_tf32_s1_progress.csv"
@@ -254,6 +259,24 @@ def test_plateau_refuses_a_slow_climb_and_a_decline_after_an_early_peak():
     peak = np.minimum(i / 30.0, 1.0) - np.clip((i - 30) / 400.0, 0.0, None)  # up to 1 at 30, then down
     with pytest.raises(ValueError, match="falling"):
         plateau_iteration(peak, window=1)
+
+
+def test_plateau_from_an_iteration_leaves_out_a_curriculum_ramp():
+    from hfplp_newton.tools.curves import plateau_iteration
+
+    i = np.arange(600)
+    # stage 2's shape: an early peak while the forces ramp in (to 200), then a new climb to a level of 5
+    ramp = np.where(i < 200, 10.0 * np.exp(-((i - 40) / 60.0) ** 2), 0.0)
+    climb = np.where(i >= 200, 2.0 + 3.0 * (1.0 - np.exp(-(i - 200) / 40.0)), 0.0)
+    curve = ramp + climb
+    with pytest.raises(ValueError, match="no higher than it starts"):  # from 0: the early peak is above the end
+        plateau_iteration(curve, window=1)
+    # from 200 on: rise 3 (1 - exp(-399/40)); 95 % of it at 200 + ceil(-40 ln(1 - 0.95 (1 - exp(-399/40))))
+    expected = 200 + int(np.ceil(-40.0 * np.log(1.0 - 0.95 * (1.0 - np.exp(-399 / 40.0)))))
+    assert plateau_iteration(curve, window=1, start=200) == expected
+    assert plateau_iteration(climb, window=1, start=0) == plateau_iteration(climb, window=1)
+    with pytest.raises(ValueError, match="start must be in"):
+        plateau_iteration(curve, window=1, start=600)
 
 
 def test_heading_hold_steers_back_the_short_way_and_saturates():

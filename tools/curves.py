@@ -56,9 +56,14 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
     return out
 
 
-def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95, tail: float = 0.25) -> int:
+def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95, tail: float = 0.25,
+                      start: int = 0) -> int:
     """First iteration at which the trailing ``window``-iteration mean of ``values`` (e.g. mean reward)
     reaches ``fraction`` of the run's final level, where the curve has levelled off.
+
+    ``start`` leaves out the iterations before it, e.g. a curriculum's ramp that changes the task (stage 2's
+    force ramp raises the disturbances over its first 200 iterations, so its reward peaks early and falls):
+    the curve is judged from ``start`` on, and the iteration returned counts from the run's start.
 
     Levels are measured from the run's start value, so a curve that starts negative is handled too. The
     curve must be level at the end: its last ``tail`` of the run may change it by at most ``1 - fraction``
@@ -71,6 +76,10 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
             (or falls) by more than ``1 - fraction`` of its rise over its last ``tail``.
     """
     values = np.asarray(values, dtype=float)
+    if not 0 <= start < len(values):
+        raise ValueError(f"start must be in [0, {len(values)}) for a run of {len(values)} iterations, got {start}")
+    if start:
+        return start + plateau_iteration(values[start:], window, fraction, tail)
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
     if not 0.0 < tail < 1.0:
@@ -112,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="learning_curves", help="output path without extension (.png and .csv)")
     p.add_argument("--plateau", action="store_true", help="locate and mark each curve's plateau (higher-is-better metrics)")
     p.add_argument("--plateau-window", type=int, default=20, help="iterations averaged when locating the plateau")
+    p.add_argument("--plateau-from", type=int, default=0, metavar="ITER",
+                   help="judge the plateau from this iteration on (e.g. 200: the end of stage 2's force ramp)")
+    p.add_argument("--x-axis", choices=("iteration", "minutes"), default="iteration",
+                   help="plot against iterations or against training wall time (runs of different env counts)")
     args = p.parse_args(argv)
     try:
         groups = {}
@@ -135,20 +148,22 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for name, c in curves.items():
         seeds = f"{c['runs']} seed{'s' if c['runs'] != 1 else ''}"
-        (line,) = ax.plot(c["iteration"], c["mean"], label=f"{name} ({seeds})")
-        ax.fill_between(c["iteration"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
-        rows += [{"variant": name, "iteration": int(i), "mean": float(m), "std": float(s)}
-                 for i, m, s in zip(c["iteration"], c["mean"], c["std"], strict=True)]
+        x = c["iteration"] if args.x_axis == "iteration" else c["wall_time_s"] / 60.0
+        (line,) = ax.plot(x, c["mean"], label=f"{name} ({seeds})")
+        ax.fill_between(x, c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
+        rows += [{"variant": name, "iteration": int(i), "wall_time_s": float(w), "mean": float(m), "std": float(s)}
+                 for i, w, m, s in zip(c["iteration"], c["wall_time_s"], c["mean"], c["std"], strict=True)]
         if args.plateau:
             try:
-                it = plateau_iteration(c["mean"], args.plateau_window)
+                it = plateau_iteration(c["mean"], args.plateau_window, start=args.plateau_from)
             except ValueError as err:
                 print(f"[hfplp-curves] {name}: no plateau: {err}")
                 continue
-            ax.axvline(it, color=line.get_color(), ls=":", lw=1)
+            ax.axvline(x[it], color=line.get_color(), ls=":", lw=1)
+            since = f" (judged from iteration {args.plateau_from})" if args.plateau_from else ""
             print(f"[hfplp-curves] {name}: plateau (95 % of the final level of the {args.plateau_window}-iteration mean "
-                  f"{args.metric}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
-    ax.set_xlabel("iteration")
+                  f"{args.metric}{since}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
+    ax.set_xlabel("iteration" if args.x_axis == "iteration" else "training wall time [min]")
     ax.set_ylabel(args.metric.replace("_", " "))
     ax.legend(fontsize=8)
     png = save_figure(fig, args.out + ".png")
