@@ -51,6 +51,13 @@ def test_the_tf32_ab_trains_every_seed_in_both_arms_and_brings_back_their_progre
     assert (logs / "gpu.txt").read_text().splitlines() == ["start tf32ab", "end tf32ab"]
 
 
+def test_the_tf32_ab_passes_its_shared_settings_to_every_arm(tmp_path):
+    _stage(tmp_path, "stage_tf32ab", AB_ARMS="f32 tf32", AB_SEEDS="1", AB_SETS="--set train.num_steps_per_env=12")
+    for arm in ("f32", "tf32"):
+        line = (tmp_path / "ab" / arm / "hfplp_paper_s1.log").read_text()
+        assert "--set train.num_steps_per_env=12" in line and "train.fused_optimizer=true" in line
+
+
 def test_the_tf32_ab_refuses_an_unknown_arm_before_it_starts_any(tmp_path):
     logs = _stage(tmp_path, "stage_tf32ab", AB_ARMS="f32 fp16")
     assert "unknown arm fp16" in (logs / "gpu.txt").read_text()

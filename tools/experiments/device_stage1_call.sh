@@ -169,7 +169,8 @@ pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
 }
 stage_tf32ab() {
   # HFPLP's stage 1 as the paper defines it (stage1_paper.sh), from scratch: AB_SEEDS (default "1 2") in each arm of
-  # AB_ARMS (f32, tf32), AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, side by side
+  # AB_ARMS (f32, tf32), AB_ENVS (4096) envs and AB_IT (3000) iterations a run or what the call leaves, side by side;
+  # AB_SETS: further --set settings of every arm
   local m arm sets
   for arm in ${AB_ARMS:-f32 tf32}; do  # every arm checked before any starts
     case $arm in f32|tf32) ;; *) mark "tf32ab: unknown arm $arm (f32 or tf32); not trained"; return 0 ;; esac
@@ -180,6 +181,7 @@ stage_tf32ab() {
   ( for arm in ${AB_ARMS:-f32 tf32}; do
       sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
       [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
+      sets="$sets ${AB_SETS:-}"  # settings every arm shares, e.g. "--set train.num_steps_per_env=12"
       SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
         tools/experiments/stage1_paper.sh ${AB_DIR:-/tmp/ab}/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
     done
