@@ -167,6 +167,8 @@ class LocomotionEnv:
         # steps since each env's reset: rsl-rl starts episode_length_buf at random offsets
         # (init_at_random_ep_len), so an episode can time out after fewer steps than its length
         self.episode_steps = torch.zeros(n, dtype=torch.long, device=dev)
+        self.episode_judged = torch.zeros(n, dtype=torch.bool, device=dev)
+        """Whether the terrain curriculum judges each env's episode when it ends: not the first after a (re)start."""
         self.low_base_steps = torch.zeros(n, dtype=torch.long, device=dev)
         """Consecutive steps the base has been below ``env.terminations.min_base_height``."""
         self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
@@ -461,10 +463,13 @@ class LocomotionEnv:
         if self.curriculum is not None:
             if not first:
                 distance = (self.base_pos[:, :2] - self.env_origins[:, :2]).norm(dim=1)
-                # an episode cut short by a random start is judged on the time it ran (a fall on the full length)
-                ran = torch.where(self.time_out_buf, self.episode_steps.float() * self.dt, self.cfg.terminations.episode_length_s)
-                commanded = self.commands[:, :2].norm(dim=1) * ran.clamp(max=self.cfg.terminations.episode_length_s)
-                self.curriculum.update(mask, distance, commanded)
+                commanded = self.commands[:, :2].norm(dim=1) * self.cfg.terminations.episode_length_s
+                self.curriculum.update(mask & self.episode_judged, distance, commanded)
+            # the first episode after a (re)start is not judged: rsl-rl begins it at a random offset
+            # (init_at_random_ep_len), so it ends early and all the first episodes at once. Judged, the shortened ones
+            # could be demoted but hardly promoted, and each resume cost the curriculum 0.07-0.12 of a level
+            # (tools/experiments/resume_dip.py)
+            self.episode_judged.masked_fill_(mask, not first)
             self.env_origins.copy_(torch.where(mask[:, None], self.curriculum.origins(), self.env_origins))
         reset_robot_state(self, mask)
         if self.cfg.commands.curriculum and not first and self._steps % self.max_episode_length == 0:

@@ -201,7 +201,7 @@ def test_command_curriculum_widens_after_a_well_tracked_episode():
     assert float(extras["log"]["Curriculum/max_command_x"]) == 0.5
 
 
-def test_terrain_curriculum_judges_an_episode_cut_by_a_random_start_on_the_time_it_ran():
+def test_terrain_curriculum_leaves_the_first_episode_after_a_start_unjudged():
     env = make_env(2, overrides=[
         "env.terrain.kind=heightfield", "env.terrain.num_rows=2", "env.terrain.num_cols=2",
         "env.terrain.curriculum=true", "env.terminations.episode_length_s=0.1",
@@ -210,14 +210,30 @@ def test_terrain_curriculum_judges_an_episode_cut_by_a_random_start_on_the_time_
     judged = []
     env.curriculum.update = lambda mask, distance, commanded: judged.append((mask.clone(), commanded.clone()))
     env.episode_length_buf[:] = torch.tensor([0, env.max_episode_length - 2])  # as rsl-rl's init_at_random_ep_len
-    speed = env.commands[:, :2].norm(dim=1).clone()
-    for _ in range(env.max_episode_length):
-        _, _, done, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
-    (cut, cut_commanded), (full, full_commanded) = judged
-    assert cut.tolist() == [False, True] and full.tolist() == [True, False]
-    # 2 steps into its episode env 1 timed out: half its commanded distance over those 2 steps, not 0.1 s
-    assert float(cut_commanded[1]) == pytest.approx(float(speed[1]) * 2 * env.dt)
-    assert float(full_commanded[0]) == pytest.approx(float(speed[0]) * 0.1)
+    for _ in range(2 * env.max_episode_length):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    # env 1's first episode, cut to 2 steps by its random start, ends first, then env 0's first, of full length:
+    # neither is judged. Their second episodes are, on the full commanded distance
+    masks = [m.tolist() for m, _ in judged]
+    assert masks == [[False, False], [False, False], [False, True], [True, False]]
+    assert float(judged[2][1][1]) == pytest.approx(1.0 * 0.1)  # 1 m/s over the 0.1-s episode
+
+
+def test_terrain_curriculum_moves_the_masked_envs_up_past_half_a_sub_terrain_and_down_under_half_the_command():
+    from types import SimpleNamespace
+
+    from hfplp_newton.mdp.curriculum import TerrainCurriculum
+
+    terrain = SimpleNamespace(centers=np.zeros((5, 1, 3)))
+    curriculum = TerrainCurriculum(terrain, 8.0, 4, 0, True, "cpu", torch.Generator().manual_seed(0))
+    curriculum.levels[:] = torch.tensor([2, 2, 2, 4])
+    distance = torch.tensor([4.5, 3.0, 1.0, 5.0])
+    commanded = torch.tensor([4.0, 6.0, 10.0, 10.0])  # env 1 walked half its command: it stays
+    curriculum.update(torch.ones(4, dtype=torch.bool), distance, commanded)
+    assert curriculum.levels.tolist()[:3] == [3, 2, 1]
+    assert 0 <= curriculum.levels[3] < 5  # past the hardest row: back to a random one, as in legged_gym
+    curriculum.update(torch.tensor([False, False, True, False]), distance, commanded)  # only masked envs move
+    assert curriculum.levels.tolist()[:3] == [3, 2, 0]
 
 
 def test_state_pins_copy_rebound_tensors_back_into_their_buffers():
