@@ -39,5 +39,7 @@ groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$H")
 for v in "${variants[@]}"; do
   groups+=(--group "${v%%=*}=$(seeds_of "${v#*=}")"); policies+=(--policy "${v%%=*}=$(seeds_of "${v#*=}")")
 done
-py curves "${groups[@]}" --plateau --out "$OUT/learning_curves"
+# the plateau judged after the force ramp (curriculum_steps 4800 = 200 iterations of 24 steps), whose rising forces
+# make the reward peak early and fall
+py curves "${groups[@]}" --plateau --plateau-from 200 --out "$OUT/learning_curves"
 py eval --device "$DEVICE" --out "$OUT" --scenario all --trials "$TRIALS" --time-scale "$TIME_SCALE" "${policies[@]}"
