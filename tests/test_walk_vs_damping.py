@@ -51,13 +51,14 @@ def test_a_bad_run_or_damping_is_refused_by_name_before_any_rollout(tmp_path, ca
     assert not os.path.exists(out)
 
 
-def test_an_own_sim_only_walk_exports_nothing(tiny_variants, tmp_path, monkeypatch):
+@pytest.mark.parametrize("variant", ["DreamWaQ-FT", "HFPLP-DAAC"])  # a DAAC run finds its base beside it
+def test_an_own_sim_only_walk_exports_nothing(tiny_variants, tmp_path, monkeypatch, variant):
     def no_export(*args):
         raise AssertionError("exported a policy with no sim2sim damping to walk")
 
     monkeypatch.setattr(walk_vs_damping, "export_policy", no_export)
     out = tmp_path / "w.csv"
     assert walk_vs_damping.main(["--damping", "", "--own", "0", "--seconds", "1.5", str(out),
-                                 f"d_s1={tiny_variants['DreamWaQ-FT']}"]) == 0
+                                 f"d_s1={tiny_variants[variant]}"]) == 0
     rows = out.read_text().splitlines()
     assert len(rows) == 2 and rows[1].startswith("d_s1,own,0")

@@ -51,6 +51,9 @@ def _run_folder_of(run: str, tmp: str) -> str:
     for name in ("config.json", "progress.csv"):
         shutil.copy(os.path.join(folder, name), out)
     os.symlink(os.path.abspath(ckpt), os.path.join(out, os.path.basename(ckpt)))
+    base = os.path.join(folder, "base")
+    if os.path.isdir(base):  # a DAAC run names its frozen base relative to its folder
+        os.symlink(os.path.abspath(base), os.path.join(out, "base"))
     return out
 
 
