@@ -34,6 +34,8 @@ CHECKPOINTS = {
     "HFPLP-FT (rough base)": "hfplp_ft_rough",
     "HFPLP-DAAC w/o DO (rough base)": "hfplp_daac_wo_do_rough",
     "HFPLP-DAAC (rough base)": "hfplp_daac_rough",
+    "HFPLP (rough, closing phase)": "hfplp_rough_closing",
+    "HFPLP (rough, closing phase, seed 2)": "hfplp_rough_closing_s2",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
