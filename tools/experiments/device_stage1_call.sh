@@ -193,7 +193,9 @@ stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
   # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
   # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2) | fused (and
-  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true)
+  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true). TP_ON (e.g. H100): only on a card whose
+  # name holds it (gpu.txt), so one first call serves either card
+  if [ -n "${TP_ON:-}" ] && ! grep -q "$TP_ON" $L/gpu.txt; then mark "tp: skipped, the card is not an $TP_ON"; return 0; fi
   for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
     n=${case%%:*}; v=${case#*:}
     case $v in
