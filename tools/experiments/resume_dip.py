@@ -51,8 +51,8 @@ def level_trace(checkpoint: str, arm: str, num_envs: int, seconds: float | None,
     base = ev.base
     if base.curriculum is None or not base.curriculum.enabled:
         raise ValueError(f"{checkpoint}: its run has no terrain curriculum")
-    base.curriculum.levels.copy_(levels[:num_envs].to(base.curriculum.levels))
-    base.commands_manager.load_state_dict(state["commands"])
+    # the env's own resume path, on the first num_envs envs' levels
+    base.load_curriculum_state({**state, "terrain": {"levels": levels[:num_envs]}})
     update = base.curriculum.update
     full = ev.cfg.env.terminations.episode_length_s
     moves = {"up": 0, "down": 0}
