@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 import pytest
@@ -9,6 +10,18 @@ import warp as wp
 
 wp.config.quiet = True
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+EXPERIMENTS = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
+"""tools/experiments: a folder of scripts, not a package."""
+
+
+def load_experiment(name: str):
+    """The module of the script ``tools/experiments/<name>.py``."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(EXPERIMENTS, f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def small_env_cfg(num_envs: int = 2, task: str = "hfplp", overrides: list[str] | None = None):

@@ -1,16 +1,14 @@
 """The estimator-capacity tool (tools/experiments/estimator_capacity.py): the histories it builds are the env's,
 and its fit learns what the observation carries."""
 
-import importlib.util
 import os
 
 import numpy as np
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "estimator_capacity.py")
-_spec = importlib.util.spec_from_file_location("estimator_capacity", _PATH)
-estimator_capacity = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(estimator_capacity)
+from .conftest import load_experiment
+
+estimator_capacity = load_experiment("estimator_capacity")
 
 
 def test_a_history_holds_the_last_frames_oldest_first_and_starts_fresh_at_a_reset():

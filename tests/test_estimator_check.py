@@ -1,15 +1,13 @@
 """The CENet check (tools/experiments/estimator_check.py): bad arguments are refused by name before any rollout,
 and a policy without CENet is named."""
 
-import importlib.util
 import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "estimator_check.py")
-_spec = importlib.util.spec_from_file_location("estimator_check", _PATH)
-estimator_check = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(estimator_check)
+from .conftest import load_experiment
+
+estimator_check = load_experiment("estimator_check")
 
 
 def test_bad_arguments_are_refused_by_name(tmp_path, capsys):

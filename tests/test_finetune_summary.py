@@ -1,14 +1,12 @@
 """The fine-tune comparison table (tools/experiments/finetune_summary.py) on hand-made check CSVs."""
 
-import importlib.util
 import os
 
 from hfplp_newton.evaluation.common import save_csv
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "finetune_summary.py")
-_spec = importlib.util.spec_from_file_location("finetune_summary", _PATH)
-summary = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(summary)
+from .conftest import load_experiment
+
+summary = load_experiment("finetune_summary")
 
 
 def _run(folder, walk_err, falls, rms, push_fell=(0,), std=0.8, share=0.3):

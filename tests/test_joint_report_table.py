@@ -1,16 +1,14 @@
 """The per-joint-type table of joint reports (tools/experiments/joint_report_table.py) on hand-made reports."""
 
-import importlib.util
 import os
 
 import pytest
 
 from hfplp_newton.evaluation.common import save_csv
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "joint_report_table.py")
-_spec = importlib.util.spec_from_file_location("joint_report_table", _PATH)
-jrt = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(jrt)
+from .conftest import load_experiment
+
+jrt = load_experiment("joint_report_table")
 
 
 def _report(path, thigh_rms, share):

@@ -1,16 +1,14 @@
 """The MJCF variants of the sim2sim tools (tools/experiments/mjcf_variants.py): each label changes what it says,
 and only that."""
 
-import importlib.util
 import os
 
 import numpy as np
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "mjcf_variants.py")
-_spec = importlib.util.spec_from_file_location("mjcf_variants", _PATH)
-mjcf_variants = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(mjcf_variants)
+from .conftest import load_experiment
+
+mjcf_variants = load_experiment("mjcf_variants")
 SHIPPED = os.path.join(os.path.dirname(__file__), "..", "scenes", "go2_mjcf", "go2.xml")
 UNCHANGED = ("dof_armature", "body_mass", "body_inertia", "jnt_range", "key_qpos", "geom_size", "geom_solref")
 

@@ -1,6 +1,5 @@
 """A device call's kept checkpoints, packed slim (tools/experiments/pack_kept.py), on hand-made files."""
 
-import importlib.util
 import os
 import subprocess
 import sys
@@ -9,10 +8,10 @@ import time
 
 import torch
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "pack_kept.py")
-_spec = importlib.util.spec_from_file_location("pack_kept", _PATH)
-pack_kept = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(pack_kept)
+from .conftest import EXPERIMENTS, load_experiment
+
+_PATH = os.path.join(EXPERIMENTS, "pack_kept.py")
+pack_kept = load_experiment("pack_kept")
 
 
 def _ckpt(path, it, mtime, pad=0):

@@ -1,14 +1,12 @@
 """The estimator A/B plot (tools/experiments/plot_estimator_ab.py) reads the walk and estimator CSVs it is given."""
 
-import importlib.util
 import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "plot_estimator_ab.py")
-_spec = importlib.util.spec_from_file_location("plot_estimator_ab", _PATH)
-plot_estimator_ab = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(plot_estimator_ab)
+from .conftest import load_experiment
+
+plot_estimator_ab = load_experiment("plot_estimator_ab")
 
 
 def _walk(path):

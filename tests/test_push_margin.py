@@ -1,14 +1,12 @@
 """The push-margin tool (tools/experiments/push_margin.py): its arguments, the margin it reads and its tables."""
 
-import importlib.util
 import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "push_margin.py")
-_spec = importlib.util.spec_from_file_location("push_margin", _PATH)
-push_margin = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(push_margin)
+from .conftest import load_experiment
+
+push_margin = load_experiment("push_margin")
 
 
 def test_an_unknown_mjcf_label_is_refused_by_name(tmp_path, capsys):

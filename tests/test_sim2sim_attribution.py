@@ -1,14 +1,12 @@
 """The transfer attribution tool (tools/experiments/sim2sim_attribution.py): its arguments and its table."""
 
-import importlib.util
 import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "sim2sim_attribution.py")
-_spec = importlib.util.spec_from_file_location("sim2sim_attribution", _PATH)
-attribution = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(attribution)
+from .conftest import load_experiment
+
+attribution = load_experiment("sim2sim_attribution")
 
 
 def _row(policy, mjcf, error, speed, falls=0):

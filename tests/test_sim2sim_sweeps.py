@@ -1,17 +1,13 @@
 """The sweeps table of tools/experiments/sim2sim_sweeps.py: ``--only`` runs some checkpoints again and keeps the rows
 of the others from the table already written."""
 
-import importlib.util
-import os
-
 import pytest
 
 from hfplp_newton.evaluation.common import save_csv
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "sim2sim_sweeps.py")
-_spec = importlib.util.spec_from_file_location("sim2sim_sweeps", _PATH)
-sweeps = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(sweeps)
+from .conftest import load_experiment
+
+sweeps = load_experiment("sim2sim_sweeps")
 
 
 def test_only_keeps_the_other_checkpoints_rows_as_numbers(tmp_path):

@@ -1,17 +1,14 @@
 """The throughput summary (tools/experiments/throughput_summary.py) on hand-made progress.csv files."""
 
-import importlib.util
 import json
-import os
 
 import pytest
 
 from hfplp_newton.evaluation.common import save_csv
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "throughput_summary.py")
-_spec = importlib.util.spec_from_file_location("throughput_summary", _PATH)
-summary = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(summary)
+from .conftest import load_experiment
+
+summary = load_experiment("throughput_summary")
 
 
 def _progress(path, steps, collection=0.5, learning=0.25, first=0):

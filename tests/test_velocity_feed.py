@@ -1,8 +1,6 @@
 """The velocity-feed tool (tools/experiments/velocity_feed.py): the velocity it feeds is what DreamWaQ's actor acts
 on, and its feed names parse into what they say."""
 
-import importlib.util
-import os
 import sys
 
 from types import SimpleNamespace
@@ -11,11 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-_DIR = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments")
-sys.path.insert(0, _DIR)
-_spec = importlib.util.spec_from_file_location("velocity_feed", os.path.join(_DIR, "velocity_feed.py"))
-velocity_feed = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(velocity_feed)
+from .conftest import EXPERIMENTS, load_experiment
+
+sys.path.insert(0, EXPERIMENTS)  # velocity_feed imports estimator_capacity, a script beside it
+velocity_feed = load_experiment("velocity_feed")
 import estimator_capacity  # noqa: E402
 
 

@@ -1,14 +1,12 @@
 """The walk-against-damping tool (tools/experiments/walk_vs_damping.py): its arguments and its tables."""
 
-import importlib.util
 import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "walk_vs_damping.py")
-_spec = importlib.util.spec_from_file_location("walk_vs_damping", _PATH)
-walk_vs_damping = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(walk_vs_damping)
+from .conftest import load_experiment
+
+walk_vs_damping = load_experiment("walk_vs_damping")
 
 
 def test_dampings_parse_in_order_without_repeats_and_a_bad_one_is_named():
