@@ -405,6 +405,12 @@ class TrainCfg:
     (``torch.backends.cuda.matmul.allow_tf32``, 10-bit mantissa); the rollouts, the env and every exported policy
     stay in full float32. At 16384 envs the update's matmuls are about 7.6 TFLOP per iteration: at least 0.11 s of
     its 0.29 s at an H100's 67 TFLOP/s float32 peak, against a few hundredths on TF32. No effect on the CPU."""
+    graphed_update: bool = False
+    """PPO's minibatch update recorded once as a CUDA graph and replayed for every minibatch, with the adaptive
+    learning rate kept on the device and the losses read once per update (``hfplp_newton.rl.graphed_update``):
+    rsl-rl's update, step for step, without its ~600 launches and four host reads per minibatch. Needs
+    ``fused_optimizer``; a feed-forward actor and critic, no RND, symmetry, multi-GPU or ``torch_compile_mode``. On
+    the CPU the same steps run eagerly."""
     critic_warmup_iterations: int = 0
     """The run's first iterations whose PPO update trains the critic alone: the actor, its action std and PPO's
     learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``

@@ -61,6 +61,12 @@ def validate_train_config(cfg: TaskCfg) -> None:
             f"train.torch_compile_mode must be one of {list(COMPILE_MODES)}, got {cfg.train.torch_compile_mode!r}"
             " (rsl-rl's CUDA-graph modes clash with its several forward passes per minibatch)"
         )
+    if cfg.train.graphed_update and not cfg.train.fused_optimizer:
+        raise ConfigError("train.graphed_update=true needs train.fused_optimizer=true (its Adam reads the learning rate"
+                          " from the device), got train.fused_optimizer=false")
+    if cfg.train.graphed_update and cfg.train.torch_compile_mode:
+        raise ConfigError("train.graphed_update=true records the uncompiled models; set train.torch_compile_mode=\"\""
+                          f" (got {cfg.train.torch_compile_mode!r})")
     if cfg.train.critic_warmup_iterations < 0:
         raise ConfigError(f"train.critic_warmup_iterations must be 0 or more, got {cfg.train.critic_warmup_iterations}")
     for section in ("algorithm", "actor", "critic"):
@@ -304,6 +310,13 @@ def make_runner(
         )
     if cfg.train.fused_optimizer:
         fuse_optimizers(runner.alg)
+    if cfg.train.graphed_update:
+        from .graphed_update import graph_update
+
+        try:
+            graph_update(runner.alg)
+        except ValueError as err:
+            raise ConfigError(str(err)) from err
     if cfg.train.tf32_update:
         update_in_tf32(runner.alg)
     if isinstance(env, LocomotionEnv) and env.uses_action_mean:

@@ -13,6 +13,8 @@
 #   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
 #   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
 #          detached from the reconstruction, side by side (estimator_finetune.sh)
+#   gucheck the graphed PPO update (train.graphed_update) against rsl-rl's on one rollout: agreement and seconds per
+#          update (tools/experiments/graphed_update_check.py), GU_CASES envs:steps-per-env
 #   tf32ab the learning-curve A/B of the TF32 update (issue 19 item 2): HFPLP's stage 1 from scratch, AB_SEEDS of a
 #          float32 and a TF32 arm (AB_ARMS, default "f32 tf32"; both fused Adam, NaN check off), side by side; brings
 #          back their progress.csv (AB_ARMS=tf32 AB_SEEDS=1: one run alone, its time to the plateau)
@@ -193,7 +195,7 @@ stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
   # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
   # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2) | fused (and
-  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true). TP_ON (e.g. H100): only on a card whose
+  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true) | graphed (tf32, and train.graphed_update=true). TP_ON (e.g. H100): only on a card whose
   # name holds it (gpu.txt), so one first call serves either card
   if [ -n "${TP_ON:-}" ] && ! grep -q "$TP_ON" $L/gpu.txt; then mark "tp: skipped, the card is not an $TP_ON"; return 0; fi
   for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
@@ -205,6 +207,8 @@ stage_tp() {
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
       fused) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true) ;;
       tf32) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true) ;;
+      graphed) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
+                      --set train.graphed_update=true) ;;
       *) mark "unknown TP case $case"; continue ;;
     esac
     LEFT=$(left); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
@@ -228,6 +232,17 @@ stage_s2() {
   timeout $LEFT python3 tools/experiments/stage2_graph_check.py --base $r --num-envs 4096 ${S2_SETS:-$sets} \
     --json $L/s2_graph.json > $L/s2_graph.log 2>&1
   mark s2 done
+}
+stage_gucheck() {
+  # the graphed PPO update against rsl-rl's (issue 19 item 2): one update each way from one state, its parameters,
+  # learning rate and losses, and the seconds of an update each way; GU_CASES: envs:steps-per-env, TF32 on both
+  for case in ${GU_CASES:-4096:24 16384:12}; do
+    n=${case%%:*}; k=${case#*:}
+    LEFT=$(left); [ $LEFT -gt 45 ] || break
+    timeout $LEFT python3 tools/experiments/graphed_update_check.py --num-envs $n --steps-per-env $k --tf32 \
+      --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
+    mark gucheck $n $k done
+  done
 }
 stage_bench() {
   LEFT=$(left); [ $LEFT -gt 60 ] || return 0

@@ -1,0 +1,117 @@
+"""The graphed PPO update (hfplp_newton.rl.graphed_update): rsl-rl's update step for step, its checks and its config.
+
+On the CPU the graphed update runs its steps eagerly; that path is what is compared here with rsl-rl's own update.
+The CUDA recording replays those same steps (tools/experiments/graphed_update_check.py compares it on a GPU).
+"""
+
+from types import SimpleNamespace
+
+import pytest
+import torch
+
+from hfplp_newton.config import ConfigError
+from hfplp_newton.rl.graphed_update import GraphedPPOUpdate, check_graphable
+from hfplp_newton.rl.logging import read_progress
+from hfplp_newton.tools.train import parse_args, train
+
+from .conftest import TINY_TRAIN as TINY
+from .conftest import load_experiment
+
+FUSED = ["--set", "train.fused_optimizer=true"]
+# a small desired KL, so the adaptive schedule moves the learning rate in these few updates
+ADAPTIVE = ["--set", "train.algorithm.desired_kl=0.0005", "--max-iterations", "3"]
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
+def test_graphed_update_trains_the_same_run_as_rsl_rl_and_resumes(task, tmp_path):
+    def run(name, *extra):
+        return train(parse_args(["--task", task, "--logdir", str(tmp_path / name), "--seed", "3", *TINY, *FUSED,
+                                 *ADAPTIVE, *extra]))
+
+    (plain, plain_runner), (graphed, graphed_runner) = run("plain"), run("graphed", "--set", "train.graphed_update=true")
+    assert isinstance(graphed_runner.alg.graphed_update, GraphedPPOUpdate)
+    for model in ("actor", "critic"):
+        want = getattr(plain_runner.alg, model).state_dict()
+        for key, value in getattr(graphed_runner.alg, model).state_dict().items():
+            torch.testing.assert_close(value, want[key], rtol=1e-5, atol=1e-6, msg=f"{model}.{key}")
+    rates = [[row["learning_rate"] for row in read_progress(s["run_dir"] + "/progress.csv")] for s in (plain, graphed)]
+    assert len(set(rates[0])) > 1, f"the schedule never moved the learning rate: {rates[0]}"
+    assert rates[1] == pytest.approx(rates[0], rel=1e-5)
+    assert graphed_runner.alg.learning_rate == pytest.approx(plain_runner.alg.learning_rate, rel=1e-5)
+    lrs = [g["lr"] for g in graphed_runner.alg.optimizer.state_dict()["param_groups"]]
+    assert all(type(lr) is float for lr in lrs), f"a checkpoint must keep a float learning rate, got {lrs}"
+    resumed, runner = train(parse_args(["--resume", graphed["run_dir"], *TINY, "--max-iterations", "4"]))
+    assert resumed["iterations"] == 4 and isinstance(runner.alg.graphed_update, GraphedPPOUpdate)
+
+
+def test_graphed_update_losses_are_rsl_rls(tmp_path):
+    """The update's returned losses (the log's value, surrogate and entropy) match rsl-rl's on the same rollout."""
+    seen = {}
+    for name, extra in (("plain", []), ("graphed", ["--set", "train.graphed_update=true"])):
+        _, runner = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path / name), "--seed", "4", *TINY, *FUSED,
+                                      "--max-iterations", "1"]))
+        update = runner.alg.update
+        losses = []
+        runner.alg.update = lambda update=update, losses=losses: losses.append(update()) or losses[-1]
+        runner.learn(num_learning_iterations=1)
+        seen[name] = losses[0]
+    assert set(seen["graphed"]) == set(seen["plain"])
+    for key, value in seen["plain"].items():
+        assert seen["graphed"][key] == pytest.approx(value, rel=1e-4, abs=1e-7), key
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ([], "needs train.fused_optimizer=true"),
+        ([*FUSED, "--set", 'train.torch_compile_mode="default"'], "got 'default'"),
+    ],
+)
+def test_graphed_update_config_errors_name_the_setting(extra, message, tmp_path):
+    with pytest.raises(ConfigError, match=message):
+        train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, "--set", "train.graphed_update=true",
+                          *extra]))
+
+
+def _alg(**changes):
+    param = torch.nn.Parameter(torch.zeros(2))
+    models = SimpleNamespace(is_recurrent=False)
+    alg = SimpleNamespace(actor=models, critic=models, rnd=None, symmetry=None, is_multi_gpu=False,
+                          use_mixed_precision=False, optimizer=torch.optim.Adam([param], fused=True))
+    for key, value in changes.items():
+        setattr(alg, key, value)
+    return alg
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"rnd": object()}, "RND"),
+        ({"symmetry": object()}, "symmetry"),
+        ({"is_multi_gpu": True}, "multi-GPU"),
+        ({"use_mixed_precision": True}, "mixed precision"),
+        ({"actor": SimpleNamespace(is_recurrent=True)}, "recurrent"),
+        ({"optimizer": torch.optim.Adam([torch.nn.Parameter(torch.zeros(2))])}, "Adam\\(fused=None\\)"),
+        ({"optimizer": torch.optim.SGD([torch.nn.Parameter(torch.zeros(2))], lr=0.1)}, "got SGD"),
+    ],
+)
+def test_check_graphable_names_what_it_does_not_support(changes, message):
+    check_graphable(_alg())  # the plain case passes
+    with pytest.raises(ValueError, match=message):
+        check_graphable(_alg(**changes))
+
+
+def test_the_check_script_restores_one_state_and_finds_both_updates_alike(tmp_path):
+    """tools/experiments/graphed_update_check.py on the CPU: both updates start from the same restored state."""
+    import json
+
+    main = load_experiment("graphed_update_check").main
+    out = tmp_path / "check.json"
+    assert main(["--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
+                 "--set", "env.terrain.kind=plane", "--json", str(out)]) == 0  # fmt: skip
+    result = json.loads(out.read_text())
+    assert result["max_param_diff"] <= 1e-5 * result["max_param"]
+    assert result["learning_rate"]["graphed"] == pytest.approx(result["learning_rate"]["eager"], rel=1e-5)
+    for key, value in result["losses"]["eager"].items():
+        assert result["losses"]["graphed"][key] == pytest.approx(value, rel=1e-4, abs=1e-7), key
+    assert len(result["update_s_all"]["eager"]) == len(result["update_s_all"]["graphed"]) == 1
