@@ -29,7 +29,7 @@ def _stage(tmp_path, call, **env):
     logs = tmp_path / "call_logs"
     logs.mkdir(exist_ok=True)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; pack_logs() {{ :; }}; minutes_left() {{ echo 1; }}\n'
-              f'{_functions("watch_packing", "pack_ab", "stage_tf32ab")}\n{call}\n')
+              f'{_functions("watch_packing", "pack_ab", "drop_graphed", "stage_tf32ab")}\n{call}\n')
     r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
                        env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "POLL_S": "0.2", **env})
     assert r.returncode == 0, r.stderr
@@ -56,6 +56,44 @@ def test_the_tf32_ab_passes_its_shared_settings_to_every_arm(tmp_path):
     for arm in ("f32", "tf32"):
         line = (tmp_path / "ab" / arm / "hfplp_paper_s1.log").read_text()
         assert "--set train.num_steps_per_env=12" in line and "train.fused_optimizer=true" in line
+
+
+def test_the_tf32_ab_drops_the_graphed_update_only_when_this_calls_check_failed(tmp_path):
+    sets = "--set train.num_steps_per_env=12 --set train.graphed_update=true"
+    _stage(tmp_path, "stage_tf32ab", AB_ARMS="tf32", AB_SEEDS="1", AB_SETS=sets)
+    line = (tmp_path / "ab" / "tf32" / "hfplp_paper_s1.log").read_text()
+    assert "--set train.graphed_update=true" in line and "--set train.num_steps_per_env=12" in line
+    (tmp_path / "call_logs" / "gucheck_failed").touch()  # the folder the first call made
+    _stage(tmp_path, "stage_tf32ab", AB_ARMS="tf32", AB_SEEDS="1", AB_SETS=sets, AB_DIR=str(tmp_path / "ab2"))
+    line = (tmp_path / "ab2" / "tf32" / "hfplp_paper_s1.log").read_text()
+    assert "graphed_update" not in line and "--set train.num_steps_per_env=12" in line
+
+
+def test_the_graphed_update_check_fails_the_gate_on_a_parameter_difference_or_no_result(tmp_path):
+    import json
+
+    logs = tmp_path / "call_logs"
+    bin_dir = tmp_path / "bin"  # a stand-in python3 whose check writes the JSON given in RESULT (or nothing)
+    bin_dir.mkdir()
+    real = subprocess.run(["bash", "-c", "command -v python3"], capture_output=True, text=True).stdout.strip()
+    (bin_dir / "python3").write_text(
+        f'#!/usr/bin/env bash\nif [ "$1" = tools/experiments/graphed_update_check.py ]; then\n'
+        f'  while [ $# -gt 0 ]; do [ "$1" = --json ] && out=$2; shift; done\n'
+        f'  [ -n "$RESULT" ] && echo "$RESULT" > "$out"; exit 0\nfi\nexec {real} "$@"\n')
+    (bin_dir / "python3").chmod(0o755)
+    script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; left() {{ echo 600; }}\n'
+              f'{_functions("stage_gucheck")}\nstage_gucheck\n')
+    for result, failed in ((json.dumps({"max_param_diff": 1e-8, "max_param": 1.0}), False),
+                           (json.dumps({"max_param_diff": 1e-2, "max_param": 1.0}), True), ("", True)):
+        logs.mkdir(exist_ok=True)
+        for f in logs.iterdir():
+            f.unlink()
+        r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
+                           env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "RESULT": result,
+                                "GU_CASES": "64:8"})
+        assert r.returncode == 0, r.stderr
+        assert (logs / "gucheck_failed").exists() == failed, result
+        assert ("FAILED" in (logs / "gpu.txt").read_text()) == failed
 
 
 def test_the_tf32_ab_refuses_an_unknown_arm_before_it_starts_any(tmp_path):

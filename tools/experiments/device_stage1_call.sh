@@ -183,7 +183,7 @@ stage_tf32ab() {
   ( for arm in ${AB_ARMS:-f32 tf32}; do
       sets="--set train.check_for_nan=false --set train.fused_optimizer=true"
       [ $arm = tf32 ] && sets="$sets --set train.tf32_update=true"
-      sets="$sets ${AB_SETS:-}"  # settings every arm shares, e.g. "--set train.num_steps_per_env=12"
+      sets="$sets $(drop_graphed "${AB_SETS:-}")"  # settings every arm shares, e.g. "--set train.num_steps_per_env=12"
       SEEDS=${AB_SEEDS:-1 2} ENVS=${AB_ENVS:-4096} MAXIT=${AB_IT:-3000} MINUTES=$m EXTRA="$sets" \
         tools/experiments/stage1_paper.sh ${AB_DIR:-/tmp/ab}/$arm hfplp > $L/driver_tf32ab_$arm.log 2>&1 &
     done
@@ -207,7 +207,8 @@ stage_tp() {
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
       fused) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true) ;;
       tf32) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true) ;;
-      graphed) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
+      graphed) [ -f $L/gucheck_failed ] && { mark "tp $case: skipped, gucheck failed"; continue; }
+               extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
                       --set train.graphed_update=true) ;;
       *) mark "unknown TP case $case"; continue ;;
     esac
@@ -241,8 +242,16 @@ stage_gucheck() {
     LEFT=$(left); [ $LEFT -gt 45 ] || break
     timeout $LEFT python3 tools/experiments/graphed_update_check.py --num-envs $n --steps-per-env $k --tf32 \
       --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
-    mark gucheck $n $k done
+    # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does
+    if ! python3 -c "import json,sys; r=json.load(open(sys.argv[1])); sys.exit(r['max_param_diff'] > 1e-4 * r['max_param'])" \
+        $L/gucheck_${n}_$k.json 2> /dev/null; then
+      touch $L/gucheck_failed
+    fi
+    mark gucheck $n $k done $([ -f $L/gucheck_failed ] && echo FAILED)
   done
+}
+drop_graphed() {  # SETS: the settings less train.graphed_update=true when this call's gucheck failed
+  if [ -f $L/gucheck_failed ]; then echo "${1//--set train.graphed_update=true/}"; else echo "$1"; fi
 }
 stage_bench() {
   LEFT=$(left); [ $LEFT -gt 60 ] || return 0
