@@ -408,7 +408,7 @@ class TrainCfg:
     graphed_update: bool = False
     """PPO's minibatch update recorded once as a CUDA graph and replayed for every minibatch, with the adaptive
     learning rate kept on the device and the losses read once per update (``hfplp_newton.rl.graphed_update``):
-    rsl-rl's update, step for step, without its ~600 launches and four host reads per minibatch. Needs
+    rsl-rl's update, step for step, without its ~1,300 op calls and four host reads per minibatch. Needs
     ``fused_optimizer``; a feed-forward actor and critic, no RND, symmetry, multi-GPU or ``torch_compile_mode``. On
     the CPU the same steps run eagerly."""
     critic_warmup_iterations: int = 0

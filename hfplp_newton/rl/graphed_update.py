@@ -1,8 +1,8 @@
 """PPO's minibatch update replayed as one CUDA graph (issue 19 item 2).
 
-rsl-rl's ``PPO.update`` makes some 600 kernel launches per minibatch (the actor and critic passes, their backward,
-the adaptive learning rate, the clipping, Adam) and reads the device four times: the adaptive schedule's KL test
-and three ``.item()`` calls. On an H200 each minibatch costs 8-9 ms whatever its size (``docs/benchmarks.md``,
+rsl-rl's ``PPO.update`` makes some 1,300 torch op calls per minibatch (a CPU profile of HFPLP's: the actor and
+critic passes, their backward, the adaptive learning rate, the clipping, Adam) and reads the device four times: the
+adaptive schedule's KL test and three ``.item()`` calls. On an H200 each minibatch costs 8-9 ms whatever its size (``docs/benchmarks.md``,
 2026-12-22): the host, not the arithmetic, bounds the learning phase. :class:`GraphedPPOUpdate` makes the same
 update step for step with the learning rate kept on the device (a tensor that the fused Adam reads) and the losses
 summed on the device, read once per update; on CUDA it records one minibatch as a graph and replays it for every
