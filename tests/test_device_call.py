@@ -49,6 +49,7 @@ def test_the_tf32_ab_trains_every_seed_in_both_arms_and_brings_back_their_progre
             assert "train.fused_optimizer=true" in line
             assert ("train.tf32_update=true" in line) == (arm == "tf32")
     assert (logs / "gpu.txt").read_text().splitlines() == ["start tf32ab", "end tf32ab"]
+    assert "--seed 2" in (logs / "ab_tf32_s2.log").read_text()  # each run's log comes back beside its progress
 
 
 def test_the_tf32_ab_passes_its_shared_settings_to_every_arm(tmp_path):

@@ -158,13 +158,17 @@ stage_est() {
   watch_packing $! pack
   mark end est
 }
-pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv
+pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv, their logs' first 200 kB beside
   local d f run
   for d in ${AB_DIR:-/tmp/ab}/*/; do
     for f in "$d"logs/hfplp/*/progress.csv; do
       [ -f "$f" ] || continue
       run=$(basename "$(dirname "$f")" | cut -c21-)
       cp "$f" "$L/ab_$(basename "$d")_${run#paper_}_progress.csv"
+    done
+    for f in "$d"hfplp_paper_s*.log; do  # stage1_paper.sh's log of each run: the time to a ready environment
+      [ -f "$f" ] || continue
+      run=$(basename "$f" .log); head -c 200000 "$f" > "$L/ab_$(basename "$d")_${run#hfplp_paper_}.log"
     done
   done
   pack_logs
