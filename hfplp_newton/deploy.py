@@ -159,12 +159,24 @@ class DeployController:
             (:func:`load_exported_policy`).
         compensation: For a DAAC deployment, its spec and exported policy: it acts on the same
             history followed by the base action, and its delta_tau joins the torque (Eq. 9).
+        pd_fraction: alpha in (0, 1], the share of the policy's PD error e = q_ref - q (q at the observation) that
+            the motors' PD sees: q_ref' = q + alpha e, and tau_ff' = tau_ff + Kp0 (1 - alpha) e with Kp0 the trained
+            gain (``spec.kp`` at construction). At Kp0 every substep's torque is the policy's own; where the motors'
+            gain differs from Kp0 (a gain error, the paper's Fig. 7) the torque moves by alpha of what it would.
+            1: the policy's targets as they are. A position policy gets a feed-forward torque this way too.
     """
 
     def __init__(self, spec: DeploySpec, policy: Callable[[np.ndarray], np.ndarray],
-                 compensation: tuple[DeploySpec, Callable[[np.ndarray], np.ndarray]] | None = None):
+                 compensation: tuple[DeploySpec, Callable[[np.ndarray], np.ndarray]] | None = None,
+                 pd_fraction: float = 1.0):
         if spec.mode not in ("hybrid", "position"):
             raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
+        if not 0.0 < pd_fraction <= 1.0:
+            raise ValueError(f"deploy loop: pd_fraction must be in (0, 1], got {pd_fraction}")
+        self.pd_fraction = float(pd_fraction)
+        self.kp_assumed = float(spec.kp)
+        """The gain the policy's targets assume (the trained Kp) [N·m/rad]; the re-expression of ``pd_fraction``
+        keeps the torque at it, also when ``spec`` is later replaced by one of another Kp (a gain mismatch)."""
         self.spec = spec
         if self.reads_odometry:
             if not spec.legs:
@@ -195,6 +207,8 @@ class DeployController:
         self.q_ref = self.default_joint_pos.copy()
         self.tau_ff = self.tau_offset.copy() if self.spec.mode == "hybrid" else np.zeros(n)
         self.delta_tau = np.zeros(n)
+        self.q_observed = self.default_joint_pos.copy()
+        """The joint positions of the last observation [rad]: the q of ``pd_fraction``'s re-expression."""
         self.history: np.ndarray | None = None
         self.velocity = np.zeros(3)
         """The stance odometry of the last observation [m/s] (a policy that reads it)."""
@@ -228,6 +242,7 @@ class DeployController:
                                  f"{len(self.spec.legs)} foot contact flags, got {foot_contact!r}")
             self.velocity = stance_velocity(self.spec.legs, q, qd, ang_vel_b, gravity_b, foot_contact)
         obs = self.observation(ang_vel_b, gravity_b, command, q, qd)
+        self.q_observed = np.array(q, dtype=float)
         if self.history is None:
             self.history = np.tile(obs, (self.spec.history_length, 1))
         else:
@@ -247,6 +262,12 @@ class DeployController:
         self.q_ref = self.default_joint_pos + self.spec.position_scale * a[:n]
         if self.spec.mode == "hybrid":
             self.tau_ff = self.tau_offset + self.spec.torque_scale * a[n : 2 * n]
+        else:
+            self.tau_ff = np.zeros(n)
+        if self.pd_fraction < 1.0:
+            err = self.q_ref - self.q_observed
+            self.q_ref = self.q_observed + self.pd_fraction * err
+            self.tau_ff = self.tau_ff + self.kp_assumed * (1.0 - self.pd_fraction) * err
         self.last_action = a
         if self.compensation is not None:
             daac, daac_policy = self.compensation

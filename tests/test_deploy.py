@@ -119,6 +119,34 @@ def test_controller_maps_actions_and_evaluates_the_hybrid_law():
     np.testing.assert_allclose(obs[5:7], [-5.0 * 0.05, 10.0 * 0.05])  # the last substep's torque, scaled
 
 
+@pytest.mark.parametrize("mode", ["hybrid", "position"])
+def test_a_pd_fraction_keeps_every_substeps_torque_at_the_trained_gain_and_alpha_of_a_gain_change(mode):
+    import dataclasses
+
+    from hfplp_newton.deploy import DeployController
+
+    actions = np.array([[1.0, -2.0, 0.5, 4.0]]) if mode == "hybrid" else np.array([[1.0, -2.0]])
+    spec = _spec(mode=mode, torque_limits=[100.0, 100.0])  # no clamp: the law alone
+    plain, shifted = (DeployController(spec, lambda x: actions, pd_fraction=f) for f in (1.0, 0.25))
+    q = [0.05, -0.3]
+    for c in (plain, shifted):
+        for _ in range(2):  # a second step: the shift starts from the policy's torque again, it does not pile up
+            c.observe([0.0] * 3, [0.0, 0.0, -1.0], [0.0] * 3, q, [0.0, 0.0])
+            a = c.act()
+    np.testing.assert_allclose(shifted.q_ref - q, 0.25 * (plain.q_ref - q))
+    np.testing.assert_allclose(a, actions[0])  # the policy's own action: what its next observation holds
+    for q_now, qd in (([0.05, -0.3], [0.0, 0.0]), ([0.1, -0.25], [1.0, -2.0])):
+        np.testing.assert_allclose(shifted.torque(q_now, qd), plain.torque(q_now, qd))
+    trained = plain.torque(q, [0.0, 0.0])
+    for c in (plain, shifted):  # the motors' gain differs from the trained 20 (Fig. 7): the loop keeps assuming 20
+        c.spec = dataclasses.replace(c.spec, kp=40.0)
+    moved = [c.torque(q, [0.0, 0.0]) - trained for c in (plain, shifted)]
+    np.testing.assert_allclose(moved[0], 20.0 * (plain.q_ref - q))
+    np.testing.assert_allclose(moved[1], 0.25 * moved[0])
+    with pytest.raises(ValueError, match="pd_fraction must be in \\(0, 1\\], got 0.0"):
+        DeployController(spec, lambda x: actions, pd_fraction=0.0)
+
+
 def test_gravity_in_base_of_a_tilted_body():
     from hfplp_newton.deploy import gravity_in_base
 
@@ -187,6 +215,9 @@ def test_sim2sim_cli_runs_every_scenario_on_the_shipped_mjcf(tiny_hfplp_run, tmp
     assert main([str(out), "--sweep", "kp", "--seconds", "1.5", "--csv", str(sweep)]) == 0
     values = [float(r["value"]) for r in csv.DictReader(sweep.open())]
     assert values == [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]
+    assert [float(r["kp"]) for r in csv.DictReader(sweep.open())] == values  # the motors' gain of each row
+    assert main([str(out), "--pd-fraction", "1.5"]) == 2
+    assert "--pd-fraction must be in (0, 1], got 1.5" in capsys.readouterr().err
     assert main([str(tmp_path / "nothing")]) == 2
     assert "deploy.json" in capsys.readouterr().err
     assert main([str(out), "--mjcf", str(tmp_path / "missing.xml")]) == 2

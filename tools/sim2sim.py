@@ -67,6 +67,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         f"{PUSH_TRIAL_STEP_S} s apart from --push-at; 1: the one push of --push")
     p.add_argument("--payload", type=float, default=5.0, help="payload scenario: mass added to the base [kg]")
     p.add_argument("--kp", type=float, default=None, help="deploy with this Kp [N·m/rad] instead of the trained one")
+    p.add_argument("--pd-fraction", type=float, default=1.0,
+                   help="the share (0, 1] of the policy's PD error the motors see; the rest goes to the feed-forward "
+                        "torque at the trained Kp: the same torque at that Kp, alpha of the change at another "
+                        "(hfplp_newton.deploy.DeployController)")
     p.add_argument("--sweep", choices=sorted(SWEEPS), default=None,
                    help="instead of --scenario: a payload (0-20 kg, walking at 1 m/s), Kp (10-40, walking at 1 m/s) "
                         "or push sweep (0-100 N lateral for 1 s, walking at 0.5 m/s), one row per value")
@@ -142,12 +146,13 @@ def _controller(args: argparse.Namespace, spec, policy):
     from hfplp_newton.deploy import ODOMETRY_INPUT, DeployController, DeploySpec, load_exported_policy
 
     if spec.extra_inputs in ([], [ODOMETRY_INPUT]):  # a stage-1 policy; the loop computes the stance odometry
-        return DeployController(spec, policy)
+        return DeployController(spec, policy, pd_fraction=args.pd_fraction)
     base_dir = os.path.join(args.exported, "base")
     if not os.path.isfile(os.path.join(base_dir, "deploy.json")):
         raise FileNotFoundError(f"{args.exported!r} holds a DAAC policy but no base/deploy.json (export it again)")
     base_spec = DeploySpec.load(os.path.join(base_dir, "deploy.json"))
-    return DeployController(base_spec, load_exported_policy(_policy_path(base_dir, None)), compensation=(spec, policy))
+    return DeployController(base_spec, load_exported_policy(_policy_path(base_dir, None)), compensation=(spec, policy),
+                            pd_fraction=args.pd_fraction)
 
 
 def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=None) -> dict:
@@ -198,6 +203,7 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
         "distance_m": round(float(np.linalg.norm(tr.base_pos[-1, :2] - tr.base_pos[0, :2])), 3),
         "push_n": args.push if scenario == "push" else 0.0, "push_at_s": args.push_at if scenario == "push" else "",
         "odometry_error_mps": odometry_error,  # a policy on the stance odometry: |estimate - truth| in xy, as err
+        "kp": controller.spec.kp, "pd_fraction": args.pd_fraction,
     }  # fmt: skip
 
 
@@ -246,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seconds must be above the {SETTLE_S} s start-up, got {args.seconds}")
         if not 1 <= args.push_trials <= MAX_PUSH_TRIALS:
             raise ValueError(f"--push-trials must be 1..{MAX_PUSH_TRIALS}, got {args.push_trials}")
+        if not 0.0 < args.pd_fraction <= 1.0:
+            raise ValueError(f"--pd-fraction must be in (0, 1], got {args.pd_fraction}")
         if args.contact_threshold is not None and not args.contact_threshold > 0.0:
             raise ValueError(f"--contact-threshold must be a force above 0 N, got {args.contact_threshold}")
         last_push = args.push_at + (args.push_trials - 1) * PUSH_TRIAL_STEP_S
