@@ -90,6 +90,20 @@ def test_the_closing_phase_fine_tunes_each_stage1_run_on_the_sampled_charge(tmp_
     assert (tmp_path / "hfplp_closing_s1.log").read_text().split()[:4] == ["--resume", str(closing), "--max-iterations", "500"]
 
 
+def test_an_arm_of_the_closing_phase_runs_under_its_own_name_with_its_settings(tmp_path):
+    runs = tmp_path / "logs" / "hfplp"
+    (runs / "2026-12-20_05-04-06_paper_s1").mkdir(parents=True)
+    (runs / "2026-12-20_05-04-06_paper_s1" / "model_2000.pt").touch()
+    (runs / "2026-12-20_06-00-00_closing_s1").mkdir()  # the plain closing run: the arm must not resume it
+    (runs / "2026-12-20_06-00-00_closing_s1" / "model_50.pt").touch()
+    extra = "--set env.domain_rand.kp_factor=[0.5,2.0]"
+    assert _close(tmp_path, SEEDS="1", NAME="closing_kp", EXTRA=extra).returncode == 0
+    line = (tmp_path / "hfplp_closing_kp_s1.log").read_text()
+    assert "--fine-tune" in line and "--resume" not in line and "--run-name closing_kp_s1" in line and extra in line
+    r = _close(tmp_path, SEEDS="1", NAME="kp/../x")
+    assert r.returncode == 2 and "NAME must be letters, digits and _, got 'kp/../x'" in r.stderr
+
+
 def test_the_closing_phase_needs_its_stage1_run(tmp_path):
     (tmp_path / "logs" / "hfplp" / "2026-12-20_05-04-06_paper_s1").mkdir(parents=True)
     (tmp_path / "logs" / "hfplp" / "2026-12-20_05-04-06_paper_s1" / "model_2000.pt").touch()

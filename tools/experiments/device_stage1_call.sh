@@ -136,7 +136,9 @@ stage_close() {
   if [ $(wc -w <<< "${SEEDS:-1}") -gt 2 ]; then mark "close: more than two runs; not trained"; return 0; fi
   local m; m=$(minutes_left)
   mark start close
-  SEEDS=${SEEDS:-1} ITERS=${CLOSE_IT:-300} MINUTES=$m tools/experiments/stage1_closing.sh /tmp/s1 > $L/driver_close.log 2>&1 &
+  # CLOSE_NAME / CLOSE_EXTRA: an arm of the closing phase, under a run name of its own
+  SEEDS=${SEEDS:-1} ITERS=${CLOSE_IT:-300} MINUTES=$m NAME=${CLOSE_NAME:-closing} EXTRA="${CLOSE_EXTRA:-}" \
+    tools/experiments/stage1_closing.sh /tmp/s1 > $L/driver_close.log 2>&1 &
   watch_packing $! pack
   mark end close
 }
