@@ -4,6 +4,7 @@ On the CPU the graphed update runs its steps eagerly; that path is what is compa
 The CUDA recording replays those same steps (tools/experiments/graphed_update_check.py compares it on a GPU).
 """
 
+import copy
 from types import SimpleNamespace
 
 import pytest
@@ -115,3 +116,31 @@ def test_the_check_script_restores_one_state_and_finds_both_updates_alike(tmp_pa
     for key, value in result["losses"]["eager"].items():
         assert result["losses"]["graphed"][key] == pytest.approx(value, rel=1e-4, abs=1e-7), key
     assert len(result["update_s_all"]["eager"]) == len(result["update_s_all"]["graphed"]) == 1
+
+
+def test_a_recording_is_renewed_when_what_it_holds_changes_and_rebound_buffers_go_back_in_place(tmp_path):
+    """The CUDA-only bookkeeping, on the CPU: the capture key follows the critic warm-up (requires_grad), a checkpoint
+    load (Adam's state storages) and the minibatch shape; a normalizer's re-bound ``_std`` is copied back."""
+    _, runner = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), "--seed", "2", *TINY, *FUSED,
+                                  "--set", "train.graphed_update=true", "--set", "train.actor.obs_normalization=true"]))
+    graphed = runner.alg.graphed_update
+    key = graphed._capture_key()
+    assert graphed._capture_key() == key
+    actor_param = next(runner.alg.actor.parameters())
+    actor_param.requires_grad_(False)
+    assert graphed._capture_key() != key
+    actor_param.requires_grad_(True)
+    assert graphed._capture_key() == key
+    saved = copy.deepcopy(runner.alg.optimizer.state_dict())  # as torch.load gives it: tensors of their own
+    runner.alg.optimizer.load_state_dict(saved)
+    assert graphed._capture_key() != key
+
+    graphed.pin_buffers()
+    norm = runner.alg.actor.obs_normalizer
+    pinned_std = norm._std
+    norm.update(torch.randn(64, norm._mean.shape[-1]) * 3.0)  # rsl-rl re-binds _std here
+    assert norm._std is not pinned_std
+    fresh = norm._std.clone()
+    graphed._restore_pinned()
+    assert norm._std is pinned_std
+    torch.testing.assert_close(pinned_std, fresh)

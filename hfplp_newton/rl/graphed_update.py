@@ -166,13 +166,7 @@ class GraphedPPOUpdate:
         self.alg.optimizer.zero_grad()
         for group in self.alg.optimizer.param_groups:
             group["capturable"] = True  # fused Adam keeps its step counts on the device
-        self.pinned = [
-            (module, name, buf)
-            for model in (self.alg.actor, self.alg.critic)
-            for module in model.modules()
-            for name, buf in module._buffers.items()
-            if buf is not None
-        ]
+        self.pin_buffers()
         graph = torch.cuda.CUDAGraph()
         with torch.cuda.graph(graph):
             self.step()
@@ -180,7 +174,19 @@ class GraphedPPOUpdate:
         self.graph_key = self._capture_key()
         self.captures += 1
 
+    def pin_buffers(self) -> None:
+        """Remember the actor's and critic's buffers as they are now: the tensors a recording reads."""
+        self.pinned = [
+            (module, name, buf)
+            for model in (self.alg.actor, self.alg.critic)
+            for module in model.modules()
+            for name, buf in module._buffers.items()
+            if buf is not None
+        ]
+
     def _restore_pinned(self) -> None:
+        """Copy a buffer that a module has re-bound since :meth:`pin_buffers` into the pinned tensor, and bind that
+        one again (rsl-rl's normalizer re-binds ``_std`` at every update)."""
         for module, name, recorded in self.pinned:
             current = module._buffers.get(name)
             if current is not recorded and current is not None:
@@ -188,6 +194,8 @@ class GraphedPPOUpdate:
                 module._buffers[name] = recorded
 
     def _capture_key(self) -> tuple:
+        """What a recording holds fixed: the optimizer, which parameters take a gradient, the storages of the
+        parameters and of Adam's state, the minibatch shape. A change means a new recording."""
         opt = self.alg.optimizer
         params = [p for g in opt.param_groups for p in g["params"]]
         states = [t for p in params for t in opt.state.get(p, {}).values() if torch.is_tensor(t)]
