@@ -29,7 +29,7 @@ import numpy as np
 from .leg_kinematics import CONTACT_FORCE_THRESHOLD, stance_velocity
 
 __all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
-           "spec_from_config"]
+           "reexpress_targets", "spec_from_config"]
 
 DEPLOY_OBS_TERMS = ("base_ang_vel", "projected_gravity", "velocity_command", "joint_pos", "joint_vel", "joint_torque", "last_action")
 """The proprioceptive terms a deploy loop can measure, in any order a policy was trained with."""
@@ -141,6 +141,14 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
 
 DAAC_CLIP_ACTIONS = 10.0
 """Bound on DAAC's raw action (``CompensationEnv``'s default)."""
+
+
+def reexpress_targets(q_ref, tau_ff, q, alpha: float, kp0):
+    """(q_ref', tau_ff') = (q + alpha e, tau_ff + kp0 (1 - alpha) e) with e = q_ref - q: the same ``kp0 q_ref +
+    tau_ff``, so at gain ``kp0`` the hybrid law's torque is unchanged at every q, with alpha of the PD error left
+    [rad, N·m]. Plain arithmetic: numpy arrays (the deploy loop) or torch tensors (the env) alike."""
+    err = q_ref - q
+    return q + alpha * err, tau_ff + kp0 * (1.0 - alpha) * err
 
 
 def gravity_in_base(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -265,9 +273,8 @@ class DeployController:
         else:
             self.tau_ff = np.zeros(n)
         if self.pd_fraction < 1.0:
-            err = self.q_ref - self.q_observed
-            self.q_ref = self.q_observed + self.pd_fraction * err
-            self.tau_ff = self.tau_ff + self.kp_assumed * (1.0 - self.pd_fraction) * err
+            self.q_ref, self.tau_ff = reexpress_targets(self.q_ref, self.tau_ff, self.q_observed, self.pd_fraction,
+                                                        self.kp_assumed)
         self.last_action = a
         if self.compensation is not None:
             daac, daac_policy = self.compensation

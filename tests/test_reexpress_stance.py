@@ -6,6 +6,8 @@ import csv
 import pytest
 import torch
 
+from hfplp_newton.deploy import reexpress_targets
+
 from .conftest import load_experiment
 
 reexpress = load_experiment("reexpress_stance")
@@ -20,7 +22,7 @@ def test_the_torque_is_the_same_at_the_assumed_gains_and_moves_by_alpha_elsewher
     q_ref, tau_ff, q, q_now = (torch.randn(5, 12, generator=gen) for _ in range(4))
     kp0 = torch.full((5, 12), 20.0)
     for alpha in (1.0, 0.5, 0.25, 0.0):
-        q_ref2, tau_ff2 = reexpress.reexpress(q_ref, tau_ff, q, alpha, kp0)
+        q_ref2, tau_ff2 = reexpress_targets(q_ref, tau_ff, q, alpha, kp0)
         torch.testing.assert_close((q_ref2 - q), alpha * (q_ref - q))  # alpha of the error is left
         torch.testing.assert_close(_torque(q_ref2, tau_ff2, q_now, kp0), _torque(q_ref, tau_ff, q_now, kp0))
         kp = torch.full((5, 12), 35.0)  # another joint: the torque moves by (Kp - Kp0) alpha e, not (Kp - Kp0) e

@@ -28,7 +28,9 @@ import argparse
 import os
 import sys
 
-__all__ = ["main", "parse_fractions", "reexpress"]
+from hfplp_newton.deploy import reexpress_targets
+
+__all__ = ["main", "parse_fractions"]
 
 
 def parse_fractions(text: str, name: str, low: float, high: float) -> list[float]:
@@ -47,12 +49,6 @@ def parse_fractions(text: str, name: str, low: float, high: float) -> list[float
     return values
 
 
-def reexpress(q_ref, tau_ff, q, alpha: float, kp0):
-    """(q_ref', tau_ff') of the module docstring: the same ``Kp0 q_ref + tau_ff`` with ``alpha`` of the error."""
-    err = q_ref - q
-    return q + alpha * err, tau_ff + kp0 * (1.0 - alpha) * err
-
-
 def _patch(actuator, base, alpha: float, kp0) -> None:
     """Make ``actuator.apply_actions`` write the re-expressed targets (with ``base``'s joint positions then)."""
     apply = actuator.apply_actions
@@ -61,7 +57,7 @@ def _patch(actuator, base, alpha: float, kp0) -> None:
         apply(actions)
         if actuator.cfg.mode != "hybrid":  # a position policy: no tau_ff of its own (apply_actions leaves it)
             actuator.tau_ff.zero_()
-        q_ref, tau_ff = reexpress(actuator.q_ref, actuator.tau_ff, base.joint_pos, alpha, kp0)
+        q_ref, tau_ff = reexpress_targets(actuator.q_ref, actuator.tau_ff, base.joint_pos, alpha, kp0)
         actuator.q_ref.copy_(q_ref)
         actuator.tau_ff.copy_(tau_ff)
 
