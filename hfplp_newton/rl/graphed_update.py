@@ -131,8 +131,7 @@ class GraphedPPOUpdate:
     def _load(self, batch) -> None:
         """Copy ``batch`` into the static tensors (made on the first minibatch, or when its size changes)."""
         if self.batch is None or self.batch.actions.shape != batch.actions.shape:
-            self.batch = _clone_batch(batch)
-            self.graph_key = None
+            self.batch = _clone_batch(batch)  # a new shape: the capture key changes with it
             return
         s = self.batch
         s.observations.update_(batch.observations)
@@ -171,7 +170,6 @@ class GraphedPPOUpdate:
         with torch.cuda.graph(graph):
             self.step()
         self.graph = graph
-        self.graph_key = self._capture_key()
         self.captures += 1
 
     def pin_buffers(self) -> None:
