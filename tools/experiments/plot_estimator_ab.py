@@ -62,11 +62,9 @@ def main(argv: list[str]) -> int:
         if not os.path.isfile(path):
             print(f"plot_estimator_ab.py: error: no file {path!r}", file=sys.stderr)
             return 2
-    import matplotlib
+    from hfplp_newton.evaluation.common import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     curves = speed_curves(walk)
     estimates = [estimate_points(path) for path in checks]
     colors = {arm: f"C{i}" for i, arm in enumerate(sorted(set(curves) | {arm for arm, _ in estimates}))}
@@ -86,9 +84,7 @@ def main(argv: list[str]) -> int:
     right.set(xlabel="true v_x [m/s]", ylabel="CENet's v_x estimate [m/s]", title="flat, 1 m/s command (labels: damping)")
     right.legend()
     fig.tight_layout()
-    tmp = out + ".part.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, out)
+    save_figure(fig, out)
     print(f"wrote {out}")
     return 0
 

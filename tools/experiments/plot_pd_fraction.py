@@ -37,11 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     missing = [path for path in paths.values() if not os.path.isfile(path)]
     if missing:
         p.error(f"no sweep table {missing[0]}")
-    import matplotlib
+    from hfplp_newton.evaluation.common import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     cols = min(4, len(args.policies))
     rows = math.ceil(len(args.policies) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.8 * rows), sharey=True, squeeze=False)
@@ -59,9 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in range(rows):
         axes[r][0].set_ylabel("walk error at 1 m/s [m/s]", fontsize=8)
     fig.tight_layout()
-    tmp = args.out + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, args.out)
+    save_figure(fig, args.out)
     print(f"[plot_pd_fraction] wrote {args.out}")
     return 0
 
