@@ -1,0 +1,71 @@
+"""tools/experiments/unfinished_runs.py: the resumable state of unfinished runs survives a new checkout."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.conftest import load_experiment
+
+ur = load_experiment("unfinished_runs")
+
+
+def make_run(path, max_iterations, iterations, base=False):
+    path.mkdir(parents=True)
+    (path / "config.json").write_text(json.dumps({"train": {"max_iterations": max_iterations}}))
+    (path / "progress.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(iterations[-1] + 1)))
+    for it in iterations:
+        (path / f"model_{it}.pt").write_bytes(f"state {it}".encode())
+    if base:
+        (path / "base").mkdir()
+        (path / "base" / "config.json").write_text("{}")
+        (path / "base" / "model_900.pt").write_bytes(b"frozen base")
+    return path
+
+
+def test_save_keeps_the_newest_checkpoint_of_unfinished_runs_only(tmp_path):
+    repo, store = tmp_path / "repo", tmp_path / "repo" / "store"
+    daac = make_run(repo / "logs/s2/hfplp_daac/2026-12-23_seed2", 1000, [400, 450], base=True)
+    make_run(repo / "logs/s2/hfplp_ft/2026-12-21_seed1", 1000, [950, 999])
+    lines = ur.save([repo / "logs/s2"], store, repo)
+    kept = store / "logs/s2/hfplp_daac/2026-12-23_seed2"
+    assert sorted(p.name for p in kept.iterdir()) == ["base", "config.json", "model_450.pt", "progress.csv"]
+    assert (kept / "base" / "model_900.pt").read_bytes() == b"frozen base"
+    assert not (store / "logs/s2/hfplp_ft").exists()  # finished at model_999 of 1000
+    assert len(lines) == 1 and "iteration 450 of 999" in lines[0]
+    # the run goes on and then finishes: the store follows, and drops it at the end
+    (daac / "model_500.pt").write_bytes(b"state 500")
+    ur.save([repo / "logs/s2"], store, repo)
+    assert sorted(p.name for p in kept.glob("model_*.pt")) == ["model_500.pt"]
+    (daac / "model_999.pt").write_bytes(b"state 999")
+    assert "dropped" in ur.save([repo / "logs/s2"], store, repo)[0]
+    assert not kept.exists()
+
+
+def test_restore_brings_runs_back_to_a_new_checkout_without_overwriting_newer_ones(tmp_path):
+    old, new = tmp_path / "old", tmp_path / "new"
+    make_run(old / "logs/s2/hfplp_daac/r_seed2", 1000, [450], base=True)
+    make_run(old / "logs/s2/dreamwaq_ft/r_seed2", 1000, [300])
+    store = tmp_path / "store"
+    ur.save([old / "logs"], store, old)
+    make_run(new / "logs/s2/dreamwaq_ft/r_seed2", 1000, [350])  # this checkout trained it further
+    lines = ur.restore(store, new)
+    back = new / "logs/s2/hfplp_daac/r_seed2"
+    assert (back / "model_450.pt").read_bytes() == b"state 450"
+    assert (back / "base" / "model_900.pt").exists() and (back / "progress.csv").exists()
+    assert sorted(p.name for p in (new / "logs/s2/dreamwaq_ft/r_seed2").glob("model_*.pt")) == ["model_350.pt"]
+    assert any("kept" in line and "350" in line for line in lines)
+
+
+def test_bad_inputs_name_the_bad_value(tmp_path):
+    with pytest.raises(SystemExit, match="no folder"):
+        ur.save([tmp_path / "absent"], tmp_path / "store", tmp_path)
+    run = tmp_path / "logs" / "r"
+    run.mkdir(parents=True)
+    (run / "config.json").write_text("{}")
+    (run / "model_3.pt").write_bytes(b"x")
+    with pytest.raises(SystemExit, match="max_iterations"):
+        ur.save([tmp_path / "logs"], tmp_path / "store", tmp_path)
+    with pytest.raises(SystemExit, match="outside the repository"):
+        ur.save([tmp_path / "logs"], tmp_path / "store", tmp_path / "elsewhere")

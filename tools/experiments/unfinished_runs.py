@@ -1,0 +1,139 @@
+"""Keep the training runs that have not reached their last iteration across checkouts.
+
+``logs/`` and ``.device/`` are git-ignored, and a new checkout holds only what landed: a multi-session run (stage 2's
+seeds need about four device calls each, a session lends three) is lost with its checkout unless its resumable
+state is committed. ``save`` copies, for every unfinished run under each ROOT, what ``hfplp-train --resume`` needs
+(the newest full checkpoint with its optimizer state, ``config.json``, ``progress.csv``, and a DAAC run's frozen
+``base/``) into STORE under the run's path relative to the repository (``logs/s2/hfplp_daac/<run>/`` is kept as
+``STORE/logs/s2/hfplp_daac/<run>/``), and drops from STORE the runs that have finished since. ``restore`` copies
+every stored run back to its path, never over a newer checkpoint there.
+
+A run is unfinished while its newest ``model_N.pt`` is below ``train.max_iterations - 1`` of its ``config.json``
+(rsl-rl saves ``model_{max_iterations - 1}.pt`` at the end of a run). Finished runs are committed slim, in their own
+folder of ``checkpoints/`` (``hfplp_newton.rl.runner.slim_checkpoint``).
+
+Usage: python tools/experiments/unfinished_runs.py save ROOT... [--store checkpoints/unfinished]
+       python tools/experiments/unfinished_runs.py restore [--store checkpoints/unfinished]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import sys
+from pathlib import Path
+
+_MODEL = re.compile(r"model_(\d+)\.pt$")
+REPO = Path(__file__).resolve().parents[2]
+STORE = Path("checkpoints/unfinished")
+RUN_FILES = ("config.json", "progress.csv")
+
+
+def newest_checkpoint(run: Path) -> tuple[int, Path] | None:
+    """(iteration, path) of the run's newest ``model_N.pt``; None if it has none."""
+    found = [(int(m.group(1)), p) for p in run.glob("model_*.pt") if (m := _MODEL.search(p.name))]
+    return max(found) if found else None
+
+
+def last_iteration(run: Path) -> int:
+    """The iteration of the checkpoint that ends the run: ``train.max_iterations - 1`` of its ``config.json``."""
+    cfg = run / "config.json"
+    try:
+        return int(json.loads(cfg.read_text())["train"]["max_iterations"]) - 1
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise SystemExit(f"unfinished_runs: {cfg} names no train.max_iterations ({err})") from err
+
+
+def runs_under(root: Path) -> list[Path]:
+    """Every run folder under ``root`` (a folder with a ``config.json`` and a ``model_N.pt``), not a DAAC ``base/``."""
+    return sorted(
+        c.parent for c in root.rglob("config.json") if c.parent.name != "base" and newest_checkpoint(c.parent)
+    )
+
+
+def copy_run(src: Path, dst: Path, checkpoint: Path) -> None:
+    """``checkpoint``, the run files and ``base/`` of ``src`` into ``dst``, replacing what was there (via a sibling)."""
+    tmp = dst.with_name(dst.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    shutil.copy2(checkpoint, tmp / checkpoint.name)
+    for name in RUN_FILES:
+        if (src / name).exists():
+            shutil.copy2(src / name, tmp / name)
+    if (src / "base").is_dir():
+        shutil.copytree(src / "base", tmp / "base")
+    shutil.rmtree(dst, ignore_errors=True)
+    tmp.rename(dst)
+
+
+def relative_to_repo(run: Path, repo: Path) -> Path:
+    try:
+        return run.resolve().relative_to(repo)
+    except ValueError as err:
+        raise SystemExit(f"unfinished_runs: run {run} is outside the repository {repo}") from err
+
+
+def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
+    """Keep every unfinished run under ``roots`` in ``store``; drop the stored ones that finished. Returns the lines
+    it printed."""
+    lines = []
+    for root in roots:
+        if not root.is_dir():
+            raise SystemExit(f"unfinished_runs: no folder {root}")
+        for run in runs_under(root):
+            it, ckpt = newest_checkpoint(run)
+            dst = store / relative_to_repo(run, repo)
+            if it >= last_iteration(run):
+                if dst.exists():
+                    shutil.rmtree(dst)
+                    lines.append(f"finished at iteration {it}, dropped from the store: {run}")
+                continue
+            if newest_checkpoint(dst) == (it, dst / ckpt.name):
+                lines.append(f"already stored at iteration {it}: {run}")
+                continue
+            copy_run(run, dst, ckpt)
+            lines.append(f"stored at iteration {it} of {last_iteration(run)}: {run} -> {dst}")
+    return lines
+
+
+def restore(store: Path, repo: Path = REPO) -> list[str]:
+    """Copy every stored run back to its path under ``repo``, unless that path holds a checkpoint as new or newer."""
+    lines = []
+    if not store.is_dir():
+        return [f"nothing stored in {store}"]
+    for kept in runs_under(store):
+        it, ckpt = newest_checkpoint(kept)
+        dst = repo / kept.relative_to(store)
+        there = newest_checkpoint(dst) if dst.is_dir() else None
+        if there and there[0] >= it:
+            lines.append(f"kept {dst}: it has iteration {there[0]}, the store {it}")
+            continue
+        if dst.is_dir():  # an older state of the run: its files stay, the stored ones go beside and over them
+            for name in (ckpt.name, *RUN_FILES):
+                if (kept / name).exists():
+                    shutil.copy2(kept / name, dst / name)
+            if (kept / "base").is_dir() and not (dst / "base").exists():
+                shutil.copytree(kept / "base", dst / "base")
+        else:
+            copy_run(kept, dst, ckpt)
+        lines.append(f"restored iteration {it}: {dst}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="verb", required=True)
+    p_save = sub.add_parser("save", help="keep the unfinished runs under each ROOT in the store")
+    p_save.add_argument("roots", nargs="+", type=Path, help="folders of runs, e.g. logs/s2 .device/s1/logs")
+    p_restore = sub.add_parser("restore", help="copy the stored runs back to their paths")
+    for p in (p_save, p_restore):
+        p.add_argument("--store", type=Path, default=REPO / STORE, help="default: %(default)s")
+    args = parser.parse_args(argv)
+    lines = save(args.roots, args.store) if args.verb == "save" else restore(args.store)
+    print("\n".join(lines) if lines else "unfinished_runs: no runs", file=sys.stdout)
+
+
+if __name__ == "__main__":
+    main()
