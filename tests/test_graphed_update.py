@@ -144,3 +144,31 @@ def test_a_recording_is_renewed_when_what_it_holds_changes_and_rebound_buffers_g
     graphed._restore_pinned()
     assert norm._std is pinned_std
     torch.testing.assert_close(pinned_std, fresh)
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq", "hfplp_daac"])
+def test_a_minibatch_step_reads_nothing_back_to_the_host(task, tmp_path, monkeypatch, request):
+    """What a CUDA graph recording refuses, caught on the CPU: a minibatch step may not read the device. The host reads
+    that broke the first GPU recording (2026-12-23, H100: ``torch.normal``'s check that std >= 0) and the usual ones
+    (``.item()``, ``.tolist()``, ``bool()`` of a tensor) raise inside ``GraphedPPOUpdate.step`` here."""
+    base = ["--base", request.getfixturevalue("tiny_hfplp_run")] if task == "hfplp_daac" else []
+    steps = []
+    step = GraphedPPOUpdate.step
+
+    def refuse(what):
+        def read(*args, **kwargs):
+            raise AssertionError(f"a minibatch step read the device: {what}")
+        return read
+
+    def checked_step(self):
+        with monkeypatch.context() as m:
+            m.setattr(torch, "normal", refuse("torch.normal"))
+            for name in ("item", "tolist", "__bool__"):
+                m.setattr(torch.Tensor, name, refuse(f"Tensor.{name}"))
+            step(self)
+        steps.append(1)
+
+    monkeypatch.setattr(GraphedPPOUpdate, "step", checked_step)
+    train(parse_args(["--task", task, "--logdir", str(tmp_path / "run"), *TINY, *FUSED, *base,
+                      "--set", "train.graphed_update=true"]))
+    assert steps, "the run made no graphed minibatch step"

@@ -14,11 +14,25 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-__all__ = ["WARMUP_MINIBATCHES", "GraphedPPOUpdate", "check_graphable", "graph_update"]
+__all__ = ["WARMUP_MINIBATCHES", "GraphedPPOUpdate", "check_graphable", "graph_update", "set_action_distribution"]
 
 WARMUP_MINIBATCHES = 3
 """Minibatches run eagerly on a side stream before a graph is recorded: PyTorch's rule for capturing a backward
 pass (lazy cuBLAS and autograd state). They are real minibatches of the update, not extra steps."""
+
+
+def set_action_distribution(actor, observations) -> None:
+    """Set ``actor``'s action distribution at ``observations`` as ``actor(observations, stochastic_output=True)`` does.
+
+    rsl-rl's forward then returns an action drawn with ``torch.normal(mean, std)``, which checks ``std >= 0`` on the
+    host: a CUDA graph recording refuses that read (``cudaErrorStreamCaptureUnsupported``, H100, 2026-12-23). The
+    update never reads the action, so the draw is made as ``randn`` of its shape instead: the same random numbers, so
+    the runs keep rsl-rl's random stream.
+    """
+    actor.distribution.update(actor.mlp(actor.get_latent(observations, None, None)))
+    with torch.no_grad():
+        mean = actor.distribution.mean
+        torch.randn(mean.shape, dtype=mean.dtype, device=mean.device)
 
 
 def check_graphable(alg) -> None:
@@ -66,6 +80,9 @@ class GraphedPPOUpdate:
         self.pinned: list[tuple[nn.Module, str, torch.Tensor]] = []
         self.eager_left = WARMUP_MINIBATCHES
         self.captures = 0
+        # one side stream for the warm-up minibatches and the recording: autograd's gradient accumulators, which the
+        # actor's distribution keeps alive from one minibatch to the next, then run on the stream that records them
+        self.stream = torch.cuda.Stream(device=alg.device) if self.use_graph else None
 
     # ------------------------------------------------------------------ one minibatch
     def step(self) -> None:
@@ -75,7 +92,7 @@ class GraphedPPOUpdate:
         if alg.normalize_advantage_per_mini_batch:
             with torch.no_grad():
                 advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-        alg.actor(b.observations, masks=None, hidden_state=None, stochastic_output=True)
+        set_action_distribution(alg.actor, b.observations)
         actions_log_prob = alg.actor.get_output_log_prob(b.actions)
         values = alg.critic(b.observations, masks=None, hidden_state=None)
         distribution_params = alg.actor.output_distribution_params
@@ -149,11 +166,10 @@ class GraphedPPOUpdate:
             self.graph, self.graph_key, self.eager_left = None, key, WARMUP_MINIBATCHES
         if self.eager_left > 0:
             self.eager_left -= 1
-            side = torch.cuda.Stream()
-            side.wait_stream(torch.cuda.current_stream())
-            with torch.cuda.stream(side):
+            self.stream.wait_stream(torch.cuda.current_stream())
+            with torch.cuda.stream(self.stream):
                 self.step()
-            torch.cuda.current_stream().wait_stream(side)
+            torch.cuda.current_stream().wait_stream(self.stream)
             return
         if self.graph is None:
             self._capture()
@@ -167,8 +183,10 @@ class GraphedPPOUpdate:
             group["capturable"] = True  # fused Adam keeps its step counts on the device
         self.pin_buffers()
         graph = torch.cuda.CUDAGraph()
-        with torch.cuda.graph(graph):
+        self.stream.wait_stream(torch.cuda.current_stream())
+        with torch.cuda.graph(graph, stream=self.stream):
             self.step()
+        torch.cuda.current_stream().wait_stream(self.stream)
         self.graph = graph
         self.captures += 1
 
