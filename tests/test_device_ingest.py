@@ -1,5 +1,6 @@
 """tools/experiments/device_ingest.sh unpacks a device call's files so that the next call resumes from them: the
-stage-2 runs keep their newest checkpoint alone in logs/s2 (small enough to carry), the older ones kept aside."""
+stage-2 runs keep their newest checkpoint alone in logs/s2 (small enough to carry), the older ones kept aside, and
+the unfinished ones are kept in checkpoints/unfinished, where a new checkout finds them."""
 
 import os
 import shutil
@@ -19,6 +20,7 @@ def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older
     repo = tmp_path / "repo"
     (repo / "tools" / "experiments").mkdir(parents=True)
     shutil.copy(_INGEST, repo / "tools" / "experiments" / "device_ingest.sh")
+    shutil.copy(os.path.join(os.path.dirname(_INGEST), "unfinished_runs.py"), repo / "tools" / "experiments")
     run = "s2/hfplp_ft/2026-12-21_18-41-38_seed1"
     (repo / "logs" / run).mkdir(parents=True)
     (repo / "logs" / run / "model_236.pt").write_bytes(b"older")  # from the call before
@@ -29,6 +31,7 @@ def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older
     (call / "call_logs" / "s2_hfplp_ft_seed1_latest.txt").write_text(f"/tmp/{run}/model_480.pt\n")
     (call / run).mkdir(parents=True)
     (call / run / "progress.csv").write_text("iteration\n480\n")
+    (call / run / "config.json").write_text('{"train": {"max_iterations": 1000}}')
     files = tmp_path / "files"
     files.mkdir()
     _tar(files / "call_logs.tar", call, ["call_logs"])
@@ -42,3 +45,6 @@ def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older
     assert (repo / "logs" / run / "progress.csv").read_text() == "iteration\n480\n"
     aside = repo / "logs" / "device" / "c1" / "s2.replaced" / "hfplp_ft" / "2026-12-21_18-41-38_seed1" / "model_236.pt"
     assert aside.read_bytes() == b"older"  # nothing is lost
+    stored = repo / "checkpoints" / "unfinished" / "logs" / run
+    assert sorted(p.name for p in stored.iterdir()) == ["config.json", "model_480.pt", "progress.csv"]
+    assert (stored / "model_480.pt").read_bytes() == b"newest"

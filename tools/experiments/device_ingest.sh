@@ -2,7 +2,7 @@
 # Unpack what one device call (tools/experiments/device_stage1_call.sh) brought back, so the next call
 # resumes from it: the Warp kernel cache into .device/warp_cache.tar.xz, the stage-1 logs and latest
 # checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, stage 2
-# into logs/s2/, and the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
+# into logs/s2/ (and the unfinished stage-2 runs into checkpoints/unfinished), and the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
 # DEST/s1.replaced).
 #
 # Usage: tools/experiments/device_ingest.sh FILES_AT [DEST]   (DEST default: logs/device/<UTC time>)
@@ -60,6 +60,9 @@ if [ -f "$F/s2_logs.tar" ]; then
     # shellcheck disable=SC2086
     mv $older "$DEST/s2.replaced/$rel" && echo "older checkpoints of $run -> $DEST/s2.replaced/$rel"
   done
+  # logs/ does not outlive the checkout: the unfinished runs' resumable state goes where a new checkout finds it
+  # (commit checkpoints/unfinished; unfinished_runs.py restore brings it back)
+  python3 tools/experiments/unfinished_runs.py save logs/s2
 fi
 # the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
 # logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)
