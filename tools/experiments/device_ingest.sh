@@ -2,8 +2,8 @@
 # Unpack what one device call (tools/experiments/device_stage1_call.sh) brought back, so the next call
 # resumes from it: the Warp kernel cache into .device/warp_cache.tar.xz, the stage-1 logs and latest
 # checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, stage 2
-# into logs/s2/ (and the unfinished stage-2 runs into checkpoints/unfinished), and the call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as
-# DEST/s1.replaced).
+# into logs/s2/ (and its unfinished runs into checkpoints/unfinished, tools/experiments/unfinished_runs.py), and the
+# call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as DEST/s1.replaced).
 #
 # Usage: tools/experiments/device_ingest.sh FILES_AT [DEST]   (DEST default: logs/device/<UTC time>)
 set -euo pipefail
