@@ -11,6 +11,8 @@ minibatch. On the CPU it runs the same steps eagerly, which is what the tests co
 
 from __future__ import annotations
 
+import contextlib
+
 import torch
 from torch import nn
 
@@ -166,10 +168,8 @@ class GraphedPPOUpdate:
             self.graph, self.graph_key, self.eager_left = None, key, WARMUP_MINIBATCHES
         if self.eager_left > 0:
             self.eager_left -= 1
-            self.stream.wait_stream(torch.cuda.current_stream())
-            with torch.cuda.stream(self.stream):
+            with self._joined_side_stream(), torch.cuda.stream(self.stream):
                 self.step()
-            torch.cuda.current_stream().wait_stream(self.stream)
             return
         if self.graph is None:
             self._capture()
@@ -183,12 +183,17 @@ class GraphedPPOUpdate:
             group["capturable"] = True  # fused Adam keeps its step counts on the device
         self.pin_buffers()
         graph = torch.cuda.CUDAGraph()
-        self.stream.wait_stream(torch.cuda.current_stream())
-        with torch.cuda.graph(graph, stream=self.stream):
+        with self._joined_side_stream(), torch.cuda.graph(graph, stream=self.stream):
             self.step()
-        torch.cuda.current_stream().wait_stream(self.stream)
         self.graph = graph
         self.captures += 1
+
+    @contextlib.contextmanager
+    def _joined_side_stream(self):
+        """The side stream starts after the work queued so far, and the current stream goes on after the side's."""
+        self.stream.wait_stream(torch.cuda.current_stream())
+        yield
+        torch.cuda.current_stream().wait_stream(self.stream)
 
     def pin_buffers(self) -> None:
         """Remember the actor's and critic's buffers as they are now: the tensors a recording reads."""

@@ -14,19 +14,19 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import tarfile
 from pathlib import Path
 
-from hfplp_newton.rl.runner import slim_checkpoint
-
-_MODEL = re.compile(r"model_(\d+)\.pt$")
+from hfplp_newton.rl.runner import list_checkpoints, slim_checkpoint
 
 
 def kept_checkpoints(run: Path, newer_than: float) -> list[Path]:
     """``model_N.pt`` of ``run`` modified after ``newer_than`` (a POSIX time), by iteration."""
-    found = [(int(m.group(1)), p) for p in run.glob("model_*.pt") if (m := _MODEL.search(p.name))]
-    return [p for _, p in sorted(found) if p.stat().st_mtime > newer_than]
+    try:
+        found = list_checkpoints(str(run))
+    except FileNotFoundError:
+        return []
+    return [Path(p) for _, p in found if Path(p).stat().st_mtime > newer_than]
 
 
 def newest_that_fit(files: list[Path], max_bytes: int) -> list[Path]:

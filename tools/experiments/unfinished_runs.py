@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import shutil
 import sys
 from pathlib import Path
 
-_MODEL = re.compile(r"model_(\d+)\.pt$")
+from hfplp_newton.rl.runner import list_checkpoints
+
 REPO = Path(__file__).resolve().parents[2]
 STORE = Path("checkpoints/unfinished")
 RUN_FILES = ("config.json", "progress.csv")
@@ -33,8 +33,11 @@ RUN_FILES = ("config.json", "progress.csv")
 
 def newest_checkpoint(run: Path) -> tuple[int, Path] | None:
     """(iteration, path) of the run's newest ``model_N.pt``; None if it has none."""
-    found = [(int(m.group(1)), p) for p in run.glob("model_*.pt") if (m := _MODEL.search(p.name))]
-    return max(found) if found else None
+    try:
+        it, path = list_checkpoints(str(run))[-1]
+    except FileNotFoundError:
+        return None
+    return it, Path(path)
 
 
 def last_iteration(run: Path) -> int:
@@ -53,17 +56,23 @@ def runs_under(root: Path) -> list[Path]:
     )
 
 
+def copy_run_files(src: Path, dst: Path, checkpoint: Path) -> None:
+    """``checkpoint`` and the run files of ``src`` into the folder ``dst``, over what is there; ``src``'s ``base/``
+    where ``dst`` has none."""
+    shutil.copy2(checkpoint, dst / checkpoint.name)
+    for name in RUN_FILES:
+        if (src / name).exists():
+            shutil.copy2(src / name, dst / name)
+    if (src / "base").is_dir() and not (dst / "base").exists():
+        shutil.copytree(src / "base", dst / "base")
+
+
 def copy_run(src: Path, dst: Path, checkpoint: Path) -> None:
     """``checkpoint``, the run files and ``base/`` of ``src`` into ``dst``, replacing what was there (via a sibling)."""
     tmp = dst.with_name(dst.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    shutil.copy2(checkpoint, tmp / checkpoint.name)
-    for name in RUN_FILES:
-        if (src / name).exists():
-            shutil.copy2(src / name, tmp / name)
-    if (src / "base").is_dir():
-        shutil.copytree(src / "base", tmp / "base")
+    copy_run_files(src, tmp, checkpoint)
     shutil.rmtree(dst, ignore_errors=True)
     tmp.rename(dst)
 
@@ -76,8 +85,8 @@ def relative_to_repo(run: Path, repo: Path) -> Path:
 
 
 def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
-    """Keep every unfinished run under ``roots`` in ``store``; drop the stored ones that finished. Returns the lines
-    it printed."""
+    """Keep every unfinished run under ``roots`` in ``store``; drop the stored ones that finished. Returns a line
+    per run saying what was done."""
     lines = []
     for root in roots:
         if not root.is_dir():
@@ -85,7 +94,8 @@ def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
         for run in runs_under(root):
             it, ckpt = newest_checkpoint(run)
             dst = store / relative_to_repo(run, repo)
-            if it >= last_iteration(run):
+            last = last_iteration(run)
+            if it >= last:
                 if dst.exists():
                     shutil.rmtree(dst)
                     lines.append(f"finished at iteration {it}, dropped from the store: {run}")
@@ -94,7 +104,7 @@ def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
                 lines.append(f"already stored at iteration {it}: {run}")
                 continue
             copy_run(run, dst, ckpt)
-            lines.append(f"stored at iteration {it} of {last_iteration(run)}: {run} -> {dst}")
+            lines.append(f"stored at iteration {it} of {last}: {run} -> {dst}")
     return lines
 
 
@@ -111,11 +121,7 @@ def restore(store: Path, repo: Path = REPO) -> list[str]:
             lines.append(f"kept {dst}: it has iteration {there[0]}, the store {it}")
             continue
         if dst.is_dir():  # an older state of the run: its files stay, the stored ones go beside and over them
-            for name in (ckpt.name, *RUN_FILES):
-                if (kept / name).exists():
-                    shutil.copy2(kept / name, dst / name)
-            if (kept / "base").is_dir() and not (dst / "base").exists():
-                shutil.copytree(kept / "base", dst / "base")
+            copy_run_files(kept, dst, ckpt)
         else:
             copy_run(kept, dst, ckpt)
         lines.append(f"restored iteration {it}: {dst}")
