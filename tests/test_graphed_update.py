@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from hfplp_newton.config import ConfigError
-from hfplp_newton.rl.graphed_update import GraphedPPOUpdate, check_graphable
+from hfplp_newton.rl.graphed_update import GraphedPPOUpdate, check_graphable, release_autograd_graph
 from hfplp_newton.rl.logging import read_progress
 from hfplp_newton.tools.train import parse_args, train
 
@@ -172,3 +172,21 @@ def test_a_minibatch_step_reads_nothing_back_to_the_host(task, tmp_path, monkeyp
     train(parse_args(["--task", task, "--logdir", str(tmp_path / "run"), *TINY, *FUSED, *base,
                       "--set", "train.graphed_update=true"]))
     assert steps, "the run made no graphed minibatch step"
+
+
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
+def test_the_graph_an_eager_update_leaves_is_released_before_a_recording_without_a_random_draw(task, tmp_path):
+    """What broke the second GPU recording (2026-12-23, H100): rsl-rl's eager update leaves the actor's distribution
+    holding its last graph, whose gradient accumulators live on the legacy stream. The release keeps the distribution's
+    values, holds no graph after it and leaves torch's random stream where it was (the CPU runs stay rsl-rl's)."""
+    _, runner = train(parse_args(["--task", task, "--logdir", str(tmp_path), "--seed", "4", *TINY]))
+    actor = runner.alg.actor
+    obs = runner.env.get_observations()
+    actor.distribution.update(actor.mlp(actor.get_latent(obs, None, None)))  # as an update's minibatch leaves it
+    held = actor.distribution.mean
+    assert held.grad_fn is not None
+    rng = torch.get_rng_state()
+    release_autograd_graph(actor, obs)
+    assert actor.distribution.mean.grad_fn is None and actor.distribution.std.grad_fn is None
+    torch.testing.assert_close(actor.distribution.mean, held.detach())
+    assert torch.equal(torch.get_rng_state(), rng)

@@ -16,7 +16,14 @@ import contextlib
 import torch
 from torch import nn
 
-__all__ = ["WARMUP_MINIBATCHES", "GraphedPPOUpdate", "check_graphable", "graph_update", "set_action_distribution"]
+__all__ = [
+    "WARMUP_MINIBATCHES",
+    "GraphedPPOUpdate",
+    "check_graphable",
+    "graph_update",
+    "release_autograd_graph",
+    "set_action_distribution",
+]
 
 WARMUP_MINIBATCHES = 3
 """Minibatches run eagerly on a side stream before a graph is recorded: PyTorch's rule for capturing a backward
@@ -35,6 +42,19 @@ def set_action_distribution(actor, observations) -> None:
     with torch.no_grad():
         mean = actor.distribution.mean
         torch.randn(mean.shape, dtype=mean.dtype, device=mean.device)
+
+
+def release_autograd_graph(actor, observations) -> None:
+    """Set ``actor``'s action distribution at ``observations`` without an autograd graph, and draw no random number.
+
+    The distribution that an eager update leaves holds the last minibatch's graph, and with it each parameter's
+    gradient accumulator, which autograd made on the stream of that update. A recording on the side stream then
+    accumulates on the legacy stream and fails (``cudaErrorStreamCaptureImplicit``, H100, 2026-12-23). With no graph
+    alive, the warm-up minibatches make new accumulators on the side stream, as PyTorch's rule for capturing a
+    backward pass asks.
+    """
+    with torch.no_grad():
+        actor.distribution.update(actor.mlp(actor.get_latent(observations, None, None)))
 
 
 def check_graphable(alg) -> None:
@@ -166,6 +186,7 @@ class GraphedPPOUpdate:
         key = self._capture_key()
         if key != self.graph_key:
             self.graph, self.graph_key, self.eager_left = None, key, WARMUP_MINIBATCHES
+            release_autograd_graph(self.alg.actor, self.batch.observations)
         if self.eager_left > 0:
             self.eager_left -= 1
             with self._joined_side_stream(), torch.cuda.stream(self.stream):
