@@ -416,6 +416,10 @@ class TrainCfg:
     learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``
     from a checkpoint without a critic (an actor-only slim one), whose fresh critic would otherwise steer the
     policy with random advantages."""
+    episode_log_per_rollout: bool = True
+    """rsl-rl's bookkeeping of the ended episodes (the logged mean reward and episode length) moved to the host once
+    per rollout instead of at every env step (``hfplp_newton.rl.episode_log``): the same numbers, without a device
+    synchronization per step. False keeps rsl-rl's own logger (the A/B of its speed)."""
     check_for_nan: bool = True
     """rsl-rl's check of every env output for NaN at every step (one host synchronization per
     observation group). The env terminates and resets a world whose state turns non-finite on its own

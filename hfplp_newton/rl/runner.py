@@ -299,6 +299,7 @@ def make_runner(
 
     from ..config import config_to_dict
     from ..env import LocomotionEnv
+    from .episode_log import log_episodes_per_rollout
     from .vecenv import RslRlVecEnv
 
     validate_train_config(cfg)
@@ -308,6 +309,8 @@ def make_runner(
         runner = AtomicCheckpointRunner(
             vec_env, runner_config(cfg, cfg.train.max_iterations, tensorboard), log_dir=log_dir, device=device
         )
+    if cfg.train.episode_log_per_rollout:
+        log_episodes_per_rollout(runner.logger)
     if cfg.train.fused_optimizer:
         fuse_optimizers(runner.alg)
     if cfg.train.graphed_update:
