@@ -122,3 +122,24 @@ def test_the_throughput_stage_runs_only_on_the_card_tp_on_names(tmp_path):
     assert "tp: skipped, the card is not an H100" in (logs / "gpu.txt").read_text()
     assert "train.tf32_update=true" in (logs / "trained.txt").read_text()
 
+
+
+def test_the_throughput_stages_episode_log_ab_differs_only_in_the_loggers_switch(tmp_path):
+    """``tp`` cases ``tf32`` and ``tf32step``: the same settings but ``train.episode_log_per_rollout=false``, so the
+    per-rollout episode log is measured against rsl-rl's per-step one in one call."""
+    logs = tmp_path / "call_logs"
+    logs.mkdir()
+    (logs / "gpu.txt").write_text("NVIDIA H100 80GB HBM3\n")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "hfplp-train").write_text(f'#!/usr/bin/env bash\necho "$*" >> {logs}/trained.txt\n')
+    (bin_dir / "hfplp-train").chmod(0o755)
+    script = f'L={logs}; mark() {{ :; }}; left() {{ echo 600; }}\n{_functions("stage_tp")}\nstage_tp\n'
+    r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
+                       env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}",
+                            "TP_CASES": "4096:tf32 4096:tf32step", "TP_S": "40"})
+    assert r.returncode == 0, r.stderr
+    tf32, step = (line.split() for line in (logs / "trained.txt").read_text().splitlines())
+    extra = [a for a in step if a not in tf32]
+    assert extra == ["tp_4096_tf32step", "train.episode_log_per_rollout=false"]
+    assert set(tf32) - set(step) == {"tp_4096_tf32"} and "train.tf32_update=true" in tf32

@@ -123,8 +123,10 @@ stage_s2train() {
   if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi
   local m; m=$(minutes_left)
   mark start s2train
+  # the NaN check off: it only reads (the env resets a non-finite world itself), so a seed's numbers do not change
   # shellcheck disable=SC2086
-  SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m EXTRA="--set env.sim.capture_env_step=true" \
+  SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m \
+    EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false" \
     tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
     $variants > $L/driver_s2train.log 2>&1 &
   watch_packing $! pack_s2
@@ -201,7 +203,8 @@ stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
   # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
   # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2) | fused (and
-  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true) | graphed (tf32, and train.graphed_update=true). TP_ON (e.g. H100): only on a card whose
+  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true) | tf32step (tf32 with rsl-rl's per-step
+  # episode log, train.episode_log_per_rollout=false) | graphed (tf32, and train.graphed_update=true). TP_ON (e.g. H100): only on a card whose
   # name holds it (gpu.txt), so one first call serves either card
   if [ -n "${TP_ON:-}" ] && ! grep -q "$TP_ON" $L/gpu.txt; then mark "tp: skipped, the card is not an $TP_ON"; return 0; fi
   for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
@@ -213,6 +216,8 @@ stage_tp() {
       mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
       fused) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true) ;;
       tf32) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true) ;;
+      tf32step) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
+                       --set train.episode_log_per_rollout=false) ;;
       graphed) [ -f $L/gucheck_failed ] && { mark "tp $case: skipped, gucheck failed"; continue; }
                extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
                       --set train.graphed_update=true) ;;
