@@ -38,7 +38,7 @@ def set_action_distribution(actor, observations) -> None:
     update never reads the action, so the draw is made as ``randn`` of its shape instead: the same random numbers, so
     the runs keep rsl-rl's random stream.
     """
-    actor.distribution.update(actor.mlp(actor.get_latent(observations, None, None)))
+    _update_distribution(actor, observations)
     with torch.no_grad():
         mean = actor.distribution.mean
         torch.randn(mean.shape, dtype=mean.dtype, device=mean.device)
@@ -54,7 +54,12 @@ def release_autograd_graph(actor, observations) -> None:
     backward pass asks.
     """
     with torch.no_grad():
-        actor.distribution.update(actor.mlp(actor.get_latent(observations, None, None)))
+        _update_distribution(actor, observations)
+
+
+def _update_distribution(actor, observations) -> None:
+    """rsl-rl's forward of ``actor`` up to its action distribution (``MLPModel.forward`` less its draw)."""
+    actor.distribution.update(actor.mlp(actor.get_latent(observations, None, None)))
 
 
 def check_graphable(alg) -> None:
