@@ -11,9 +11,11 @@ from hfplp_newton.evaluation.rollout import nominal_overrides
 from hfplp_newton.io import atomic_torch_save, atomic_write_json
 from hfplp_newton.rl.policy import load_policy, load_run_config
 from hfplp_newton.rl.reparam import (
+    PD_FRACTION_MODEL,
     critic_input_layout,
     extend_history,
     last_action_columns,
+    reexpress_pd_fraction,
     remap_critic_inputs,
     rescale_feedforward,
 )
@@ -194,3 +196,81 @@ def test_longer_history_refuses_an_estimator_actor(tiny_variants):
     cfg, ckpt = load_run_config(tiny_variants["DreamWaQ-FT"])
     with pytest.raises(ConfigError, match="ckpt: its actor reads the history through an estimator"):
         extend_history(cfg, 10, load_checkpoint(ckpt, "cpu"), source="ckpt")
+
+
+def test_a_pd_fraction_actor_acts_as_the_policy_with_its_actions_re_expressed(tiny_hfplp_run):
+    """``reexpress_pd_fraction`` on a history extended by one: in a closed loop that the new actor drives, once its
+    history is full, its action is the trained policy's action a (on that policy's own past actions) re-expressed,
+    ``M a + S j``: alpha of the PD error left and the rest in tau_ff, the same torque at the trained Kp."""
+    from hfplp_newton.deploy import reexpress_targets
+    from hfplp_newton.rl.reparam import _observation_layouts, _pd_fraction_maps
+    from hfplp_newton.rl.runner import make_runner
+
+    alpha, n = 0.25, 12
+    cfg, ckpt = load_run_config(tiny_hfplp_run, nominal_overrides(4, 0))
+    trained = load_checkpoint(ckpt, "cpu")
+    with pytest.raises(ConfigError, match="history_length=6"):
+        reexpress_pd_fraction(cfg, trained, alpha)
+    longer = extend_history(cfg, 6, trained)
+    cfg.env.observations.history_length = 6
+    env = make_env(cfg, "cpu")
+    teacher = make_runner(cfg, env, "cpu", verbose=False).alg.actor
+    teacher.load_state_dict(longer["actor_state_dict"])
+    cfg.train.actor = {**cfg.train.actor, "class_name": PD_FRACTION_MODEL, "pd_fraction": alpha}
+    actor = make_runner(cfg, env, "cpu", verbose=False).alg.actor
+    full = reexpress_pd_fraction(cfg, longer, alpha)
+    actor.load_state_dict(full["actor_state_dict"])
+    slim = reexpress_pd_fraction(cfg, {k: v for k, v in longer.items() if k != "critic_state_dict"}, alpha)
+    assert "critic_state_dict" not in slim  # an actor-only slim checkpoint: the same actor
+    torch.testing.assert_close(slim["actor_state_dict"], full["actor_state_dict"])
+    m, skip = _pd_fraction_maps(cfg, alpha, n)
+    layout = {name: (start, width) for name, start, width in _observation_layouts(cfg)[0]}
+    step, la, jp = sum(w for _, w in layout.values()), layout["last_action"][0], layout["joint_pos"][0]
+    obs = env.get_observations()
+    frames = obs["policy"].view(4, 6, step)
+    # the trained policy's own past actions, oldest first: at the start, what the new actor reads the env's first
+    # history as (the oldest frame is read by neither)
+    own = torch.zeros(4, 6, 2 * n)
+    own[:, 1:] = (frames[:, 1:, la:la + 2 * n] - frames[:, :-1, jp:jp + n] @ skip.T) @ torch.linalg.inv(m).T
+    gaps, q_gaps, tau_gaps = [], [], []
+    with torch.no_grad():
+        for _ in range(14):
+            frames = obs["policy"].view(4, 6, step)
+            mine = frames.clone()
+            mine[:, :, la:la + 2 * n] = own
+            a = teacher({**obs, "policy": mine.view(4, -1)})
+            expected = a @ m.T + frames[:, -1, jp:jp + n] @ skip.T
+            got = actor(obs)
+            gaps.append((got - expected).abs().max())
+            # in SI units: the re-expressed targets of the trained policy's (q_ref, tau_ff)
+            act = env.sim.actuator
+            q_ref, tau_ff = act.position_target(a), act.tau_offset + act.cfg.torque_scale * a[:, n:]
+            q_obs = env.default_joint_pos + frames[:, -1, jp:jp + n]
+            q_ref2, tau_ff2 = reexpress_targets(q_ref, tau_ff, q_obs, alpha, act.cfg.kp)
+            q_gaps.append((act.position_target(got) - q_ref2).abs().max())
+            tau_gaps.append((act.tau_offset + act.cfg.torque_scale * got[:, n:] - tau_ff2).abs().max())
+            own = torch.cat([own[:, 1:], a.unsqueeze(1)], dim=1)
+            obs, _, dones, _ = env.step(got)
+            assert not dones.any()
+    assert max(gaps) < 1e-4 * max(1.0, float(expected.abs().max()))
+    assert max(q_gaps) < 1e-5 and max(tau_gaps) < 1e-4  # rad, N·m
+    std, std0 = actor.distribution.std_param.detach(), teacher.distribution.std_param.detach()
+    torch.testing.assert_close(std[:n], alpha * std0[:n])
+
+
+def test_fine_tune_into_a_pd_fraction_actor_extends_the_history_first(tiny_hfplp_run, tmp_path, capsys):
+    pdf = ["--set", f'train.actor.class_name="{PD_FRACTION_MODEL}"', "--set", "train.actor.pd_fraction=0.25",
+           "--set", "train.critic_warmup_iterations=1", "--max-iterations", "1"]
+    base = ["--task", "hfplp", "--fine-tune", tiny_hfplp_run, *TINY, *pdf]
+    with pytest.raises(ConfigError, match="env.observations.history_length=6"):
+        train(parse_args([*base, "--logdir", str(tmp_path / "a")]))
+    summary, runner = train(parse_args([*base, "--logdir", str(tmp_path / "b"), "--set",
+                                        "env.observations.history_length=6"]))
+    out = capsys.readouterr().out
+    assert "extended the actor from 5 to 6 history steps" in out and "re-expressed to leave 0.25 of its PD error" in out
+    skip = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["mlp.skip_weight"]
+    assert type(runner.alg.actor).__name__ == "PDFractionMLPModel" and skip.abs().sum() > 0
+    jit = torch.jit.script(runner.alg.actor.as_jit())  # what hfplp-export writes
+    x = torch.randn(3, skip.shape[1])
+    with torch.no_grad():
+        torch.testing.assert_close(jit(x), runner.alg.actor.mlp(x))

@@ -14,7 +14,39 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
-__all__ = ["CENet", "DreamWaQActor", "ExportInterface"]
+__all__ = ["CENet", "DreamWaQActor", "ExportInterface", "PDFractionMLPModel", "SkipMLP"]
+
+
+class SkipMLP(MLP):
+    """rsl-rl's MLP plus a fixed linear map of its input: ``mlp(x) + x skip_weight^T``.
+
+    The skip is a buffer, not a parameter: PPO does not train it, and every caller of the model's ``mlp`` (its
+    forward, rsl-rl's exporters, the graphed update) includes it. At zero it is rsl-rl's MLP.
+    """
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = x
+        for layer in self:  # nn.Sequential's forward, which TorchScript cannot reach through super()
+            y = layer(y)
+        return y + x @ self.skip_weight.T
+
+
+class PDFractionMLPModel(MLPModel):
+    """rsl-rl's ``MLPModel`` whose ``mlp`` is a :class:`SkipMLP`: the actor of an HFPLP policy re-expressed to send
+    ``pd_fraction`` of its PD error (:func:`hfplp_newton.rl.reparam.reexpress_pd_fraction` sets the weights).
+
+    ``pd_fraction`` is recorded in the config, so a fine-tune from a policy trained with it needs no new
+    re-expression; the model itself only holds the skip (zero until the re-expression fills it).
+    """
+
+    def __init__(self, *args, pd_fraction: float = 1.0, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        if not 0.0 < pd_fraction <= 1.0:
+            raise ValueError(f"train.actor.pd_fraction must be in (0, 1], got {pd_fraction}")
+        self.pd_fraction = pd_fraction
+        first, last = self.mlp[0], [m for m in self.mlp if isinstance(m, nn.Linear)][-1]
+        self.mlp.__class__ = SkipMLP
+        self.mlp.register_buffer("skip_weight", torch.zeros(last.out_features, first.in_features))
 
 
 class ExportInterface:

@@ -23,7 +23,19 @@ import torch
 
 from ..config import ConfigError, TaskCfg
 
-__all__ = ["adapt_for_fine_tune", "critic_input_layout", "extend_history", "last_action_columns", "remap_critic_inputs", "rescale_feedforward"]
+__all__ = [
+    "PD_FRACTION_MODEL",
+    "adapt_for_fine_tune",
+    "critic_input_layout",
+    "extend_history",
+    "last_action_columns",
+    "reexpress_pd_fraction",
+    "remap_critic_inputs",
+    "rescale_feedforward",
+]
+
+PD_FRACTION_MODEL = "hfplp_newton.rl.models:PDFractionMLPModel"
+"""``train.actor.class_name`` of an actor re-expressed by :func:`reexpress_pd_fraction`."""
 
 
 def _with_networks(checkpoint: dict, **networks: dict) -> dict:
@@ -180,6 +192,88 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
     return _with_networks(checkpoint, actor_state_dict=actor, critic_state_dict=critic)
 
 
+def _pd_fraction_maps(cfg: TaskCfg, alpha: float, n: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(M, S) of the re-expressed action ``a' = M a + S j``, with ``j`` the newest frame's joint_pos observation.
+
+    With q_ref = q0 + s_q a_q, tau_ff = offset + s_t a_tau and j = k (q - q0), the re-expression q_ref' = q + alpha e,
+    tau_ff' = tau_ff + Kp0 (1 - alpha) e (e = q_ref - q, :func:`hfplp_newton.deploy.reexpress_targets`) reads, in
+    action units: a_q' = alpha a_q + (1 - alpha) j / (s_q k), a_tau' = a_tau + Kp0 (1 - alpha) (s_q a_q - j / k) / s_t.
+    """
+    act, k = cfg.env.actuator, cfg.env.observations.scales.get("joint_pos", 1.0)
+    kp0 = torch.as_tensor(act.kp, dtype=torch.float32).expand(n)
+    eye = torch.eye(n)
+    m = torch.zeros(2 * n, 2 * n)
+    m[:n, :n] = alpha * eye
+    m[n:, :n] = torch.diag(kp0 * (1.0 - alpha) * act.position_scale / act.torque_scale)
+    m[n:, n:] = eye
+    skip = torch.cat([eye * (1.0 - alpha) / (act.position_scale * k), -torch.diag(kp0 * (1.0 - alpha) / (act.torque_scale * k))])
+    return m, skip
+
+
+def reexpress_pd_fraction(cfg: TaskCfg, checkpoint: dict, alpha: float, source: str = "checkpoint") -> dict:
+    """``checkpoint``'s HFPLP policy re-expressed to leave ``alpha`` of its PD error, for a :data:`PD_FRACTION_MODEL`.
+
+    The hybrid actuator reads q_ref and tau_ff only through ``Kp q_ref + tau_ff``, so at the trained gain Kp0 the
+    action (q_t + alpha e, tau_ff + Kp0 (1 - alpha) e) makes every substep's torque the same as (q_ref, tau_ff), with
+    alpha of the PD error left (``hfplp-sim2sim --pd-fraction``, ``docs/sim2sim.md`` 2026-12-22). Here that is the
+    network's own output: its last layer gives M a and a fixed skip adds S j from the newest joint positions
+    (:class:`~hfplp_newton.rl.models.SkipMLP`), and the actor's first layer reads each observed last action a' back as
+    the a it stands for, with the joint positions of the frame it was decided on. So the actor must not read its oldest
+    frame (a history extended by one, :func:`extend_history`, first). Then, once a fresh episode's history is full,
+    it acts exactly as the re-expressed policy. The critic, with one step, reads its last action back with that step's
+    own positions (inexact; it is the fine-tune's to learn). The action std follows the same map (its tau_ff part as
+    the root of the summed variances).
+
+    Returns:
+        A new checkpoint dict without optimizer state.
+    """
+    if cfg.env.actuator.mode != "hybrid" or cfg.daac.base_checkpoint:
+        raise ConfigError(f"{source}: only a hybrid (HFPLP) stage-1 policy can be re-expressed with a PD fraction")
+    if not 0.0 < alpha <= 1.0:
+        raise ConfigError(f"train.actor.pd_fraction must be in (0, 1], got {alpha}")
+    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    networks = {"actor": actor}
+    if "critic_state_dict" in checkpoint:  # an actor-only slim checkpoint has none (its fine-tune warms a new one up)
+        networks["critic"] = {k: v.clone() for k, v in checkpoint["critic_state_dict"].items()}
+    out = _last_linear(actor)
+    n = actor[f"{out}.weight"].shape[0] // 2
+    m, skip = _pd_fraction_maps(cfg, alpha, n)
+    m_inv = torch.linalg.inv(m)
+    actor[f"{out}.weight"] = m @ actor[f"{out}.weight"]
+    actor[f"{out}.bias"] = m @ actor[f"{out}.bias"]
+    if "distribution.std_param" not in actor:
+        raise ConfigError(f"{source}: the actor has no std_param (std_type 'scalar') to re-express")
+    std = actor["distribution.std_param"]
+    actor["distribution.std_param"] = torch.sqrt((m**2) @ std**2)
+    layout = {name: (start, width) for name, start, width in _observation_layouts(cfg)[0]}
+    if "last_action" not in layout or "joint_pos" not in layout:
+        raise ConfigError(f"{source}: its observation lacks last_action or joint_pos, which the re-expression reads")
+    step = sum(width for _, width in layout.values())
+    k_la = cfg.env.observations.scales.get("last_action", 1.0)
+    la = torch.arange(layout["last_action"][0], layout["last_action"][0] + 2 * n)
+    jp = torch.arange(layout["joint_pos"][0], layout["joint_pos"][0] + n)
+    history = cfg.env.observations.history_length
+    if actor["mlp.0.weight"][:, :step].abs().max() > 0:
+        raise ConfigError(
+            f"{source}: the actor reads its oldest history frame, whose last action was decided on a frame the history "
+            f"no longer holds; extend the history by one for an exact re-expression (env.observations.history_length="
+            f"{history + 1})")
+    skip_weight = torch.zeros(2 * n, actor["mlp.0.weight"].shape[1])
+    skip_weight[:, (history - 1) * step + jp] = skip  # the newest frame, last in the history
+    actor["mlp.skip_weight"] = skip_weight
+    # frame f holds the action decided on frame f - 1 (the oldest frame is unread); the critic's one step: on itself
+    frames = {"actor": [(f * step, (f - 1) * step) for f in range(1, history)], "critic": [(0, 0)]}
+    for name, state in networks.items():
+        w = state["mlp.0.weight"]
+        new = w.clone()
+        for at, decided_on in frames[name]:
+            w_la = w[:, at + la]
+            new[:, at + la] = w_la @ m_inv
+            new[:, decided_on + jp] -= k_la * (w_la @ m_inv @ skip)
+        state["mlp.0.weight"] = new
+    return _with_networks(checkpoint, **{f"{name}_state_dict": state for name, state in networks.items()})
+
+
 def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> tuple[dict, list[str]]:
     """``checkpoint`` (trained as ``trained``) re-expressed for a fine-tune as ``cfg``, acting the same.
 
@@ -206,4 +300,9 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         changes.append(f"re-wired the critic from privileged {trained.env.observations.privileged} to "
                        f"{cfg.env.observations.privileged} (new terms at zero weight)")
         trained.env.observations.privileged = list(cfg.env.observations.privileged)
+    if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and trained.train.actor.get("class_name") != PD_FRACTION_MODEL:
+        alpha = float(cfg.train.actor.get("pd_fraction", 1.0))
+        checkpoint = reexpress_pd_fraction(trained, checkpoint, alpha, source)  # after the history's extension
+        changes.append(f"re-expressed to leave {alpha:g} of its PD error (the same torques at Kp {trained.env.actuator.kp})")
+        trained.train.actor = dict(cfg.train.actor)
     return checkpoint, changes
