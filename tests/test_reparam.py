@@ -264,6 +264,8 @@ def test_fine_tune_into_a_pd_fraction_actor_extends_the_history_first(tiny_hfplp
     base = ["--task", "hfplp", "--fine-tune", tiny_hfplp_run, *TINY, *pdf]
     with pytest.raises(ConfigError, match="env.observations.history_length=6"):
         train(parse_args([*base, "--logdir", str(tmp_path / "a")]))
+    with pytest.raises(ConfigError, match="pass --fine-tune CHECKPOINT"):
+        train(parse_args(["--task", "hfplp", *TINY, *pdf, "--logdir", str(tmp_path / "c")]))
     summary, runner = train(parse_args([*base, "--logdir", str(tmp_path / "b"), "--set",
                                         "env.observations.history_length=6"]))
     out = capsys.readouterr().out

@@ -100,6 +100,7 @@ def _new_run_dir(cfg) -> str:
 def train(args: argparse.Namespace):
     """Run training as the CLI does; returns the summary and the runner."""
     from hfplp_newton.device import resolve_device
+    from hfplp_newton.rl.reparam import PD_FRACTION_MODEL
     from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint, validate_train_config
 
     cfg, resume_ckpt, run_dir = _resolve_config(args)
@@ -112,6 +113,9 @@ def train(args: argparse.Namespace):
             device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
         cfg.env.seed += rank
     fine_tune = None
+    if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and not (args.fine_tune or resume_ckpt):
+        raise ConfigError(f"train.actor.class_name={PD_FRACTION_MODEL!r} re-expresses a trained HFPLP policy: pass "
+                          "--fine-tune CHECKPOINT (from scratch its skip would stay zero)")
     if args.fine_tune:
         fine_tune_path = find_checkpoint(args.fine_tune)
         fine_tune = load_checkpoint(fine_tune_path, "cpu")
