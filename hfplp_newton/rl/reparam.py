@@ -139,6 +139,17 @@ def remap_critic_inputs(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
     return _with_networks(checkpoint, critic_state_dict=critic)
 
 
+_READS = {"actor": "policy", "critic": "critic"}
+"""The observation group each network reads, whose column layout the re-expressions rewrite."""
+
+
+def _check_reads(cfg: TaskCfg, name: str, source: str) -> None:
+    """Raise ``ConfigError`` unless network ``name`` reads only its group of :data:`_READS`."""
+    group = _READS[name]
+    if cfg.train.obs_groups.get(name) != [group]:
+        raise ConfigError(f"{source}: the {name} reads {cfg.train.obs_groups.get(name)}, not [{group!r}]")
+
+
 def _last_linear(state: dict[str, torch.Tensor]) -> str:
     layers = [k[: -len(".weight")] for k in state if re.fullmatch(r"mlp\.\d+\.weight", k)]
     return max(layers, key=lambda k: int(k.split(".")[1]))
@@ -183,8 +194,7 @@ def rescale_feedforward(cfg: TaskCfg, checkpoint: dict, torque_scale: float, sou
     # the rescaled actions are observed back as r * a: the first layer reads them as before
     observed = last_action_columns(cfg, n)
     for name, state, group in (("actor", actor, "policy"), ("critic", critic, "critic")):
-        if cfg.train.obs_groups.get(name) != [group]:
-            raise ConfigError(f"{source}: the {name} reads {cfg.train.obs_groups.get(name)}, not [{group!r}]")
+        _check_reads(cfg, name, source)
         columns = observed[group]
         if columns and max(columns) >= state["mlp.0.weight"].shape[1]:
             raise ConfigError(f"{source}: the {name}'s input ({state['mlp.0.weight'].shape[1]}) does not hold the last actions")
@@ -235,6 +245,8 @@ def reexpress_pd_fraction(cfg: TaskCfg, checkpoint: dict, alpha: float, source: 
     networks = {"actor": actor}
     if "critic_state_dict" in checkpoint:  # an actor-only slim checkpoint has none (its fine-tune warms a new one up)
         networks["critic"] = {k: v.clone() for k, v in checkpoint["critic_state_dict"].items()}
+    for name in networks:
+        _check_reads(cfg, name, source)
     out = _last_linear(actor)
     n = actor[f"{out}.weight"].shape[0] // 2
     m, skip = _pd_fraction_maps(cfg, alpha, n)
