@@ -207,20 +207,21 @@ stage_tp() {
   # episode log, train.episode_log_per_rollout=false) | graphed (tf32, and train.graphed_update=true). TP_ON (e.g. H100): only on a card whose
   # name holds it (gpu.txt), so one first call serves either card
   if [ -n "${TP_ON:-}" ] && ! grep -q "$TP_ON" $L/gpu.txt; then mark "tp: skipped, the card is not an $TP_ON"; return 0; fi
+  local nonan=(--set train.check_for_nan=false)
+  local fused=("${nonan[@]}" --set train.fused_optimizer=true)
+  local tf32=("${fused[@]}" --set train.tf32_update=true)
   for case in ${TP_CASES:-4096:base 4096:nonan 4096:compile 16384:base}; do
     n=${case%%:*}; v=${case#*:}
     case $v in
       base) extra=() ;;
-      nonan) extra=(--set train.check_for_nan=false) ;;
-      compile) extra=(--set train.check_for_nan=false --set train.torch_compile_mode=default) ;;
-      mb2) extra=(--set train.check_for_nan=false --set train.algorithm.num_mini_batches=2) ;;
-      fused) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true) ;;
-      tf32) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true) ;;
-      tf32step) extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
-                       --set train.episode_log_per_rollout=false) ;;
+      nonan) extra=("${nonan[@]}") ;;
+      compile) extra=("${nonan[@]}" --set train.torch_compile_mode=default) ;;
+      mb2) extra=("${nonan[@]}" --set train.algorithm.num_mini_batches=2) ;;
+      fused) extra=("${fused[@]}") ;;
+      tf32) extra=("${tf32[@]}") ;;
+      tf32step) extra=("${tf32[@]}" --set train.episode_log_per_rollout=false) ;;
       graphed) [ -f $L/gucheck_failed ] && { mark "tp $case: skipped, gucheck failed"; continue; }
-               extra=(--set train.check_for_nan=false --set train.fused_optimizer=true --set train.tf32_update=true
-                      --set train.graphed_update=true) ;;
+               extra=("${tf32[@]}" --set train.graphed_update=true) ;;
       *) mark "unknown TP case $case"; continue ;;
     esac
     LEFT=$(left); [ $LEFT -gt ${TP_S:-75} ] && LEFT=${TP_S:-75}
