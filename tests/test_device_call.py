@@ -70,7 +70,7 @@ def test_the_tf32_ab_drops_the_graphed_update_only_when_this_calls_check_failed(
     assert "graphed_update" not in line and "--set train.num_steps_per_env=12" in line
 
 
-def test_the_graphed_update_check_fails_the_gate_on_a_parameter_difference_or_no_result(tmp_path):
+def test_the_graphed_update_check_fails_the_gate_when_the_updates_disagree_or_it_wrote_no_result(tmp_path):
     import json
 
     logs = tmp_path / "call_logs"
@@ -84,8 +84,7 @@ def test_the_graphed_update_check_fails_the_gate_on_a_parameter_difference_or_no
     (bin_dir / "python3").chmod(0o755)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; left() {{ echo 600; }}\n'
               f'{_functions("stage_gucheck")}\nstage_gucheck\n')
-    for result, failed in ((json.dumps({"max_param_diff": 1e-8, "max_param": 1.0}), False),
-                           (json.dumps({"max_param_diff": 1e-2, "max_param": 1.0}), True), ("", True)):
+    for result, failed in ((json.dumps({"agrees": True}), False), (json.dumps({"agrees": False}), True), ("", True)):
         logs.mkdir(exist_ok=True)
         for f in logs.iterdir():
             f.unlink()

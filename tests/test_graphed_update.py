@@ -37,8 +37,8 @@ def test_graphed_update_trains_the_same_run_as_rsl_rl_and_resumes(task, tmp_path
             torch.testing.assert_close(value, want[key], rtol=1e-5, atol=1e-6, msg=f"{model}.{key}")
     rates = [[row["learning_rate"] for row in read_progress(s["run_dir"] + "/progress.csv")] for s in (plain, graphed)]
     assert len(set(rates[0])) > 1, f"the schedule never moved the learning rate: {rates[0]}"
-    assert rates[1] == pytest.approx(rates[0], rel=1e-5)
-    assert graphed_runner.alg.learning_rate == pytest.approx(plain_runner.alg.learning_rate, rel=1e-5)
+    assert rates[1] == rates[0]  # the adaptive schedule in float64, rsl-rl's arithmetic to the bit
+    assert graphed_runner.alg.learning_rate == plain_runner.alg.learning_rate
     lrs = [g["lr"] for g in graphed_runner.alg.optimizer.state_dict()["param_groups"]]
     assert all(type(lr) is float for lr in lrs), f"a checkpoint must keep a float learning rate, got {lrs}"
     resumed, runner = train(parse_args(["--resume", graphed["run_dir"], *TINY, "--max-iterations", "4"]))
@@ -111,8 +111,11 @@ def test_the_check_script_restores_one_state_and_finds_both_updates_alike(tmp_pa
     assert main(["--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
                  "--set", "env.terrain.kind=plane", "--json", str(out)]) == 0  # fmt: skip
     result = json.loads(out.read_text())
-    assert result["max_param_diff"] <= 1e-5 * result["max_param"]
-    assert result["learning_rate"]["graphed"] == pytest.approx(result["learning_rate"]["eager"], rel=1e-5)
+    assert result["max_param_diff"] <= 1e-5 * result["max_param"] and result["agrees"]
+    assert result["learning_rate"]["graphed"] == result["learning_rate"]["eager"]  # the schedule runs in float64
+    versus = result["versus_eager"]
+    assert versus["eager_repeat"] == {"max": 0.0, "rel": 0.0}  # rsl-rl's update on the CPU is deterministic
+    assert versus["eager_ulp"]["max"] > 0.0, "a one-ulp higher learning rate must move some parameter"
     for key, value in result["losses"]["eager"].items():
         assert result["losses"]["graphed"][key] == pytest.approx(value, rel=1e-4, abs=1e-7), key
     assert len(result["update_s_all"]["eager"]) == len(result["update_s_all"]["graphed"]) == 1
@@ -190,3 +193,17 @@ def test_the_graph_an_eager_update_leaves_is_released_before_a_recording_without
     assert actor.distribution.mean.grad_fn is None and actor.distribution.std.grad_fn is None
     torch.testing.assert_close(actor.distribution.mean, held.detach())
     assert torch.equal(torch.get_rng_state(), rng)
+
+
+def test_the_check_gate_holds_the_graphed_update_to_the_one_ulp_floor():
+    """graphed_update_check.agrees: within 4x what a one-ulp learning rate moves (or 1e-3 of the update) passes."""
+    check = load_experiment("graphed_update_check")
+    start = [torch.zeros(4)]
+    want = [torch.tensor([1.0, 0.0, 0.0, 0.0])]
+    assert check.update_difference(start, want, [torch.tensor([1.0, 0.0, 0.0, 0.5])]) == {"max": 0.5, "rel": 0.5}
+    assert check.update_difference(start, start, start) == {"max": 0.0, "rel": 0.0}
+    floor = {"max": 1e-3, "rel": 1e-2}
+    assert check.agrees({"max": 1e-2, "rel": 3e-2}, floor, max_param=1.0)
+    assert not check.agrees({"max": 1e-2, "rel": 5e-2}, floor, max_param=1.0)
+    assert check.agrees({"max": 5e-5, "rel": 5e-2}, floor, max_param=1.0)  # tiny in absolute terms
+    assert check.agrees({"max": 1e-2, "rel": 9e-4}, {"max": 0.0, "rel": 0.0}, max_param=1.0)

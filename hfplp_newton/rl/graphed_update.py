@@ -99,6 +99,9 @@ class GraphedPPOUpdate:
         check_graphable(alg)
         self.alg = alg
         self.use_graph = str(alg.device).startswith("cuda")
+        # the adaptive schedule in float64, as rsl-rl's Python float, so that the logged learning rate is rsl-rl's to
+        # the bit; Adam reads its float32 copy (a fused CUDA Adam takes a float32 tensor learning rate)
+        self.lr64 = torch.tensor(float(alg.learning_rate), dtype=torch.float64, device=alg.device)
         self.lr = torch.tensor(float(alg.learning_rate), dtype=torch.float32, device=alg.device)
         self.sums = torch.zeros(3, device=alg.device)  # value loss, surrogate loss, entropy
         self.batch = None
@@ -127,10 +130,11 @@ class GraphedPPOUpdate:
         if alg.desired_kl is not None and alg.schedule == "adaptive":
             with torch.no_grad():
                 kl_mean = alg.actor.get_kl_divergence(b.old_distribution_params, distribution_params).mean()
-                lowered = torch.clamp(self.lr / 1.5, min=1e-5)
-                raised = torch.clamp(self.lr * 1.5, max=1e-2)
+                lowered = torch.clamp(self.lr64 / 1.5, min=1e-5)
+                raised = torch.clamp(self.lr64 * 1.5, max=1e-2)
                 low = (kl_mean < alg.desired_kl / 2.0) & (kl_mean > 0.0)
-                self.lr.copy_(torch.where(kl_mean > alg.desired_kl * 2.0, lowered, torch.where(low, raised, self.lr)))
+                self.lr64.copy_(torch.where(kl_mean > alg.desired_kl * 2.0, lowered, torch.where(low, raised, self.lr64)))
+                self.lr.copy_(self.lr64)
         ratio = torch.exp(actions_log_prob - torch.squeeze(b.old_actions_log_prob))
         surrogate = -torch.squeeze(advantages) * ratio
         surrogate_clipped = -torch.squeeze(advantages) * torch.clamp(ratio, 1.0 - alg.clip_param, 1.0 + alg.clip_param)
@@ -152,7 +156,8 @@ class GraphedPPOUpdate:
     # ------------------------------------------------------------------ the update
     def __call__(self) -> dict[str, float]:
         alg = self.alg
-        self.lr.fill_(float(alg.learning_rate))  # the critic warm-up, or a load, may have set it
+        self.lr64.fill_(float(alg.learning_rate))  # the critic warm-up, or a load, may have set it
+        self.lr.copy_(self.lr64)
         self.sums.zero_()
         groups = alg.optimizer.param_groups
         for group in groups:
@@ -163,11 +168,11 @@ class GraphedPPOUpdate:
                 self._run()
         finally:
             for group in groups:  # checkpoints (and an eager optimizer later) keep a float
-                group["lr"] = float(self.lr)
+                group["lr"] = float(self.lr64)
         obs = alg.storage.observations.flatten(0, 1)
         alg.actor.update_normalization(obs)
         alg.critic.update_normalization(obs)
-        alg.learning_rate = float(self.lr)
+        alg.learning_rate = float(self.lr64)
         value, surrogate, entropy = (self.sums / (alg.num_learning_epochs * alg.num_mini_batches)).tolist()
         alg.storage.clear()
         return {"value": value, "surrogate": surrogate, "entropy": entropy}

@@ -254,12 +254,14 @@ stage_gucheck() {
     LEFT=$(left); [ $LEFT -gt 45 ] || break
     timeout $LEFT python3 tools/experiments/graphed_update_check.py --num-envs $n --steps-per-env $k --tf32 \
       --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
-    # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does
-    if ! python3 -c "import json,sys; r=json.load(open(sys.argv[1])); sys.exit(r['max_param_diff'] > 1e-4 * r['max_param'])" \
+    # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does, within what
+    # a one-ulp change of rsl-rl's learning rate moves them (graphed_update_check.agrees)
+    local verdict=agrees
+    if ! python3 -c "import json,sys; sys.exit(not json.load(open(sys.argv[1]))['agrees'])" \
         $L/gucheck_${n}_$k.json 2> /dev/null; then
-      touch $L/gucheck_failed
+      touch $L/gucheck_failed; verdict=FAILED
     fi
-    mark gucheck $n $k done $([ -f $L/gucheck_failed ] && echo FAILED)
+    mark gucheck $n $k done $verdict
   done
 }
 drop_graphed() {  # SETS: the settings less train.graphed_update=true when this call's gucheck failed

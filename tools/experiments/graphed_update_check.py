@@ -1,7 +1,12 @@
 """The graphed PPO update (``train.graphed_update``, issue 19 item 2) against rsl-rl's own, on one rollout.
 
 1. Correctness: from the same state (models, Adam's moments, the rollout in storage, the RNG), one update each way;
-   the largest parameter difference, the learning rates and the losses of the two.
+   the largest parameter difference, the learning rates and the losses of the two. Against it, rsl-rl's own update
+   run again (``eager_repeat``: is it deterministic?) and run with its learning rate one float32 ulp higher
+   (``eager_ulp``: Adam turns a gradient that rounding dominates into a full step of either sign, and TF32 rounds at
+   2^-11, so a one-ulp change moves some parameters by a step). Each as the largest difference and as the norm of the
+   difference over the norm of rsl-rl's update (``rel``). The graphed update ``agrees`` when its ``rel`` is within
+   4x the one-ulp floor (or 1e-3), or its largest difference within 1e-4 of the largest parameter.
 2. Speed: the seconds of one update each way (the graph recorded once, then replayed), over ``--reps`` updates
    restored to the same state, and the seconds per minibatch.
 
@@ -22,7 +27,7 @@ import time
 
 import torch
 
-__all__ = ["main", "restore", "snapshot"]
+__all__ = ["agrees", "main", "restore", "snapshot", "update_difference"]
 
 _STORAGE = ("actions", "rewards", "dones", "values", "actions_log_prob", "returns", "advantages")
 
@@ -69,6 +74,20 @@ def restore(alg, snap: dict) -> None:
 
 def _params(alg) -> list[torch.Tensor]:
     return [p.detach().clone() for p in list(alg.actor.parameters()) + list(alg.critic.parameters())]
+
+
+def update_difference(start: list[torch.Tensor], want: list[torch.Tensor], got: list[torch.Tensor]) -> dict:
+    """How far ``got`` lands from ``want``, two updates from the parameters ``start``: the largest difference and
+    ``rel``, the norm of the difference over the norm of ``want``'s update (0 when that update is 0)."""
+    diff = max(float((a - b).abs().max()) for a, b in zip(want, got))
+    gap = sum(float((a - b).double().pow(2).sum()) for a, b in zip(want, got)) ** 0.5
+    step = sum(float((a - s).double().pow(2).sum()) for a, s in zip(want, start)) ** 0.5
+    return {"max": diff, "rel": gap / step if step > 0 else 0.0}
+
+
+def agrees(graphed: dict, ulp_floor: dict, max_param: float) -> bool:
+    """The gate of tools/experiments/device_stage1_call.sh (see the module's docstring)."""
+    return graphed["rel"] <= max(4.0 * ulp_floor["rel"], 1e-3) or graphed["max"] <= 1e-4 * max_param
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -128,8 +147,18 @@ def main(argv: list[str] | None = None) -> int:
         return time.perf_counter() - t, losses
 
     try:
+        restore(alg, snap)
+        start_params = _params(alg)
         _, eager_losses = timed(plain_update)
         eager_params, eager_lr = _params(alg), alg.learning_rate
+        timed(plain_update)
+        repeat_params = _params(alg)
+        ulp_snap = dict(snap, learning_rate=float(torch.nextafter(torch.tensor(snap["learning_rate"], dtype=torch.float32),
+                                                                   torch.tensor(1.0))))
+        restore(alg, ulp_snap)
+        plain_update()
+        sync()
+        ulp_params = _params(alg)
         _, graphed_losses = timed(graphed)  # warm-up minibatches, the recording, the replays
         graphed_params, graphed_lr = _params(alg), alg.learning_rate
         eager_s = [timed(plain_update)[0] for _ in range(args.reps)]
@@ -137,13 +166,15 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         torch.backends.cuda.matmul.allow_tf32 = tf32
     minibatches = alg.num_learning_epochs * alg.num_mini_batches
-    diff = max(float((a - b).abs().max()) for a, b in zip(eager_params, graphed_params))
+    versus = {name: update_difference(start_params, eager_params, params)
+              for name, params in (("graphed", graphed_params), ("eager_repeat", repeat_params), ("eager_ulp", ulp_params))}
     scale = max(float(a.abs().max()) for a in eager_params)
     result = {
         "task": args.task, "device": torch.cuda.get_device_name() if cuda else "cpu", "num_envs": args.num_envs,
         "steps_per_env": args.steps_per_env, "minibatches": minibatches, "tf32": args.tf32,
         "recordings": graphed.captures,
-        "max_param_diff": diff, "max_param": scale,
+        "max_param_diff": versus["graphed"]["max"], "max_param": scale, "versus_eager": versus,
+        "agrees": agrees(versus["graphed"], versus["eager_ulp"], scale),
         "learning_rate": {"eager": eager_lr, "graphed": graphed_lr},
         "losses": {"eager": eager_losses, "graphed": graphed_losses},
         "update_s": {"eager": statistics.median(eager_s), "graphed": statistics.median(graphed_s)},
