@@ -69,3 +69,27 @@ def test_bad_inputs_name_the_bad_value(tmp_path):
         ur.save([tmp_path / "logs"], tmp_path / "store", tmp_path)
     with pytest.raises(SystemExit, match="outside the repository"):
         ur.save([tmp_path / "logs"], tmp_path / "store", tmp_path / "elsewhere")
+
+
+def test_keep_writes_a_finished_run_slim_with_its_files_and_refuses_an_unfinished_one(tmp_path):
+    import torch
+
+    run = make_run(tmp_path / "logs" / "s2" / "hfplp_daac" / "r", 10, [5], base=True)
+    full = {"actor_state_dict": {"w": torch.ones(2)}, "critic_state_dict": {"v": torch.zeros(1)},
+            "optimizer_state_dict": {"state": {}}, "iter": 9, "infos": None}
+    torch.save(full, run / "model_9.pt")
+    dest = tmp_path / "checkpoints" / "hfplp_daac_rough_s2"
+    assert "kept iteration 9" in ur.keep(run, dest)
+    kept = torch.load(dest / "model_9.pt", weights_only=False)
+    assert set(kept) == {"actor_state_dict", "critic_state_dict", "iter", "infos"}  # no optimizer state
+    assert torch.equal(kept["actor_state_dict"]["w"], torch.ones(2))
+    assert (dest / "config.json").read_text() == (run / "config.json").read_text()
+    assert (dest / "progress.csv").exists() and (dest / "base" / "model_900.pt").read_bytes() == b"frozen base"
+    assert not (dest / "model_5.pt").exists()
+    with pytest.raises(SystemExit, match="exists"):
+        ur.keep(run, dest)
+    short = make_run(tmp_path / "logs" / "s2" / "hfplp_ft" / "r", 10, [4])
+    with pytest.raises(SystemExit, match="unfinished \\(iteration 4 of 9\\)"):
+        ur.keep(short, tmp_path / "checkpoints" / "x")
+    with pytest.raises(SystemExit, match="no run folder"):
+        ur.keep(tmp_path / "absent", tmp_path / "checkpoints" / "y")

@@ -12,8 +12,12 @@ A run is unfinished while its newest ``model_N.pt`` is below ``train.max_iterati
 (rsl-rl saves ``model_{max_iterations - 1}.pt`` at the end of a run). Finished runs are committed slim, in their own
 folder of ``checkpoints/`` (``hfplp_newton.rl.runner.slim_checkpoint``).
 
+``keep`` writes such a folder from a finished run: its last checkpoint slim (with the critic), ``config.json``,
+``progress.csv`` and a DAAC run's ``base/``.
+
 Usage: python tools/experiments/unfinished_runs.py save ROOT... [--store checkpoints/unfinished]
        python tools/experiments/unfinished_runs.py restore [--store checkpoints/unfinished]
+       python tools/experiments/unfinished_runs.py keep RUN DEST   (e.g. logs/s2/hfplp_daac/<run> checkpoints/hfplp_daac_rough_s2)
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from hfplp_newton.rl.runner import list_checkpoints
+from hfplp_newton.rl.runner import list_checkpoints, slim_checkpoint
 
 REPO = Path(__file__).resolve().parents[2]
 STORE = Path("checkpoints/unfinished")
@@ -128,6 +132,31 @@ def restore(store: Path, repo: Path = REPO) -> list[str]:
     return lines
 
 
+def keep(run: Path, dest: Path) -> str:
+    """The finished ``run`` as the checkpoint folder ``dest`` (which must not exist): its last checkpoint slim, with
+    the critic, beside its run files and ``base/``. Returns a line saying what was written."""
+    found = newest_checkpoint(run) if run.is_dir() else None
+    if found is None:
+        raise SystemExit(f"unfinished_runs: {run} is no run folder (no model_N.pt)")
+    it, ckpt = found
+    last = last_iteration(run)
+    if it < last:
+        raise SystemExit(f"unfinished_runs: {run} is unfinished (iteration {it} of {last}); keep takes finished runs")
+    if dest.exists():
+        raise SystemExit(f"unfinished_runs: {dest} exists; keep writes a new folder")
+    tmp = dest.with_name(dest.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    slim_checkpoint(str(ckpt), str(tmp / ckpt.name), keep_critic=True)
+    for name in RUN_FILES:
+        if (run / name).exists():
+            shutil.copy2(run / name, tmp / name)
+    if (run / "base").is_dir():
+        shutil.copytree(run / "base", tmp / "base")
+    tmp.rename(dest)
+    return f"kept iteration {it} (slim): {run} -> {dest}"
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="verb", required=True)
@@ -136,8 +165,14 @@ def main(argv: list[str] | None = None) -> None:
     p_restore = sub.add_parser("restore", help="copy the stored runs back to their paths")
     for p in (p_save, p_restore):
         p.add_argument("--store", type=Path, default=REPO / STORE, help="default: %(default)s")
+    p_keep = sub.add_parser("keep", help="a finished run as a slim checkpoint folder")
+    p_keep.add_argument("run", type=Path)
+    p_keep.add_argument("dest", type=Path)
     args = parser.parse_args(argv)
-    lines = save(args.roots, args.store) if args.verb == "save" else restore(args.store)
+    if args.verb == "keep":
+        lines = [keep(args.run, args.dest)]
+    else:
+        lines = save(args.roots, args.store) if args.verb == "save" else restore(args.store)
     print("\n".join(lines) if lines else "unfinished_runs: no runs", file=sys.stdout)
 
 
