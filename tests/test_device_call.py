@@ -6,6 +6,8 @@ import os
 import re
 import subprocess
 
+import pytest
+
 _CALL = os.path.join(os.path.dirname(__file__), "..", "tools", "experiments", "device_stage1_call.sh")
 _REPO = os.path.join(os.path.dirname(__file__), "..")
 
@@ -123,9 +125,11 @@ def test_the_throughput_stage_runs_only_on_the_card_tp_on_names(tmp_path):
 
 
 
-def test_the_throughput_stages_episode_log_ab_differs_only_in_the_loggers_switch(tmp_path):
-    """``tp`` cases ``tf32`` and ``tf32step``: the same settings but ``train.episode_log_per_rollout=false``, so the
-    per-rollout episode log is measured against rsl-rl's per-step one in one call."""
+@pytest.mark.parametrize("case, switch", [("tf32step", "train.episode_log_per_rollout=false"),
+                                          ("tf32normal", "train.host_free_sampling=false")])
+def test_the_throughput_stages_host_read_ab_differs_only_in_its_switch(case, switch, tmp_path):
+    """``tp`` cases ``tf32`` and ``tf32step`` (``tf32normal``): the same settings but rsl-rl's per-step episode log
+    (its action draw), so each removed host read is measured against rsl-rl's in one call."""
     logs = tmp_path / "call_logs"
     logs.mkdir()
     (logs / "gpu.txt").write_text("NVIDIA H100 80GB HBM3\n")
@@ -136,9 +140,9 @@ def test_the_throughput_stages_episode_log_ab_differs_only_in_the_loggers_switch
     script = f'L={logs}; mark() {{ :; }}; left() {{ echo 600; }}\n{_functions("stage_tp")}\nstage_tp\n'
     r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
                        env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}",
-                            "TP_CASES": "4096:tf32 4096:tf32step", "TP_S": "40"})
+                            "TP_CASES": f"4096:tf32 4096:{case}", "TP_S": "40"})
     assert r.returncode == 0, r.stderr
-    tf32, step = (line.split() for line in (logs / "trained.txt").read_text().splitlines())
-    extra = [a for a in step if a not in tf32]
-    assert extra == ["tp_4096_tf32step", "train.episode_log_per_rollout=false"]
-    assert set(tf32) - set(step) == {"tp_4096_tf32"} and "train.tf32_update=true" in tf32
+    tf32, other = (line.split() for line in (logs / "trained.txt").read_text().splitlines())
+    extra = [a for a in other if a not in tf32]
+    assert extra == [f"tp_4096_{case}", switch]
+    assert set(tf32) - set(other) == {"tp_4096_tf32"} and "train.tf32_update=true" in tf32

@@ -420,6 +420,10 @@ class TrainCfg:
     """rsl-rl's bookkeeping of the ended episodes (the logged mean reward and episode length) moved to the host once
     per rollout instead of at every env step (``hfplp_newton.rl.episode_log``): the same numbers, without a device
     synchronization per step. False keeps rsl-rl's own logger (the A/B of its speed)."""
+    host_free_sampling: bool = True
+    """The rollout's action draw without rsl-rl's host read (``torch.normal``'s check that std >= 0, one device
+    synchronization per env step; ``hfplp_newton.rl.sampling``): the same random numbers and actions. False keeps
+    rsl-rl's draw (the A/B of its speed)."""
     check_for_nan: bool = True
     """rsl-rl's check of every env output for NaN at every step (one host synchronization per
     observation group). The env terminates and resets a world whose state turns non-finite on its own

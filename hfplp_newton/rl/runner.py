@@ -300,6 +300,7 @@ def make_runner(
     from ..config import config_to_dict
     from ..env import LocomotionEnv
     from .episode_log import log_episodes_per_rollout
+    from .sampling import sample_without_host_reads
     from .vecenv import RslRlVecEnv
 
     validate_train_config(cfg)
@@ -311,6 +312,8 @@ def make_runner(
         )
     if cfg.train.episode_log_per_rollout:
         log_episodes_per_rollout(runner.logger)
+    if cfg.train.host_free_sampling:
+        sample_without_host_reads(runner.alg.actor)
     if cfg.train.fused_optimizer:
         fuse_optimizers(runner.alg)
     if cfg.train.graphed_update:

@@ -34,6 +34,11 @@ CHECKPOINTS = {
     "HFPLP-FT (rough base)": "hfplp_ft_rough",
     "HFPLP-DAAC w/o DO (rough base)": "hfplp_daac_wo_do_rough",
     "HFPLP-DAAC (rough base)": "hfplp_daac_rough",
+    "DreamWaQ-FT (rough base, seed 2)": "dreamwaq_ft_rough_s2",
+    "DreamWaQ-DAAC (rough base, seed 2)": "dreamwaq_daac_rough_s2",
+    "HFPLP-FT (rough base, seed 2)": "hfplp_ft_rough_s2",
+    "HFPLP-DAAC w/o DO (rough base, seed 2)": "hfplp_daac_wo_do_rough_s2",
+    "HFPLP-DAAC (rough base, seed 2)": "hfplp_daac_rough_s2",
     "HFPLP (rough, closing phase)": "hfplp_rough_closing",
     "HFPLP (rough, closing phase, seed 2)": "hfplp_rough_closing_s2",
 }
