@@ -156,3 +156,25 @@ def test_the_estimator_ab_names_a_bad_arm_or_base_and_starts_nothing(tmp_path):
     r = _estimator(tmp_path / "est", str(tmp_path / "d1"), str(tmp_path / "nope"))
     assert r.returncode == 2 and "nope" in r.stderr
     assert not list((tmp_path / "est").glob("*.log"))
+
+
+def test_the_evaluation_over_seeds_names_one_checkpoint_per_seed_and_refuses_a_missing_seed(tmp_path):
+    script = os.path.join(_HERE, "eval_stage2_seeds.sh")
+    log = tmp_path / "eval.log"
+    stand_in = tmp_path / "eval"
+    # one write per call (the two halves run side by side)
+    stand_in.write_text(f'#!/usr/bin/env bash\nline=""; for a in "$@"; do line="$line$a|"; done; echo "$line" >> {log}\n')
+    stand_in.chmod(0o755)
+    env = {**os.environ, "EVAL": str(stand_in)}
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), "", "_s2"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    calls = log.read_text().splitlines()
+    assert len(calls) == 3 and "--report-only" in calls[2]
+    for call in calls:
+        args = call.split("|")
+        assert "HFPLP-DAAC w/o DO=checkpoints/hfplp_daac_wo_do_rough,checkpoints/hfplp_daac_wo_do_rough_s2" in args
+        assert "DreamWaQ=checkpoints/dreamwaq_rough" in args
+    halves = sorted((set(c.split("|")) for c in calls[:2]), key=lambda a: "payload" in a)  # in either order
+    assert {"joint_tracking", "random_forces"} <= halves[0] and {"payload", "return"} <= halves[1]
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), "", "_s9"], capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "no checkpoint folder checkpoints/dreamwaq_ft_rough_s9" in r.stderr

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The evaluation over seeds of docs/results.md in one command: every scenario of hfplp-eval for the two stage-1
+# bases and the five stage-2 variants, each variant with one committed checkpoint per seed
+# (checkpoints/<variant>_rough<suffix>, suffix "" for seed 1, "_s2" for seed 2, ...), on the CPU in two processes
+# side by side (the scenarios split as in docs/results.md), then the report (OUT/report.md, mean ± std over seeds).
+#
+# Usage: tools/experiments/eval_stage2_seeds.sh OUT [SUFFIX ...]      (default suffixes: "" _s2; "" _s2 _s3 for three)
+#   e.g. tools/experiments/eval_stage2_seeds.sh docs/results_rough_s2_seeds123_98M "" _s2 _s3
+# Knobs (environment): EVAL (hfplp-eval), DEVICE (cpu).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${1:?usage: eval_stage2_seeds.sh OUT [SUFFIX ...]}; shift
+[ $# -gt 0 ] || set -- "" _s2
+EVAL=${EVAL:-hfplp-eval}; DEVICE=${DEVICE:-cpu}
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} MKL_NUM_THREADS=${MKL_NUM_THREADS:-1}
+policies=(--policy DreamWaQ=checkpoints/dreamwaq_rough --policy HFPLP=checkpoints/hfplp_rough)
+for v in "DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft" \
+         "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac"; do
+  seeds=()
+  for s in "$@"; do
+    d=checkpoints/${v#*=}_rough$s
+    [ -d "$d" ] || { echo "eval_stage2_seeds.sh: no checkpoint folder $d (suffix '$s')" >&2; exit 2; }
+    seeds+=("$d")
+  done
+  policies+=(--policy "${v%%=*}=$(IFS=,; echo "${seeds[*]}")")
+done
+mkdir -p "$OUT"
+"$EVAL" "${policies[@]}" --scenario joint_tracking disturbance ablation kp random_forces --out "$OUT" --device "$DEVICE" &
+first=$!
+"$EVAL" "${policies[@]}" --scenario payload impact tsne terrain return --out "$OUT" --device "$DEVICE"
+wait $first
+"$EVAL" "${policies[@]}" --report-only --out "$OUT"
