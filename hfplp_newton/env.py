@@ -113,6 +113,10 @@ class LocomotionEnv:
         """``(obs) -> None``, run at the end of every step with the new observation groups, inside the
         recorded graph when the step is captured (and once more on the same obs before recording, so
         it must depend on obs alone): stage 2 computes its frozen base policy's action here."""
+        self.log_counts_in_extras = False
+        """Set by a logger that drops a step's ``log`` by a device-side count (``hfplp_newton.rl.episode_log``): the
+        graphed step then returns every log with the number of episodes it averages over (``extras["log_counts"]``)
+        instead of reading that number back to drop the empty ones itself."""
         if cfg.sim.capture_env_step and self.device.type != "cuda":
             raise ConfigError(f"env.sim.capture_env_step records a CUDA graph and needs a CUDA device, got {device!r}")
         self.initial_joint_q = self.sim.joint_q.clone()
@@ -351,8 +355,10 @@ class LocomotionEnv:
             )
             self._step_graph_key = key
         obs, rewards, dones, time_outs, log, count = self._step_graph.replay(actions)
-        ended = int(count)  # the one host synchronization: rsl-rl logs only finished episodes
-        extras = {"time_outs": time_outs.clone(), "log": _cloned(log) if ended else {}}
+        if self.log_counts_in_extras:
+            extras = {"time_outs": time_outs.clone(), "log": _cloned(log), "log_counts": count.clone()}
+        else:  # the one host synchronization: rsl-rl logs only finished episodes
+            extras = {"time_outs": time_outs.clone(), "log": _cloned(log) if int(count) else {}}
         return _cloned(obs), rewards.clone(), dones.clone(), extras
 
     def _check_terminations(self) -> torch.Tensor:

@@ -460,3 +460,34 @@ def test_joint_damping_friction_and_armature_are_randomized_per_world():
         return float(e.joint_vel.abs().mean())
 
     assert folding_speed(3.0) < 0.7 * folding_speed(0.0)
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_the_graphed_step_hands_its_log_count_to_the_logger_without_reading_it(on):
+    """``log_counts_in_extras`` (set when the per-rollout episode log trains): the replayed step returns every log with
+    its device-side episode count and reads nothing back; off, it reads the count to drop an empty log itself. The
+    recorded graph is stood in for: on the CPU the env step is never captured."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    class Reads(TorchDispatchMode):
+        def __init__(self):
+            super().__init__()
+            self.reads = 0
+
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            self.reads += func.__name__.split(".")[0] in ("_local_scalar_dense", "item")
+            return func(*args, **(kwargs or {}))
+
+    env = make_env(num_envs=2)
+    env.log_counts_in_extras = on
+    n = env.num_envs
+    out = ({"policy": torch.zeros(n, 3)}, torch.ones(n), torch.zeros(n, dtype=torch.bool), torch.zeros(n, dtype=torch.bool),
+           {"Metrics/fall_rate": torch.tensor(0.5)}, torch.tensor(0))
+    env._step_graph = type("Replay", (), {"replay": lambda self, actions: out})()
+    env._step_graph_key = (env.sim.disturbance.active, env.commands_manager.fixed is None, env.step_hook)
+    with Reads() as reads:
+        _, _, _, extras = env._replay_step(torch.zeros(n, env.num_actions))
+    if on:
+        assert reads.reads == 0 and int(extras["log_counts"]) == 0 and "Metrics/fall_rate" in extras["log"]
+    else:
+        assert reads.reads == 1 and extras["log"] == {} and "log_counts" not in extras

@@ -79,6 +79,7 @@ def test_a_training_run_logs_the_same_rewards_and_episode_lengths_either_way(tmp
             "--task", "hfplp", "--logdir", str(tmp_path / name), "--seed", "5", *TINY_TRAIN, "--max-iterations", "3",
             "--set", "env.terminations.episode_length_s=0.1", "--set", f"train.episode_log_per_rollout={on}"]))
         assert isinstance(runner.logger, RolloutEpisodeLogger) == (on == "true")
+        assert runner.env.env.log_counts_in_extras == (on == "true")  # the graphed step's log waits for the logger
         return read_progress(f"{summary['run_dir']}/progress.csv")
 
     ours, plain = run("rollout", "true"), run("step", "false")
@@ -86,3 +87,31 @@ def test_a_training_run_logs_the_same_rewards_and_episode_lengths_either_way(tmp
     for a, b in zip(ours, plain):
         assert a["mean_episode_length"] == b["mean_episode_length"] and a["mean_reward"] == b["mean_reward"]
     assert 0 < ours[-1]["mean_episode_length"] <= 5
+
+
+def _aggregated(ep_extras: list[dict]) -> dict[str, list[float]]:
+    """What rsl-rl's ``Logger.log`` averages per key: every step's value, in step order (empty logs add nothing)."""
+    keys = dict.fromkeys(k for info in ep_extras for k in info)
+    return {k: [float(info[k]) for info in ep_extras if k in info] for k in keys}
+
+
+def test_the_env_logs_are_kept_where_their_count_is_above_zero_in_step_order():
+    """Graphed steps bring every log with its device-side episode count; eager ones (a capacity check, the warm-up)
+    bring their log as rsl-rl's env step does. After each rollout the kept logs are rsl-rl's, in the same order."""
+    plain, ours = _logger(), log_episodes_per_rollout(_logger())
+    gen = torch.Generator().manual_seed(3)
+    for step in range(5 * STEPS):
+        count = int(torch.randint(0, 3, (), generator=gen))
+        log = {"Episode_Reward/x": torch.rand((), generator=gen), "Metrics/fall_rate": torch.rand((), generator=gen)}
+        rewards, dones = torch.zeros(ENVS), torch.zeros(ENVS, dtype=torch.long)
+        if step % 4 == 3:  # an eager step: its log is empty unless episodes ended (or it carries a capacity count)
+            eager = {**log, "Metrics/contact_overflows": torch.tensor(0.0)} if step % 8 == 7 else (log if count else {})
+            plain.process_env_step(rewards, dones, {"log": eager})
+            ours.process_env_step(rewards, dones, {"log": eager})
+        else:
+            plain.process_env_step(rewards, dones, {"log": log if count else {}})
+            ours.process_env_step(rewards, dones, {"log": log, "log_counts": torch.tensor(count)})
+        if (step + 1) % STEPS == 0:
+            assert _aggregated(ours.ep_extras) == _aggregated(plain.ep_extras)
+    kept = _aggregated(ours.ep_extras)
+    assert 0 < len(kept["Episode_Reward/x"]) < 5 * STEPS and len(kept["Metrics/contact_overflows"]) > 0

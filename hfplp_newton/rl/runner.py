@@ -312,6 +312,8 @@ def make_runner(
         )
     if cfg.train.episode_log_per_rollout:
         log_episodes_per_rollout(runner.logger)
+        if isinstance(env, LocomotionEnv) and runner.alg.rnd is None:  # RND keeps rsl-rl's per-step bookkeeping
+            env.log_counts_in_extras = True  # the graphed step's log waits for the rollout's one host read
     if cfg.train.host_free_sampling:
         sample_without_host_reads(runner.alg.actor)
     if cfg.train.fused_optimizer:

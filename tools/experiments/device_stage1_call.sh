@@ -203,8 +203,9 @@ stage_tp() {
   # with the time left: end-to-end PPO throughput, rough + random forces (issue 19), each alone, cut at the
   # call's end. TP_CASES: envs:variant, variant base | nonan (train.check_for_nan=false) | compile (and
   # train.torch_compile_mode=default) | mb2 (and train.algorithm.num_mini_batches=2) | fused (and
-  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true) | tf32step (tf32 with rsl-rl's per-step
-  # episode log, train.episode_log_per_rollout=false) | tf32normal (tf32 with rsl-rl's action draw and its host read,
+  # train.fused_optimizer=true) | tf32 (fused, and train.tf32_update=true: no host read in a rollout step) | tf32step
+  # (tf32 with rsl-rl's per-step episode log, train.episode_log_per_rollout=false, which brings back its own read and
+  # the env step's read of its episode count) | tf32normal (tf32 with rsl-rl's action draw and its host read,
   # train.host_free_sampling=false) | graphed (tf32, and train.graphed_update=true). TP_ON (e.g. H100): only on a card whose
   # name holds it (gpu.txt), so one first call serves either card
   if [ -n "${TP_ON:-}" ] && ! grep -q "$TP_ON" $L/gpu.txt; then mark "tp: skipped, the card is not an $TP_ON"; return 0; fi
