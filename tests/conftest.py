@@ -6,7 +6,9 @@ import importlib.util
 import os
 
 import pytest
+import torch
 import warp as wp
+from torch.utils._python_dispatch import TorchDispatchMode
 
 wp.config.quiet = True
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -77,3 +79,29 @@ def tiny_variants(tmp_path_factory, tiny_hfplp_run) -> dict[str, str]:
     dreamwaq, _ = train(parse_args(["--task", "dreamwaq", "--logdir", logs, *one]))
     daac, _ = train(parse_args(["--task", "hfplp_daac", "--base", tiny_hfplp_run, "--logdir", logs, *one]))
     return {"HFPLP-FT": tiny_hfplp_run, "DreamWaQ-FT": dreamwaq["run_dir"], "HFPLP-DAAC": daac["run_dir"]}
+
+
+class HostTraffic(TorchDispatchMode):
+    """Records the dispatcher ops that move data between host and device, which a CUDA graph cannot record and which
+    stall a GPU's queue: reads (``.item()``, ``int(t)``; ``nonzero``, ``masked_select`` and ``unique`` size their result
+    on the host), uploads of host data (``lift_fresh``: ``torch.tensor(...)``, a Python list as an index), indexing
+    with a boolean mask, and ``normal`` with a tensor std, whose ATen kernel checks it with ``.item()`` below the
+    dispatcher, where this mode cannot see the read itself (``CHECK_NORMAL_TENSOR_STD``). ``ops`` names them."""
+
+    _HOST = ("lift_fresh", "_local_scalar_dense", "nonzero", "item", "masked_select", "_unique2")
+    _TENSOR_STD = ("normal.Tensor_Tensor", "normal.float_Tensor")
+
+    def __init__(self):
+        super().__init__()
+        self.ops: list[str] = []
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        name = func.__name__.split(".")[0]
+        if name in self._HOST:
+            self.ops.append(name)
+        elif func.__name__ in self._TENSOR_STD:
+            self.ops.append(func.__name__)
+        indices = args[1] if len(args) > 1 and isinstance(args[1], (list, tuple)) else ()
+        if any(isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in indices):
+            self.ops.append(f"{name} with a boolean mask")  # boolean-mask indexing sizes its result on the host
+        return func(*args, **(kwargs or {}))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from .conftest import make_env
+from .conftest import HostTraffic, make_env
 
 
 def _only_weights(**weights: float) -> str:
@@ -285,23 +285,6 @@ def test_graphed_step_body_neither_synchronizes_nor_uploads_host_data(terrain):
     """A CUDA graph can record neither a host synchronization (``.item()``, ``int(t)``) nor a copy
     of host data (a Python list used as an index, ``torch.tensor(...)``); on the CPU both show up
     as dispatcher ops, so the graphed step body is checked here."""
-    from torch.utils._python_dispatch import TorchDispatchMode
-
-    class HostTraffic(TorchDispatchMode):
-        def __init__(self):
-            super().__init__()
-            self.ops: list[str] = []
-
-        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-            name = func.__name__.split(".")[0]
-            if name in ("lift_fresh", "_local_scalar_dense", "nonzero", "item", "masked_select", "_unique2"):
-                self.ops.append(name)
-            indices = args[1] if len(args) > 1 and isinstance(args[1], (list, tuple)) else ()
-            if any(isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in indices):
-                # boolean-mask indexing sizes its result on the host
-                self.ops.append(f"{name} with a boolean mask")
-            return func(*args, **(kwargs or {}))
-
     small_grid = ["env.terrain.num_rows=2", "env.terrain.num_cols=2"] if terrain == "heightfield" else []
     env = make_env(num_envs=2, overrides=["env.disturbance.enabled=true", f"env.terrain.kind={terrain}", *small_grid])
     actions = torch.zeros(env.num_envs, env.num_actions)
@@ -467,17 +450,6 @@ def test_the_graphed_step_hands_its_log_count_to_the_logger_without_reading_it(o
     """``log_counts_in_extras`` (set when the per-rollout episode log trains): the replayed step returns every log with
     its device-side episode count and reads nothing back; off, it reads the count to drop an empty log itself. The
     recorded graph is stood in for: on the CPU the env step is never captured."""
-    from torch.utils._python_dispatch import TorchDispatchMode
-
-    class Reads(TorchDispatchMode):
-        def __init__(self):
-            super().__init__()
-            self.reads = 0
-
-        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-            self.reads += func.__name__.split(".")[0] in ("_local_scalar_dense", "item")
-            return func(*args, **(kwargs or {}))
-
     env = make_env(num_envs=2)
     env.log_counts_in_extras = on
     n = env.num_envs
@@ -485,9 +457,9 @@ def test_the_graphed_step_hands_its_log_count_to_the_logger_without_reading_it(o
            {"Metrics/fall_rate": torch.tensor(0.5)}, torch.tensor(0))
     env._step_graph = type("Replay", (), {"replay": lambda self, actions: out})()
     env._step_graph_key = (env.sim.disturbance.active, env.commands_manager.fixed is None, env.step_hook)
-    with Reads() as reads:
+    with HostTraffic() as traffic:
         _, _, _, extras = env._replay_step(torch.zeros(n, env.num_actions))
     if on:
-        assert reads.reads == 0 and int(extras["log_counts"]) == 0 and "Metrics/fall_rate" in extras["log"]
+        assert traffic.ops == [] and int(extras["log_counts"]) == 0 and "Metrics/fall_rate" in extras["log"]
     else:
-        assert reads.reads == 1 and extras["log"] == {} and "log_counts" not in extras
+        assert traffic.ops == ["_local_scalar_dense"] and extras["log"] == {} and "log_counts" not in extras

@@ -3,24 +3,10 @@
 import pytest
 import torch
 from rsl_rl.modules.distribution import GaussianDistribution
-from torch.utils._python_dispatch import TorchDispatchMode
 
 from hfplp_newton.rl.sampling import HostFreeGaussianDistribution, sample_without_host_reads
 
-
-class HostReads(TorchDispatchMode):
-    """The dispatcher ops that read a tensor back to the host: ``.item()`` (``_local_scalar_dense``), and
-    ``normal.Tensor_Tensor``, whose ATen kernel checks its std with ``std.min().ge(0).item<bool>()`` below the
-    dispatcher, where this mode cannot see it (``CHECK_NORMAL_TENSOR_STD``)."""
-
-    def __init__(self):
-        super().__init__()
-        self.reads: list[str] = []
-
-    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-        if func.__name__ in ("_local_scalar_dense.default", "item.default", "normal.Tensor_Tensor"):
-            self.reads.append(func.__name__)
-        return func(*args, **(kwargs or {}))
+from .conftest import HostTraffic
 
 
 def _distributions(std_type):
@@ -40,9 +26,9 @@ def test_the_draw_is_rsl_rls_to_the_bit_without_its_host_read(std_type):
     for name, dist in (("plain", plain), ("ours", ours)):
         dist.update(mean)
         torch.manual_seed(11)
-        with HostReads() as reads:
+        with HostTraffic() as traffic:
             seen[name] = dist.sample()
-        seen[name + "_reads"] = reads.reads
+        seen[name + "_reads"] = traffic.ops
     assert torch.equal(seen["ours"], seen["plain"])
     assert seen["plain_reads"] == ["normal.Tensor_Tensor"], "rsl-rl's draw changed: this module may have nothing to do"
     assert seen["ours_reads"] == []
@@ -98,11 +84,10 @@ def test_the_runners_part_of_a_rollout_step_reads_the_host_only_with_rsl_rls_dra
     with torch.inference_mode():
         actions = alg.act(obs)
         obs, rewards, dones, extras = env.step(actions)
-        with HostReads() as reads:
+        with HostTraffic() as acting:
             actions = alg.act(obs)
-        after = HostReads()
-        with after:
+        with HostTraffic() as after:
             alg.process_env_step(obs, rewards, dones, extras)
             runner.logger.process_env_step(rewards, dones, extras, None)
-    assert after.reads == []
-    assert reads.reads == ([] if on == "true" else ["normal.Tensor_Tensor"])
+    assert after.ops == []
+    assert acting.ops == ([] if on == "true" else ["normal.Tensor_Tensor"])
