@@ -60,10 +60,10 @@ def runs_under(root: Path) -> list[Path]:
     )
 
 
-def copy_run_files(src: Path, dst: Path, checkpoint: Path) -> None:
-    """``checkpoint`` and the run files of ``src`` into the folder ``dst``, over what is there; ``src``'s ``base/``
-    where ``dst`` has none."""
-    shutil.copy2(checkpoint, dst / checkpoint.name)
+def copy_run_files(src: Path, dst: Path, checkpoint: Path, write_checkpoint=shutil.copy2) -> None:
+    """``checkpoint`` (written by ``write_checkpoint(src, dst)``) and the run files of ``src`` into the folder ``dst``,
+    over what is there; ``src``'s ``base/`` where ``dst`` has none."""
+    write_checkpoint(checkpoint, dst / checkpoint.name)
     for name in RUN_FILES:
         if (src / name).exists():
             shutil.copy2(src / name, dst / name)
@@ -71,12 +71,12 @@ def copy_run_files(src: Path, dst: Path, checkpoint: Path) -> None:
         shutil.copytree(src / "base", dst / "base")
 
 
-def copy_run(src: Path, dst: Path, checkpoint: Path) -> None:
+def copy_run(src: Path, dst: Path, checkpoint: Path, write_checkpoint=shutil.copy2) -> None:
     """``checkpoint``, the run files and ``base/`` of ``src`` into ``dst``, replacing what was there (via a sibling)."""
     tmp = dst.with_name(dst.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    copy_run_files(src, tmp, checkpoint)
+    copy_run_files(src, tmp, checkpoint, write_checkpoint)
     shutil.rmtree(dst, ignore_errors=True)
     tmp.rename(dst)
 
@@ -144,16 +144,7 @@ def keep(run: Path, dest: Path) -> str:
         raise SystemExit(f"unfinished_runs: {run} is unfinished (iteration {it} of {last}); keep takes finished runs")
     if dest.exists():
         raise SystemExit(f"unfinished_runs: {dest} exists; keep writes a new folder")
-    tmp = dest.with_name(dest.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    slim_checkpoint(str(ckpt), str(tmp / ckpt.name), keep_critic=True)
-    for name in RUN_FILES:
-        if (run / name).exists():
-            shutil.copy2(run / name, tmp / name)
-    if (run / "base").is_dir():
-        shutil.copytree(run / "base", tmp / "base")
-    tmp.rename(dest)
+    copy_run(run, dest, ckpt, lambda src, dst: slim_checkpoint(str(src), str(dst), keep_critic=True))
     return f"kept iteration {it} (slim): {run} -> {dest}"
 
 
