@@ -16,6 +16,8 @@ import contextlib
 import torch
 from torch import nn
 
+from hfplp_newton.rl.sampling import standard_normals_like
+
 __all__ = [
     "WARMUP_MINIBATCHES",
     "GraphedPPOUpdate",
@@ -40,8 +42,7 @@ def set_action_distribution(actor, observations) -> None:
     """
     _update_distribution(actor, observations)
     with torch.no_grad():
-        mean = actor.distribution.mean
-        torch.randn(mean.shape, dtype=mean.dtype, device=mean.device)
+        standard_normals_like(actor.distribution.mean)
 
 
 def release_autograd_graph(actor, observations) -> None:

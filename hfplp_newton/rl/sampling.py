@@ -14,7 +14,13 @@ from __future__ import annotations
 import torch
 from rsl_rl.modules.distribution import GaussianDistribution
 
-__all__ = ["HostFreeGaussianDistribution", "sample_without_host_reads"]
+__all__ = ["HostFreeGaussianDistribution", "sample_without_host_reads", "standard_normals_like"]
+
+
+def standard_normals_like(mean: torch.Tensor) -> torch.Tensor:
+    """The standard normals that ``torch.normal(mean, std)`` draws for an output shaped like ``mean``: ``randn`` of
+    that shape, dtype and device (ATen's ``normal_out_impl``), so a draw made from them keeps rsl-rl's random stream."""
+    return torch.randn(mean.shape, dtype=mean.dtype, device=mean.device)
 
 
 class HostFreeGaussianDistribution(GaussianDistribution):
@@ -23,7 +29,7 @@ class HostFreeGaussianDistribution(GaussianDistribution):
     def sample(self) -> torch.Tensor:
         mean, std = self.mean, self.std
         with torch.no_grad():
-            return torch.randn(mean.shape, dtype=mean.dtype, device=mean.device).mul_(std).add_(mean)
+            return standard_normals_like(mean).mul_(std).add_(mean)
 
 
 def sample_without_host_reads(*models: torch.nn.Module) -> int:
