@@ -33,10 +33,8 @@ H=$(find_run "$LOGDIR/stage1/logs/hfplp" paper_s1); D=$(find_run "$LOGDIR/stage1
 TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=$SEEDS ENVS=$ENVS2 MAXIT=$ITER2 MINUTES=$MINUTES2 \
   PARALLEL=$PARALLEL EXTRA="$EXTRA2" "$HERE/experiments/stage2_paper.sh" "$LOGDIR/stage2" "$H" "$D"
 seeds_of(){ ls -d "$LOGDIR/stage2/$1/"*_seed* | paste -sd, -; }
-variants=("DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft"
-          "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac")
 groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$H")
-for v in "${variants[@]}"; do
+for v in "${STAGE2_VARIANTS[@]}"; do
   groups+=(--group "${v%%=*}=$(seeds_of "${v#*=}")"); policies+=(--policy "${v%%=*}=$(seeds_of "${v#*=}")")
 done
 # the plateau judged after the force ramp (curriculum_steps 4800 = 200 iterations of 24 steps), whose rising forces

@@ -12,10 +12,10 @@ cd "$(dirname "$0")/../.."
 OUT=${1:?usage: eval_stage2_seeds.sh OUT [SUFFIX ...]}; shift
 [ $# -gt 0 ] || set -- "" _s2
 EVAL=${EVAL:-hfplp-eval}; DEVICE=${DEVICE:-cpu}
+. tools/experiments/paper_protocol.sh
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} MKL_NUM_THREADS=${MKL_NUM_THREADS:-1}
 policies=(--policy DreamWaQ=checkpoints/dreamwaq_rough --policy HFPLP=checkpoints/hfplp_rough)
-for v in "DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft" \
-         "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac"; do
+for v in "${STAGE2_VARIANTS[@]}"; do
   seeds=()
   for s in "$@"; do
     d=checkpoints/${v#*=}_rough$s

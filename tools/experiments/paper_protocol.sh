@@ -9,12 +9,16 @@
 #                  action, the paper's form, a stage 1 from scratch has its summed reward clipped at zero on
 #                  every step and its action std runs away (1.0 -> 8.8 in 1788 iterations on the GPU;
 #                  docs/training.md, 2026-12-20 morning)
+#   STAGE2_VARIANTS the paper's five stage-2 variants as LABEL=FOLDER (the label the figures print, the folder of its
+#                  runs and checkpoints), in the order of the paper's tables
 # paper_args TASK prints the arguments of TASK. find_run and train_run are the protocol scripts' way to resume.
 PAPER_REWARDS="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
                --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
 HFPLP_TRACKING="--set env.rewards.weights.joint_tracking=-0.2 --set env.rewards.joint_tracking_target=\"mean\""
 HFPLP_TERMS="$HFPLP_TRACKING --set env.actuator.feedforward_offset=\"stance\""
 HFPLP_ACTIONS="--set env.rewards.action_terms_target=\"mean\""
+STAGE2_VARIANTS=("DreamWaQ-FT=dreamwaq_ft" "DreamWaQ-DAAC=dreamwaq_daac" "HFPLP-FT=hfplp_ft"
+                 "HFPLP-DAAC w/o DO=hfplp_daac_wo_do" "HFPLP-DAAC=hfplp_daac")
 paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACTIONS" ;; *) echo "$PAPER_REWARDS" ;; esac; }
 
 # WARMUP: the first iterations of a fine-tune that train a fresh critic alone (train.critic_warmup_iterations): the
