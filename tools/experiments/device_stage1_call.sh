@@ -43,8 +43,13 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > $L/gpu.tx
 mark setup done
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $L/gpu_util.txt; sleep 15; done ) &
 if [ -d .device/s1 ] && [ ! -d /tmp/s1 ]; then cp -r .device/s1 /tmp/; fi
-# stage-2 runs of an earlier session (carry ["logs/s2"]: device_ingest.sh leaves each run's newest checkpoint there)
-if [ -d logs/s2 ] && [ ! -d /tmp/s2 ]; then cp -r logs/s2 /tmp/; fi
+# stage-2 runs of an earlier session (carry ["logs/s2"] or some of its run folders: device_ingest.sh leaves each run's
+# newest checkpoint there). A run folder /tmp/s2 already has (a warm machine) is newer than the carried one: kept
+for d in logs/s2/*/*/; do
+  [ -d "$d" ] || continue
+  t=/tmp/s2/${d#logs/s2/}
+  if [ ! -d "$t" ]; then mkdir -p "$(dirname "$t")"; cp -r "$d" "$t"; echo "carried in: ${d%/}"; fi
+done
 # cold start (issue 19 item 5): the call's time to the first training iteration of any stage
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
 ( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs /tmp/ab -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
