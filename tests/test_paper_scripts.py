@@ -59,6 +59,21 @@ def test_a_bad_variant_or_base_is_named_and_nothing_starts(tmp_path):
     assert r.returncode == 2 and "no stage-1 base" in r.stderr and "nope" in r.stderr
 
 
+def test_a_call_that_only_resumes_needs_no_base_and_a_fresh_run_names_its_missing_one(tmp_path):
+    for seed in (1, 2):
+        run = tmp_path / "s2" / "dreamwaq_ft" / f"2026-12-24_00-51-49_seed{seed}"
+        run.mkdir(parents=True)
+        (run / "model_509.pt").touch()
+    args = ["bash", _SCRIPT, str(tmp_path / "s2"), str(tmp_path / "no_h"), str(tmp_path / "no_d")]
+    env = {**os.environ, "TRAIN": "echo", "SEEDS": "1 2"}
+    r = subprocess.run([*args, "dreamwaq_ft"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert _line(tmp_path, "dreamwaq_ft", 2).startswith(f"--resume {tmp_path}/s2/dreamwaq_ft/2026-12-24_00-51-49_seed2")
+    r = subprocess.run([*args, "dreamwaq_ft", "dreamwaq_daac"], capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and f"no stage-1 base {tmp_path / 'no_d'} for dreamwaq_daac seed 1" in r.stderr
+    assert not (tmp_path / "s2" / "dreamwaq_daac_seed1.log").exists()
+
+
 def _close(out, **env):
     return subprocess.run(["bash", _CLOSING, str(out)], capture_output=True, text=True,
                           env={**os.environ, "TRAIN": "echo", **env})

@@ -18,7 +18,6 @@ shift 3
 VARIANTS=${*:-"hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac"}
 SEEDS=${SEEDS:-"1 2 3"}; ENVS=${ENVS:-4096}; MAXIT=${MAXIT:-1000}; MINUTES=${MINUTES:-100000}
 PARALLEL=${PARALLEL:-1}; TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
-for base in "$H" "$D"; do [ -e "$base" ] || { echo "stage2_paper.sh: no stage-1 base $base" >&2; exit 2; }; done
 . "$(dirname "$0")/paper_protocol.sh"
 mkdir -p "$OUT"
 
@@ -40,7 +39,16 @@ run_one() {  # TASK SEED: a new run, or the existing one resumed
     --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1")
 }
 
-for task in $VARIANTS; do base_args "$task" > /dev/null; done  # every name checked before anything starts
+# every name checked before anything starts, and the stage-1 base of every run that starts fresh (a run that resumes
+# reads its own folder, so a call that only resumes needs no base)
+for task in $VARIANTS; do base_args "$task" > /dev/null; done
+for seed in $SEEDS; do
+  for task in $VARIANTS; do
+    [ -z "$(find_run "$OUT/$task" "seed$seed")" ] || continue
+    base=$(base_args "$task"); base=${base#* }
+    [ -e "$base" ] || { echo "stage2_paper.sh: no stage-1 base $base for $task seed $seed" >&2; exit 2; }
+  done
+done
 status=0
 for seed in $SEEDS; do
   for task in $VARIANTS; do
