@@ -122,7 +122,8 @@ stage_s2train() {
   # stage 2 as the paper defines it (tools/experiments/stage2_paper.sh): SEEDS (default 1) of S2_VARIANTS (default
   # all five) side by side on the stage-1 bases S2_H / S2_D (default .device/base/{hfplp,dreamwaq}_rough), resuming
   # /tmp/s2 (a warm machine, or a carried logs/s2); ENVS2 (4096) envs and MAXIT2 (1000) iterations a run. Not in a call
-  # that also trains stage 1 (the 8 files)
+  # that also trains stage 1 (the 8 files). A call whose runs all resume needs no bases: carry .device less base/
+  # (its other five paths) and up to three run folders, 64 MB in all
   local variants=${S2_VARIANTS:-hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac}
   local runs=$(( $(wc -w <<< "$variants") * $(wc -w <<< "${SEEDS:-1}") ))
   if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi
