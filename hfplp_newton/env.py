@@ -21,6 +21,7 @@ from .mdp import terminations
 from .mdp.actions import ActionHistory
 from .mdp.commands import VelocityCommand
 from .mdp.curriculum import RewardWeightRamp, TerrainCurriculum
+from .mdp.episode_means import episode_means
 from .mdp.observation_groups import ObservationGroups
 from .mdp.odometry import CONTACT_FORCE_THRESHOLD, LegOdometry
 from .mdp.randomization import randomize_actuator
@@ -178,7 +179,7 @@ class LocomotionEnv:
         self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_sums = {name: zeros(n) for name, *_ in self._reward_terms}
-        self._episode_vel_error = zeros(n)
+        self.episode_vel_error = zeros(n)
         nf = len(self.sim.layout.foot_bodies)
         self.foot_air_time = zeros(n, nf)
         self.foot_touchdown = torch.zeros(n, nf, dtype=torch.bool, device=dev)
@@ -325,11 +326,11 @@ class LocomotionEnv:
         self.reset_buf = self.terminated | self.time_out_buf
         if graphed:
             count = self.reset_buf.sum()
-            log = self._episode_log(self.reset_buf, count.clamp(min=1))
+            log = episode_means(self, self.reset_buf, count.clamp(min=1))
             self._reset_envs(self.reset_buf)
         else:
             count = int(self.reset_buf.sum())  # the eager step's one host synchronization
-            log = self._episode_log(self.reset_buf, count) if count else {}
+            log = episode_means(self, self.reset_buf, count) if count else {}
             if count:
                 self._reset_envs(self.reset_buf)
         self.obs = self._compute_observations(self.reset_buf)
@@ -388,30 +389,8 @@ class LocomotionEnv:
             # legged_gym: clip the sum at zero, then add the termination penalty so that falling still costs
             total = total.clamp(min=0.0)
         total += after_clip
-        self._episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
+        self.episode_vel_error += (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
         return total
-
-    def _episode_log(self, done: torch.Tensor, count: int | torch.Tensor) -> dict[str, torch.Tensor]:
-        """Means over the ``count`` (> 0) episodes that ended this step."""
-        log: dict[str, torch.Tensor] = {}
-        w = done.float() / count  # averages over the finished episodes, without boolean indexing
-
-        duration = self.cfg.terminations.episode_length_s
-        for name, sums in self.episode_sums.items():
-            log[f"Episode_Reward/{name}"] = (sums * w).sum() / duration
-        steps = self.episode_steps.clamp(min=1).float()
-        log["Metrics/vel_tracking_error"] = (self._episode_vel_error / steps * w).sum()
-        log["Metrics/fall_rate"] = ((self.terminated & ~self.time_out_buf).float() * w).sum()
-        log["Episode_Termination/non_finite"] = (self.non_finite.float() * w).sum()
-        if self.curriculum is not None:
-            log["Curriculum/terrain_level"] = self.curriculum.mean_level()
-        if self.cfg.commands.curriculum:
-            log["Curriculum/max_command_x"] = self.commands_manager.lin_vel_x_bounds[1]
-        if self.cfg.disturbance.curriculum_steps > 0:
-            log["Curriculum/disturbance_scale"] = self.sim.disturbance.force_scale[0]
-        for i, name in enumerate(self.reward_ramp.names):
-            log[f"Curriculum/weight_scale_{name}"] = self.reward_ramp.scale[i]
-        return log
 
     # ------------------------------------------------------------------------------------------
     # resets
@@ -496,7 +475,7 @@ class LocomotionEnv:
         self.low_base_steps.masked_fill_(mask, 0)
         for sums in self.episode_sums.values():
             sums.masked_fill_(mask, 0.0)
-        self._episode_vel_error.masked_fill_(mask, 0.0)
+        self.episode_vel_error.masked_fill_(mask, 0.0)
         self.foot_air_time.masked_fill_(rows, 0.0)
         self._last_foot_contact = self._last_foot_contact & ~rows
         # a fresh episode has no past: zero finite differences
