@@ -193,3 +193,12 @@ def test_the_evaluation_over_seeds_names_one_checkpoint_per_seed_and_refuses_a_m
     assert {"joint_tracking", "random_forces"} <= halves[0] and {"payload", "return"} <= halves[1]
     r = subprocess.run(["bash", script, str(tmp_path / "out"), "", "_s9"], capture_output=True, text=True, env=env)
     assert r.returncode == 2 and "no checkpoint folder checkpoints/dreamwaq_ft_rough_s9" in r.stderr
+
+
+def test_the_walk_against_the_joints_names_a_missing_checkpoint_folder_and_writes_nothing(tmp_path):
+    script = os.path.join(_HERE, "walk_vs_joints.sh")
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), str(tmp_path / "nope")], capture_output=True, text=True)
+    assert r.returncode == 2 and f"no checkpoint folder {tmp_path / 'nope'}" in r.stderr
+    assert not (tmp_path / "out").exists()
+    r = subprocess.run(["bash", script, str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2 and "at least one checkpoint folder" in r.stderr
