@@ -21,12 +21,13 @@ PARALLEL=${PARALLEL:-1}; TRAIN=${TRAIN:-hfplp-train}; EXTRA=${EXTRA:-}
 . "$(dirname "$0")/paper_protocol.sh"
 mkdir -p "$OUT"
 
+base_of() {  # the stage-1 base of variant $1: its family's
+  case "$1" in hfplp_*) echo "$H" ;; *) echo "$D" ;; esac
+}
 base_args() {  # how variant $1 starts from its stage-1 base
   case "$1" in
-    hfplp_ft) echo "--fine-tune $H" ;;
-    dreamwaq_ft) echo "--fine-tune $D" ;;
-    hfplp_daac | hfplp_daac_wo_do) echo "--base $H" ;;
-    dreamwaq_daac) echo "--base $D" ;;
+    hfplp_ft | dreamwaq_ft) echo "--fine-tune $(base_of "$1")" ;;
+    hfplp_daac | hfplp_daac_wo_do | dreamwaq_daac) echo "--base $(base_of "$1")" ;;
     *) echo "stage2_paper.sh: unknown variant $1 (hfplp_ft dreamwaq_ft hfplp_daac hfplp_daac_wo_do dreamwaq_daac)" >&2
        return 2 ;;
   esac
@@ -45,7 +46,7 @@ for task in $VARIANTS; do base_args "$task" > /dev/null; done
 for seed in $SEEDS; do
   for task in $VARIANTS; do
     [ -z "$(find_run "$OUT/$task" "seed$seed")" ] || continue
-    base=$(base_args "$task"); base=${base#* }
+    base=$(base_of "$task")
     [ -e "$base" ] || { echo "stage2_paper.sh: no stage-1 base $base for $task seed $seed" >&2; exit 2; }
   done
 done

@@ -160,10 +160,12 @@ def main(argv: list[str] | None = None) -> None:
     p_keep.add_argument("run", type=Path)
     p_keep.add_argument("dest", type=Path)
     args = parser.parse_args(argv)
-    if args.verb == "keep":
-        lines = [keep(args.run, args.dest)]
+    if args.verb == "save":
+        lines = save(args.roots, args.store)
+    elif args.verb == "restore":
+        lines = restore(args.store)
     else:
-        lines = save(args.roots, args.store) if args.verb == "save" else restore(args.store)
+        lines = [keep(args.run, args.dest)]
     print("\n".join(lines) if lines else "unfinished_runs: no runs", file=sys.stdout)
 
 
