@@ -202,3 +202,7 @@ def test_the_walk_against_the_joints_names_a_missing_checkpoint_folder_and_write
     assert not (tmp_path / "out").exists()
     r = subprocess.run(["bash", script, str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 2 and "at least one checkpoint folder" in r.stderr
+    (tmp_path / "empty").mkdir()  # a folder without the config.json whose randomized ranges give the mid-range joints
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), str(tmp_path / "empty")], capture_output=True, text=True)
+    assert r.returncode == 2 and f"ranges in {tmp_path / 'empty'}/config.json" in r.stderr
+    assert not (tmp_path / "out" / "walk_vs_joints.csv").exists()
