@@ -7,6 +7,7 @@ import torch
 import warp as wp
 
 from .config import ActuatorCfg, ConfigError
+from .deploy import reexpress_targets
 from .kernels import compute_hybrid_torque
 from .scene import RobotLayout
 
@@ -78,6 +79,22 @@ class HybridActuator:
         """q_ref = q_default + s_q a_q [rad] of (clipped) policy actions, without applying it."""
         a = actions[:, : self.num_joints].clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
         return self.default_joint_pos + self.cfg.position_scale * a
+
+    def torque_equivalent_actions(self, actions: torch.Tensor, joint_pos: torch.Tensor, pd_fraction: float) -> torch.Tensor:
+        """The actions of the plain hybrid map that give the torques of ``actions``, sent by an actor that leaves
+        ``pd_fraction`` (alpha) of its PD error, with ``joint_pos`` (envs, joints) [rad] the q it decided on.
+
+        Undoes :func:`~hfplp_newton.deploy.reexpress_targets`, which is its own inverse at 1 / alpha: at the nominal
+        Kp every substep's torque is the same for both actions. Clipped inputs; the output is not clipped.
+        """
+        if self.cfg.mode != "hybrid":
+            raise ConfigError(f"a torque-equivalent action needs env.actuator.mode 'hybrid', got {self.cfg.mode!r}")
+        n, clip = self.num_joints, self.cfg.clip_actions
+        a_tau = actions[:, n : 2 * n].clamp(-clip, clip)
+        q_ref, tau_ff = reexpress_targets(self.position_target(actions), self.tau_offset + self.cfg.torque_scale * a_tau,
+                                          joint_pos, 1.0 / pd_fraction, self.cfg.kp)
+        return torch.cat([(q_ref - self.default_joint_pos) / self.cfg.position_scale,
+                          (tau_ff - self.tau_offset) / self.cfg.torque_scale], dim=1)
 
     def apply_actions(self, actions: torch.Tensor) -> None:
         """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = tau_offset + s_tau a_tau."""

@@ -73,16 +73,11 @@ def collision(env) -> torch.Tensor:
     return (env.sim.penalized_contact_force.norm(dim=-1) > 0.1).float().sum(dim=1)
 
 
-def _action_history(env, action_terms_target: str) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """(a_t, a_{t-1}, a_{t-2}): the applied actions, or the policy's mean actions for "mean"."""
-    history = env.mean_actions if action_terms_target == "mean" else env.applied_actions
-    return history.now, history.last, history.last_last
-
-
-def action_rate(env, action_terms_target: str) -> torch.Tensor:
-    """|a_t - a_{t-1}|^2 (``env.rewards.action_terms_target``: of the applied or the mean actions)."""
-    a, a1, _ = _action_history(env, action_terms_target)
-    return (a - a1).square().sum(dim=1)
+def action_rate(env) -> torch.Tensor:
+    """|a_t - a_{t-1}|^2 of ``env.charged_actions``: the applied, the mean (``env.rewards.action_terms_target``) or
+    the torque-equivalent actions (``env.rewards.action_terms_pd_fraction``)."""
+    h = env.charged_actions
+    return (h.now - h.last).square().sum(dim=1)
 
 
 def joint_power(env) -> torch.Tensor:
@@ -90,10 +85,10 @@ def joint_power(env) -> torch.Tensor:
     return (env.sim.actuator.tau_applied.abs() * env.joint_vel.abs()).sum(dim=1)
 
 
-def smoothness(env, action_terms_target: str) -> torch.Tensor:
-    """Second difference of actions: |a_t - 2 a_{t-1} + a_{t-2}|^2 (of the applied or the mean actions)."""
-    a, a1, a2 = _action_history(env, action_terms_target)
-    return (a - 2.0 * a1 + a2).square().sum(dim=1)
+def smoothness(env) -> torch.Tensor:
+    """Second difference of ``env.charged_actions`` (as action_rate): |a_t - 2 a_{t-1} + a_{t-2}|^2."""
+    h = env.charged_actions
+    return (h.now - 2.0 * h.last + h.last_last).square().sum(dim=1)
 
 
 def power_distribution(env) -> torch.Tensor:
