@@ -85,7 +85,9 @@ class HybridActuator:
         ``pd_fraction`` (alpha) of its PD error, with ``joint_pos`` (envs, joints) [rad] the q it decided on.
 
         Undoes :func:`~hfplp_newton.deploy.reexpress_targets`, which is its own inverse at 1 / alpha: at the nominal
-        Kp every substep's torque is the same for both actions. Clipped inputs; the output is not clipped.
+        Kp every substep's torque is the same for both actions, whatever ``joint_pos`` is; with the q the policy
+        observed it is exactly the action of the plain policy that was re-expressed. Clipped inputs; the output is
+        not clipped.
         """
         if self.cfg.mode != "hybrid":
             raise ConfigError(f"a torque-equivalent action needs env.actuator.mode 'hybrid', got {self.cfg.mode!r}")

@@ -196,6 +196,7 @@ class LocomotionEnv:
         self.foot_swing_time = zeros(n, nf)
         self._last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=dev)
         self.obs_history: torch.Tensor | None = None
+        self._observed_joint_columns: slice | None = None
         self._refresh_state()
 
     # ------------------------------------------------------------------------------------------
@@ -260,6 +261,18 @@ class LocomotionEnv:
         """
         return self.observation_groups.layout(self, group)
 
+    def observed_joint_pos(self) -> torch.Tensor:
+        """The joint positions (envs, joints) [rad] of the policy's newest frame, noise included: the q that the
+        action now being decided on sees (a :class:`~hfplp_newton.rl.models.PDFractionMLPModel`'s skip reads it)."""
+        if self._observed_joint_columns is None:
+            layout = {name: (start, width) for name, start, width in self.observation_layout()}
+            if "joint_pos" not in layout:
+                raise ConfigError("the policy observation has no joint_pos term, so the joint positions it reads are unknown")
+            start, width = layout["joint_pos"]
+            self._observed_joint_columns = slice(start, start + width)
+        scale = self.cfg.observations.scales.get("joint_pos", 1.0)
+        return self.default_joint_pos + self.obs_history[:, -1, self._observed_joint_columns] / scale
+
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
         obs, self.obs_history, frame_noise = self.observation_groups.compute(self, self.obs_history, reset_mask)
         obs["estimator"] = self.base_lin_vel.clone()
@@ -317,7 +330,7 @@ class LocomotionEnv:
         if self.torque_equivalent_actions is not None:  # of the actions the terms charge, at the q they were decided on
             charged = self.mean_actions.now if self.mean_actions is not None else self.actions
             self.torque_equivalent_actions.push(self.sim.actuator.torque_equivalent_actions(
-                charged, self.joint_pos, self.cfg.rewards.action_terms_pd_fraction))
+                charged, self.observed_joint_pos(), self.cfg.rewards.action_terms_pd_fraction))
         self.last_joint_vel.copy_(self.joint_vel)
         lay = self.sim.layout
         self.last_lin_vel_w.copy_(self.sim.body_qd[:, lay.base_body, :3])

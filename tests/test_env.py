@@ -379,9 +379,11 @@ def test_action_terms_charge_a_pd_fraction_actor_as_the_plain_actor_it_re_expres
     reexpressed.reset()
     for _ in range(5):
         a = 0.5 * torch.randn(1, 2 * n, generator=rng)
-        q_ref, tau_ff = reexpress_targets(act.position_target(a), act.tau_offset + st * a[:, n:], reexpressed.joint_pos,
-                                          alpha, act.cfg.kp)
+        q_ref, tau_ff = reexpress_targets(act.position_target(a), act.tau_offset + st * a[:, n:],
+                                          reexpressed.observed_joint_pos(), alpha, act.cfg.kp)  # as the network's skip
         a_prime = torch.cat([(q_ref - act.default_joint_pos) / sq, (tau_ff - act.tau_offset) / st], dim=1)
+        seen = reexpressed.observed_joint_pos() - reexpressed.joint_pos  # the frame's noise, within its bound
+        assert 0.0 < float(seen.abs().max()) <= reexpressed.cfg.observations.noise["joint_pos"] + 1e-6
         _, r_plain, _, _ = plain.step(a)
         _, r_re, _, _ = reexpressed.step(a_prime)
         torch.testing.assert_close(reexpressed.joint_pos, plain.joint_pos, rtol=1e-4, atol=1e-5)  # the same torques
