@@ -33,6 +33,10 @@ class HybridActuator:
             raise ConfigError(f"env.actuator.feedforward_offset must be one of {list(FEEDFORWARD_OFFSETS)}, got {cfg.feedforward_offset!r}")
         if cfg.feedforward_offset != "none" and cfg.mode != "hybrid":
             raise ConfigError(f"env.actuator.feedforward_offset={cfg.feedforward_offset!r} needs mode 'hybrid' (tau_ff actions), got {cfg.mode!r}")
+        if not 0.0 < cfg.pd_fraction <= 1.0:
+            raise ConfigError(f"env.actuator.pd_fraction must be in (0, 1], got {cfg.pd_fraction}")
+        if cfg.pd_fraction < 1.0 and cfg.mode != "hybrid":
+            raise ConfigError(f"env.actuator.pd_fraction={cfg.pd_fraction} needs mode 'hybrid' (tau_ff actions), got {cfg.mode!r}")
         for name in ("kp", "kd", "position_scale", "clip_actions"):
             if getattr(cfg, name) < 0.0:
                 raise ConfigError(f"env.actuator.{name} must be non-negative, got {getattr(cfg, name)}")
@@ -74,37 +78,37 @@ class HybridActuator:
         self.kp_nominal = self.kp.clone()
         self.kd_nominal = self.kd.clone()
         """Per-env nominal gains; domain randomization scales them at each reset (a Kp sweep sets them)."""
+        self.q_observed = torch.zeros(shape, device=self.q_ref.device)
+        """The joint positions [rad] the policy observed for this step's action: the q of ``env.actuator.pd_fraction``'s
+        split (written by the env before the actions are applied; unused at 1)."""
+
+    def _policy_targets(self, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The policy's own (q_ref, tau_ff) [rad, N·m] of (clipped) actions: q_default + s_q a_q and tau_offset +
+        s_tau a_tau (None in position mode)."""
+        clip, n = self.cfg.clip_actions, self.num_joints
+        q_ref = self.default_joint_pos + self.cfg.position_scale * actions[:, :n].clamp(-clip, clip)
+        if self.cfg.mode != "hybrid":
+            return q_ref, None
+        return q_ref, self.tau_offset + self.cfg.torque_scale * actions[:, n : 2 * n].clamp(-clip, clip)
+
+    def motor_targets(self, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The (q_ref, tau_ff) the motors get for ``actions``: the policy's own, split by ``env.actuator.pd_fraction``
+        at ``q_observed`` (:func:`~hfplp_newton.deploy.reexpress_targets`) when it is below 1."""
+        q_ref, tau_ff = self._policy_targets(actions)
+        if self.cfg.pd_fraction < 1.0:
+            q_ref, tau_ff = reexpress_targets(q_ref, tau_ff, self.q_observed, self.cfg.pd_fraction, self.cfg.kp)
+        return q_ref, tau_ff
 
     def position_target(self, actions: torch.Tensor) -> torch.Tensor:
-        """q_ref = q_default + s_q a_q [rad] of (clipped) policy actions, without applying it."""
-        a = actions[:, : self.num_joints].clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
-        return self.default_joint_pos + self.cfg.position_scale * a
-
-    def torque_equivalent_actions(self, actions: torch.Tensor, joint_pos: torch.Tensor, pd_fraction: float) -> torch.Tensor:
-        """The actions of the plain hybrid map that give the torques of ``actions``, sent by an actor that leaves
-        ``pd_fraction`` (alpha) of its PD error, with ``joint_pos`` (envs, joints) [rad] the q it decided on.
-
-        Undoes :func:`~hfplp_newton.deploy.reexpress_targets`, which is its own inverse at 1 / alpha: at the nominal
-        Kp every substep's torque is the same for both actions, whatever ``joint_pos`` is; with the q the policy
-        observed it is exactly the action of the plain policy that was re-expressed. Clipped inputs; the output is
-        not clipped.
-        """
-        if self.cfg.mode != "hybrid":
-            raise ConfigError(f"a torque-equivalent action needs env.actuator.mode 'hybrid', got {self.cfg.mode!r}")
-        n, clip = self.num_joints, self.cfg.clip_actions
-        a_tau = actions[:, n : 2 * n].clamp(-clip, clip)
-        q_ref, tau_ff = reexpress_targets(self.position_target(actions), self.tau_offset + self.cfg.torque_scale * a_tau,
-                                          joint_pos, 1.0 / pd_fraction, self.cfg.kp)
-        return torch.cat([(q_ref - self.default_joint_pos) / self.cfg.position_scale,
-                          (tau_ff - self.tau_offset) / self.cfg.torque_scale], dim=1)
+        """The motors' q_ref [rad] of (clipped) policy actions (:meth:`motor_targets`), without applying it."""
+        return self.motor_targets(actions)[0]
 
     def apply_actions(self, actions: torch.Tensor) -> None:
-        """Map policy actions to targets: q_ref = q_default + s_q a_q, tau_ff = tau_offset + s_tau a_tau."""
-        self.q_ref.copy_(self.position_target(actions))
-        if self.cfg.mode == "hybrid":
-            n = self.num_joints
-            a_tau = actions[:, n : 2 * n].clamp(-self.cfg.clip_actions, self.cfg.clip_actions)
-            self.tau_ff.copy_(self.tau_offset + self.cfg.torque_scale * a_tau)
+        """Set the motors' targets (:meth:`motor_targets`) of policy actions; position mode leaves tau_ff."""
+        q_ref, tau_ff = self.motor_targets(actions)
+        self.q_ref.copy_(q_ref)
+        if tau_ff is not None:
+            self.tau_ff.copy_(tau_ff)
 
     def launch(self, joint_q: wp.array, joint_qd: wp.array, joint_f: wp.array) -> None:
         """Evaluate Eq. 6/9 for every env and joint, writing ``joint_f`` (one substep)."""

@@ -72,6 +72,9 @@ class DeploySpec:
     odometry_contact_force: float = CONTACT_FORCE_THRESHOLD
     """[N] the vertical foot force above which the stance odometry counts a foot as standing (training's
     ``env.observations.odometry_contact_force``)."""
+    pd_fraction: float = 1.0
+    """alpha of the actuator law the policy was trained with (``env.actuator.pd_fraction``): the motors get alpha of
+    its PD error, the rest in tau_ff (:func:`reexpress_targets`)."""
 
     def save(self, path: str) -> str:
         from .io import atomic_write_text
@@ -136,6 +139,7 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
         compensation_clip=DAAC_CLIP_ACTIONS if cfg.daac.base_checkpoint else 0.0,
         legs=list(legs) if odometry else [],
         odometry_contact_force=float(o.odometry_contact_force),
+        pd_fraction=float(a.pd_fraction),
     )
 
 
@@ -171,7 +175,9 @@ class DeployController:
             the motors' PD sees: q_ref' = q + alpha e, and tau_ff' = tau_ff + Kp0 (1 - alpha) e with Kp0 the trained
             gain (``spec.kp`` at construction). At Kp0 every substep's torque is the policy's own; where the motors'
             gain differs from Kp0 (a gain error, the paper's Fig. 7) the torque moves by alpha of what it would.
-            1: the policy's targets as they are. A position policy gets a feed-forward torque this way too.
+            1: the policy's targets as they are. A position policy gets a feed-forward torque this way too. It
+            composes with the spec's own ``pd_fraction`` (a policy trained with a split): the motors get
+            ``spec.pd_fraction * pd_fraction`` of the PD error.
     """
 
     def __init__(self, spec: DeploySpec, policy: Callable[[np.ndarray], np.ndarray],
@@ -181,7 +187,9 @@ class DeployController:
             raise ValueError(f"deploy spec: mode must be 'hybrid' or 'position', got {spec.mode!r}")
         if not 0.0 < pd_fraction <= 1.0:
             raise ValueError(f"deploy loop: pd_fraction must be in (0, 1], got {pd_fraction}")
-        self.pd_fraction = float(pd_fraction)
+        if not 0.0 < spec.pd_fraction <= 1.0:
+            raise ValueError(f"deploy spec: pd_fraction must be in (0, 1], got {spec.pd_fraction}")
+        self.pd_fraction = float(pd_fraction) * float(spec.pd_fraction)
         self.kp_assumed = float(spec.kp)
         """The gain the policy's targets assume (the trained Kp) [N·m/rad]; the re-expression of ``pd_fraction``
         keeps the torque at it, also when ``spec`` is later replaced by one of another Kp (a gain mismatch)."""

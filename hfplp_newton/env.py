@@ -132,11 +132,6 @@ class LocomotionEnv:
         for key, allowed in (("joint_tracking_target", ("sampled", "mean", "centered")), ("action_terms_target", ("sampled", "mean"))):
             if getattr(rcfg, key) not in allowed:
                 raise ConfigError(f"env.rewards.{key} must be one of {list(allowed)}, got {getattr(rcfg, key)!r}")
-        if not 0.0 < rcfg.action_terms_pd_fraction <= 1.0:
-            raise ConfigError(f"env.rewards.action_terms_pd_fraction must be in (0, 1], got {rcfg.action_terms_pd_fraction}")
-        if rcfg.action_terms_pd_fraction < 1.0 and self.cfg.actuator.mode != "hybrid":
-            raise ConfigError(f"env.rewards.action_terms_pd_fraction={rcfg.action_terms_pd_fraction} needs env.actuator.mode "
-                              f"'hybrid' (an actor that sends q_ref and tau_ff), got {self.cfg.actuator.mode!r}")
         terms = []
         for name, weight in rcfg.weights.items():
             if name not in REWARD_TERMS:
@@ -170,10 +165,7 @@ class LocomotionEnv:
         on_mean = self.cfg.rewards.action_terms_target == "mean"
         self.mean_actions = ActionHistory(n, self.num_actions, clip, dev) if on_mean else None
         """The mean actions' history, kept for env.rewards.action_terms_target = "mean" only (else None)."""
-        equivalent = self.cfg.rewards.action_terms_pd_fraction < 1.0
-        self.torque_equivalent_actions = ActionHistory(n, self.num_actions, math.inf, dev) if equivalent else None
-        """The torque-equivalent actions' history (``env.rewards.action_terms_pd_fraction`` < 1 only, else None)."""
-        self.charged_actions = self.torque_equivalent_actions or self.mean_actions or self.applied_actions
+        self.charged_actions = self.mean_actions or self.applied_actions
         """The history that action_rate and smoothness charge."""
         self.last_joint_vel = zeros(n, j)
         self.last_lin_vel_w = zeros(n, 3)
@@ -263,7 +255,7 @@ class LocomotionEnv:
 
     def observed_joint_pos(self) -> torch.Tensor:
         """The joint positions (envs, joints) [rad] of the policy's newest frame, noise included: the q that the
-        action now being decided on sees (a :class:`~hfplp_newton.rl.models.PDFractionMLPModel`'s skip reads it)."""
+        action now being decided on sees (``env.actuator.pd_fraction`` splits the targets at it)."""
         if self._observed_joint_columns is None:
             layout = {name: (start, width) for name, start, width in self.observation_layout()}
             if "joint_pos" not in layout:
@@ -327,14 +319,12 @@ class LocomotionEnv:
         self.applied_actions.push(actions)
         if self.mean_actions is not None:
             self.mean_actions.push(self.action_mean)
-        if self.torque_equivalent_actions is not None:  # of the actions the terms charge, at the q they were decided on
-            charged = self.mean_actions.now if self.mean_actions is not None else self.actions
-            self.torque_equivalent_actions.push(self.sim.actuator.torque_equivalent_actions(
-                charged, self.observed_joint_pos(), self.cfg.rewards.action_terms_pd_fraction))
         self.last_joint_vel.copy_(self.joint_vel)
         lay = self.sim.layout
         self.last_lin_vel_w.copy_(self.sim.body_qd[:, lay.base_body, :3])
         self.last_ang_vel_w.copy_(self.sim.body_qd[:, lay.base_body, 3:6])
+        if self.cfg.actuator.pd_fraction < 1.0:  # the q the action was decided on
+            self.sim.actuator.q_observed.copy_(self.observed_joint_pos())
         self.sim.actuator.apply_actions(self.actions)
 
         self.sim.step(use_graph=not graphed)  # a Warp graph cannot nest in the torch graph: record its launches
@@ -375,7 +365,7 @@ class LocomotionEnv:
             self._step_graph = None  # free the old graph's memory pool first
             owners = [self, self.commands_manager, self.sim, self.sim.actuator, self.sim.disturbance, self.reward_ramp,
                       self.applied_actions]
-            owners += [o for o in (self.mean_actions, self.torque_equivalent_actions, self.curriculum) if o is not None]
+            owners += [o for o in (self.mean_actions, self.curriculum) if o is not None]
             hook = self.step_hook
             self._step_graph = EnvStepGraph(
                 self.sim.device, owners, [self.generator], lambda a: self._step_body(a, graphed=True), actions,
@@ -495,9 +485,8 @@ class LocomotionEnv:
         randomize_actuator(self.sim.actuator, mask, self.cfg.domain_rand, self.generator)
         rows = mask[:, None]
         self.applied_actions.reset(rows)
-        for history in (self.mean_actions, self.torque_equivalent_actions):
-            if history is not None:
-                history.reset(rows)
+        if self.mean_actions is not None:
+            self.mean_actions.reset(rows)
         self.episode_length_buf.masked_fill_(mask, 0)
         self.episode_steps.masked_fill_(mask, 0)
         self.low_base_steps.masked_fill_(mask, 0)

@@ -145,6 +145,14 @@ def test_a_pd_fraction_keeps_every_substeps_torque_at_the_trained_gain_and_alpha
     np.testing.assert_allclose(moved[1], 0.25 * moved[0])
     with pytest.raises(ValueError, match="pd_fraction must be in \\(0, 1\\], got 0.0"):
         DeployController(spec, lambda x: actions, pd_fraction=0.0)
+    # a policy trained with env.actuator.pd_fraction: its spec's split composes with the loop's own
+    trained_split = DeployController(dataclasses.replace(spec, pd_fraction=0.5), lambda x: actions, pd_fraction=0.5)
+    trained_split.observe([0.0] * 3, [0.0, 0.0, -1.0], [0.0] * 3, q, [0.0, 0.0])
+    trained_split.act()
+    np.testing.assert_allclose(trained_split.q_ref, shifted.q_ref)
+    np.testing.assert_allclose(trained_split.tau_ff, shifted.tau_ff)
+    with pytest.raises(ValueError, match="deploy spec: pd_fraction must be in \\(0, 1\\], got 2.0"):
+        DeployController(dataclasses.replace(spec, pd_fraction=2.0), lambda x: actions)
 
 
 def test_gravity_in_base_of_a_tilted_body():

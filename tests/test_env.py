@@ -360,43 +360,38 @@ def test_action_terms_on_the_mean_action_leave_out_the_exploration_noise():
         make_env(1, overrides=['env.rewards.action_terms_target="centered"'])
 
 
-def test_action_terms_charge_a_pd_fraction_actor_as_the_plain_actor_it_re_expresses():
-    """With env.rewards.action_terms_pd_fraction = alpha, an actor sending the re-expressed action (alpha of the PD
-    error, deploy.reexpress_targets) walks the same trajectory and is charged what the plain action is charged."""
+def test_a_pd_fraction_sends_the_motors_alpha_of_the_pd_error_with_the_same_torques():
+    """env.actuator.pd_fraction = alpha: the same actions walk the same trajectory (the same torque at the nominal Kp),
+    while the motors' PD error at the observed joint positions is alpha of the policy's, the rest in tau_ff, and
+    joint_tracking charges that smaller error."""
     from hfplp_newton.config import ConfigError
-    from hfplp_newton.deploy import reexpress_targets
 
     alpha = 0.25
-    common = [f"env.rewards.weights={_only_weights(action_rate=-1.0, smoothness=-1.0)}", "env.rewards.only_positive=false",
-              'env.rewards.action_terms_target="sampled"', "env.domain_rand.kp_factor=[1.0, 1.0]"]
+    common = [f"env.rewards.weights={_only_weights(joint_tracking=-1.0)}", "env.rewards.only_positive=false",
+              'env.rewards.joint_tracking_target="sampled"', "env.domain_rand.kp_factor=[1.0, 1.0]"]
     plain = make_env(1, overrides=common)
-    reexpressed = make_env(1, overrides=[*common, f"env.rewards.action_terms_pd_fraction={alpha}"])
-    act = reexpressed.sim.actuator
-    n, sq, st = act.num_joints, act.cfg.position_scale, act.cfg.torque_scale
+    split = make_env(1, overrides=[*common, f"env.actuator.pd_fraction={alpha}"])
     rng = torch.Generator().manual_seed(3)
-    last = [torch.zeros(1, 2 * n)] * 2
     plain.reset()
-    reexpressed.reset()
+    split.reset()
+    kp = split.cfg.actuator.kp
     for _ in range(5):
-        a = 0.5 * torch.randn(1, 2 * n, generator=rng)
-        q_ref, tau_ff = reexpress_targets(act.position_target(a), act.tau_offset + st * a[:, n:],
-                                          reexpressed.observed_joint_pos(), alpha, act.cfg.kp)  # as the network's skip
-        a_prime = torch.cat([(q_ref - act.default_joint_pos) / sq, (tau_ff - act.tau_offset) / st], dim=1)
-        seen = reexpressed.observed_joint_pos() - reexpressed.joint_pos  # the frame's noise, within its bound
-        assert 0.0 < float(seen.abs().max()) <= reexpressed.cfg.observations.noise["joint_pos"] + 1e-6
+        a = 0.5 * torch.randn(1, plain.num_actions, generator=rng)
+        q_seen = split.observed_joint_pos()
+        assert 0.0 < float((q_seen - split.joint_pos).abs().max()) <= split.cfg.observations.noise["joint_pos"] + 1e-6
         _, r_plain, _, _ = plain.step(a)
-        _, r_re, _, _ = reexpressed.step(a_prime)
-        torch.testing.assert_close(reexpressed.joint_pos, plain.joint_pos, rtol=1e-4, atol=1e-5)  # the same torques
-        torch.testing.assert_close(r_re, r_plain, rtol=1e-3, atol=1e-6)
-        a1, a2 = last[-1], last[-2]
-        in_action_units = ((a_prime - a1).square().sum() + (a_prime - 2 * a1 + a2).square().sum()) * plain.dt
-        assert float(-r_re) < 0.5 * float(in_action_units)  # a' itself would be charged far more
-        last.append(a_prime)
+        _, r_split, _, _ = split.step(a)
+        torch.testing.assert_close(split.joint_pos, plain.joint_pos, rtol=1e-4, atol=1e-5)  # the same torques
+        p, s = plain.sim.actuator, split.sim.actuator
+        torch.testing.assert_close(s.q_ref - q_seen, alpha * (p.q_ref - q_seen))
+        torch.testing.assert_close(s.tau_ff, p.tau_ff + kp * (1 - alpha) * (p.q_ref - q_seen))
+        torch.testing.assert_close(r_split, -(s.q_ref - split.joint_pos).square().sum(dim=1) * split.dt)
+        assert float(-r_split) < 0.5 * float(-r_plain)
     for bad in (0.0, 1.5):
-        with pytest.raises(ConfigError, match=f"action_terms_pd_fraction must be in \\(0, 1\\], got {bad}"):
-            make_env(1, overrides=[f"env.rewards.action_terms_pd_fraction={bad}"])
-    with pytest.raises(ConfigError, match="action_terms_pd_fraction=0.5 needs env.actuator.mode 'hybrid'"):
-        make_env(1, task="dreamwaq", overrides=["env.rewards.action_terms_pd_fraction=0.5"])
+        with pytest.raises(ConfigError, match=f"pd_fraction must be in \\(0, 1\\], got {bad}"):
+            make_env(1, overrides=[f"env.actuator.pd_fraction={bad}"])
+    with pytest.raises(ConfigError, match="pd_fraction=0.5 needs mode 'hybrid'"):
+        make_env(1, task="dreamwaq", overrides=["env.actuator.pd_fraction=0.5"])
 
 
 def test_a_ramped_weight_charges_its_fraction_and_bad_ramps_are_refused():

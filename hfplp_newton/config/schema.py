@@ -124,6 +124,13 @@ class ActuatorCfg:
     """The zero of tau_ff: "none" (0 N·m) or "stance" (the torques that hold the default stance,
     :func:`hfplp_newton.stance.stance_torques`), as the default pose is the zero of q_ref."""
     clip_actions: float = 100.0
+    pd_fraction: float = 1.0
+    """alpha in (0, 1]: the share of the policy's PD error e = q_ref - q that the motors' PD is sent, with q the
+    joint positions the policy observed. The rest moves into the feed-forward torque: the motors get q_ref' = q +
+    alpha e and tau_ff' = tau_ff + kp (1 - alpha) e, so at the nominal ``kp`` every substep's torque is that of the
+    policy's (q_ref, tau_ff) and a gain error moves it by alpha of what it would (the deploy loop's ``pd_fraction``,
+    docs/sim2sim.md 2026-12-22). The policy's actions, and the terms on them, stay as they are; joint_tracking
+    charges q_ref'. 1: the targets as the policy sends them (the paper's law). Hybrid mode only."""
 
 
 @dataclass
@@ -308,13 +315,6 @@ class RewardCfg:
     """Which actions action_rate and smoothness charge: "sampled" (the applied ones; the exploration
     noise adds 2 sigma^2 per action to E|a_t - a_{t-1}|^2 and 6 sigma^2 to the second difference) or
     "mean" (the policy's mean actions while training; the applied ones otherwise)."""
-    action_terms_pd_fraction: float = 1.0
-    """alpha in (0, 1] of an actor that sends alpha of its PD error (``train.actor.pd_fraction``,
-    :class:`~hfplp_newton.rl.models.PDFractionMLPModel`). Below 1, action_rate and smoothness charge the
-    torque-equivalent action: the action of the plain hybrid map that gives the same torques at the trained
-    Kp, (q_ref, tau_ff) = (q + e' / alpha, tau_ff' - Kp (1 - alpha) e' / alpha) with e' = q_ref' - q and q the
-    joint positions the action was decided on. The charge then does not depend on the representation
-    (docs/training.md, 2026-12-23 late: in action units the re-expressed walk costs 9x the action rate)."""
     base_height_target: float = 0.30
     foot_clearance_target: float = 0.08
     air_time_target: float = 0.5

@@ -74,8 +74,7 @@ def collision(env) -> torch.Tensor:
 
 
 def action_rate(env) -> torch.Tensor:
-    """|a_t - a_{t-1}|^2 of ``env.charged_actions``: the applied, the mean (``env.rewards.action_terms_target``) or
-    the torque-equivalent actions (``env.rewards.action_terms_pd_fraction``)."""
+    """|a_t - a_{t-1}|^2 of ``env.charged_actions``: the applied or the mean actions (``env.rewards.action_terms_target``)."""
     h = env.charged_actions
     return (h.now - h.last).square().sum(dim=1)
 
