@@ -16,13 +16,19 @@ NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joi
 # The two simulators differ by float rounding (float32 MuJoCo-Warp and torch against float64 MuJoCo and
 # numpy): 1e-7 at the first step, growing about tenfold per second of walking, faster with DAAC on top.
 @pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50),
-                                         ("dreamwaq_rough_dist:odometry", 100)])
+                                         ("dreamwaq_rough_dist:train.actor.velocity_input=odometry", 100),
+                                         ("hfplp_rough_dist:env.actuator.pd_fraction=0.25", 100)])
 def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
     (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
-    observations within 1e-3 over 2 s (1 s for DAAC on its base). ``:odometry``: the DreamWaQ policy reading the
-    stance legs' odometry instead of CENet's velocity, which the loop computes from MuJoCo's foot contacts and the
-    exported legs (``hfplp_newton.leg_kinematics``), the env from Newton's bodies (``mdp.odometry``)."""
+    observations within 1e-3 over 2 s (1 s for DAAC on its base). ``:KEY=VALUE``: the run with one setting changed.
+    ``velocity_input=odometry``: the DreamWaQ policy reading the stance legs' odometry instead of CENet's velocity,
+    which the loop computes from MuJoCo's foot contacts and the exported legs (``hfplp_newton.leg_kinematics``), the
+    env from Newton's bodies (``mdp.odometry``). ``pd_fraction``: the motors get a quarter of the PD error, the rest
+    in tau_ff, split by the exported spec in the loop and by the actuator in the env; both sims then run the motors
+    at 1.5 times the trained Kp, where the split changes the torque (at the trained Kp it does not)."""
+    import dataclasses
+
     import mujoco
     from tensordict import TensorDict
 
@@ -33,10 +39,11 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     from hfplp_newton.tasks import make_env
     from hfplp_newton.tools.export import export
 
-    name, _, velocity_input = name.partition(":")
+    name, _, setting = name.partition(":")
     checkpoint = os.path.join(CHECKPOINTS, name)
-    if velocity_input:
-        checkpoint = _with_actor_setting(checkpoint, str(tmp_path / "run"), "velocity_input", velocity_input)
+    if setting:
+        key, _, value = setting.partition("=")
+        checkpoint = _with_setting(checkpoint, str(tmp_path / "run"), key, json.loads(value) if value[0].isdigit() else value)
     export(checkpoint, str(tmp_path), ["jit"])
     spec = DeploySpec.load(str(tmp_path / "deploy.json"))
     policy_file = load_exported_policy(str(tmp_path / "policy.pt"))
@@ -52,6 +59,9 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     cfg, path = load_run_config(checkpoint, overrides, "cpu")
     env = make_env(cfg, "cpu")
     policy, _ = load_policy(cfg, path, env, "cpu")
+    if "pd_fraction" in setting:  # a gain error in both sims: the split's torque then differs from the plain law's
+        env.sim.actuator.kp_nominal.mul_(1.5)
+        controller.spec = dataclasses.replace(controller.spec, kp=1.5 * spec.kp)
     env.commands_manager.set_fixed(torch.tensor([1.0, 0.0, 0.0]))
     obs = env.reset()
     env_obs, env_pos = [], []
@@ -75,14 +85,19 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     np.testing.assert_allclose(trace.observations, np.asarray(env_obs), rtol=0.0, atol=1e-3)
 
 
-def _with_actor_setting(run: str, out: str, key: str, value) -> str:
-    """A copy of ``run`` (config and checkpoints) in ``out`` whose ``train.actor.<key>`` is ``value``."""
+def _with_setting(run: str, out: str, key: str, value) -> str:
+    """A copy of ``run`` (config and checkpoints) in ``out`` whose config ``key`` (dotted, e.g. ``train.actor.x``) is
+    ``value``."""
     import shutil
 
     shutil.copytree(run, out, ignore=shutil.ignore_patterns("progress.csv", "exported"))
     with open(os.path.join(out, "config.json")) as f:
         cfg = json.load(f)
-    cfg["train"]["actor"][key] = value
+    *path, last = key.split(".")
+    section = cfg
+    for part in path:
+        section = section[part]
+    section[last] = value
     with open(os.path.join(out, "config.json"), "w") as f:
         json.dump(cfg, f)
     return out
