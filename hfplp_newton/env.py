@@ -165,7 +165,7 @@ class LocomotionEnv:
         on_mean = self.cfg.rewards.action_terms_target == "mean"
         self.mean_actions = ActionHistory(n, self.num_actions, clip, dev) if on_mean else None
         """The mean actions' history, kept for env.rewards.action_terms_target = "mean" only (else None)."""
-        self.charged_actions = self.mean_actions or self.applied_actions
+        self.charged_actions = self.mean_actions if self.mean_actions is not None else self.applied_actions
         """The history that action_rate and smoothness charge."""
         self.last_joint_vel = zeros(n, j)
         self.last_lin_vel_w = zeros(n, 3)
