@@ -203,7 +203,7 @@ def run_scenario(args: argparse.Namespace, scenario: str, spec, policy, frames=N
         "distance_m": round(float(np.linalg.norm(tr.base_pos[-1, :2] - tr.base_pos[0, :2])), 3),
         "push_n": args.push if scenario == "push" else 0.0, "push_at_s": args.push_at if scenario == "push" else "",
         "odometry_error_mps": odometry_error,  # a policy on the stance odometry: |estimate - truth| in xy, as err
-        "kp": controller.spec.kp, "pd_fraction": args.pd_fraction,
+        "kp": controller.spec.kp, "pd_fraction": controller.pd_fraction,
     }  # fmt: skip
 
 
