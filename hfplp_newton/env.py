@@ -188,7 +188,6 @@ class LocomotionEnv:
         self.foot_swing_time = zeros(n, nf)
         self._last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=dev)
         self.obs_history: torch.Tensor | None = None
-        self._observed_joint_columns: slice | None = None
         self._refresh_state()
 
     # ------------------------------------------------------------------------------------------
@@ -256,14 +255,7 @@ class LocomotionEnv:
     def observed_joint_pos(self) -> torch.Tensor:
         """The joint positions (envs, joints) [rad] of the policy's newest frame, noise included: the q that the
         action now being decided on sees (``env.actuator.pd_fraction`` splits the targets at it)."""
-        if self._observed_joint_columns is None:
-            layout = {name: (start, width) for name, start, width in self.observation_layout()}
-            if "joint_pos" not in layout:
-                raise ConfigError("the policy observation has no joint_pos term, so the joint positions it reads are unknown")
-            start, width = layout["joint_pos"]
-            self._observed_joint_columns = slice(start, start + width)
-        scale = self.cfg.observations.scales.get("joint_pos", 1.0)
-        return self.default_joint_pos + self.obs_history[:, -1, self._observed_joint_columns] / scale
+        return self.default_joint_pos + self.observation_groups.newest_frame_term(self, self.obs_history, "joint_pos")
 
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
         obs, self.obs_history, frame_noise = self.observation_groups.compute(self, self.obs_history, reset_mask)

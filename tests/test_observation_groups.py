@@ -60,3 +60,16 @@ def test_the_layout_names_each_term_of_one_frame():
     assert groups.layout(env, "privileged") == [("base_lin_vel", 0, 3)]
     with pytest.raises(ConfigError, match="'labels'"):
         groups.layout(env, "labels")
+
+
+def test_the_newest_frame_term_is_what_the_policy_saw_in_the_terms_own_units():
+    groups = _groups()
+    env = _env(1.0)
+    _, history, noise = groups.compute(env, None, torch.ones(2, dtype=torch.bool))
+    _, history, noise = groups.compute(_env(2.0), history, torch.zeros(2, dtype=torch.bool))
+    seen = groups.newest_frame_term(env, history, "base_ang_vel")
+    torch.testing.assert_close(seen, torch.full((2, 3), 2.0) + noise[:, :3] / 0.25)  # this step's, noise included
+    assert 0 < (seen - 2.0).abs().max() <= 0.2 + 1e-6
+    torch.testing.assert_close(groups.newest_frame_term(env, history, "projected_gravity"), torch.full((2, 3), -1.0))
+    with pytest.raises(ConfigError, match="no joint_pos term"):
+        groups.newest_frame_term(env, history, "joint_pos")
