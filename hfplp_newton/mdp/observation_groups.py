@@ -53,14 +53,19 @@ class ObservationGroups:
         self._noise: dict[str, torch.Tensor] = {}
         self._policy_columns: dict[str, slice] | None = None
 
+    def policy_columns(self, env) -> dict[str, slice]:
+        """Term -> its columns in one policy frame (the :meth:`layout` of ``"policy"``, read once)."""
+        if self._policy_columns is None:
+            self._policy_columns = {n: slice(start, start + width) for n, start, width in self.layout(env)}
+        return self._policy_columns
+
     def newest_frame_term(self, env, history: torch.Tensor, name: str) -> torch.Tensor:
         """Term ``name`` (envs, width) as the newest frame of the policy ``history`` holds it, noise and clip included,
         in the term's own units (the scale divided out): what the policy's next action sees of it."""
-        if self._policy_columns is None:
-            self._policy_columns = {n: slice(start, start + width) for n, start, width in self.layout(env)}
-        if name not in self._policy_columns:
+        columns = self.policy_columns(env)
+        if name not in columns:
             raise ConfigError(f"the policy observation has no {name} term (env.observations.policy: {list(self.cfg.policy)})")
-        return history[:, -1, self._policy_columns[name]] / self.cfg.scales.get(name, 1.0)
+        return history[:, -1, columns[name]] / self.cfg.scales.get(name, 1.0)
 
     def layout(self, env, group: str = "policy") -> list[tuple[str, int, int]]:
         """(term, first column, width) of each term of one step of ``group`` ("policy" or "privileged"), in order."""

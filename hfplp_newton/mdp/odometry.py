@@ -89,7 +89,6 @@ class LegOdometry:
         self.base_body = layout.base_body
         self._down_radius = torch.nn.functional.pad(foot_radius.unsqueeze(-1), (2, 0))
         """(feet, 3) each foot sphere's centre less its lowest point [m]: (0, 0, r)."""
-        self._policy_columns: dict[str, slice] | None = None
 
     def leg_velocities(self, body_q: torch.Tensor, foot_pos: torch.Tensor, joint_vel: torch.Tensor,
                        gyro: torch.Tensor) -> torch.Tensor:
@@ -114,12 +113,11 @@ class LegOdometry:
         """The stance legs' estimate (envs, 3) [m/s] of ``env`` (a ``LocomotionEnv`` after its state refresh) as the
         sensors read it that gave the policy's newest frame: its joint rates and gyro with that frame's noise
         (``noise``: the noisy frame less the clean one, scaled as observed)."""
-        if self._policy_columns is None:
-            self._policy_columns = {name: slice(start, start + width) for name, start, width in env.observation_layout()}
+        columns = env.observation_groups.policy_columns(env)
         scales = env.cfg.observations.scales
 
         def sensed(term, value):
-            at = self._policy_columns.get(term)
+            at = columns.get(term)
             return value if at is None else value + noise[:, at] / scales.get(term, 1.0)
 
         legs = self.leg_velocities(env.sim.body_q, env.foot_pos, sensed("joint_vel", env.joint_vel),
