@@ -46,13 +46,14 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     # an untrained policy standing still at a 1 m/s command is about 1 m/s off, and makes no speed
     assert float(rows[0]["vel_tracking_error_mps"]) > 0.5 and abs(float(rows[0]["speed_mps"])) < 0.5
     assert "no checkpoint walks yet" in capsys.readouterr().out
-    # the stance columns of the first checkpoint (its walk starts from a fresh env) are the joint report's
-    # all-legs stance row of the same walk
-    joints = tmp_path / "joints.csv"
-    assert play_main([f"{run_dir}/model_0.pt", *args[1:], "--joint-report", str(joints)]) == 0
-    stance = stance_row(list(csv.DictReader(joints.open())))
-    for col in ("rms_q_err_rad", "tau_ff_share"):
-        assert float(rows[0][f"stance_{col}"]) == pytest.approx(float(stance[col]), rel=1e-9)
+    # every checkpoint walks in an env of its own: its stance columns are the joint report's all-legs stance row
+    # of the same walk from a fresh env, the second checkpoint's too (not a walk that follows the first one's)
+    for row, ckpt in zip(rows, ("model_0.pt", "model_1.pt")):
+        joints = tmp_path / f"joints_{ckpt}.csv"
+        assert play_main([f"{run_dir}/{ckpt}", *args[1:], "--joint-report", str(joints)]) == 0
+        stance = stance_row(list(csv.DictReader(joints.open())))
+        for col in ("rms_q_err_rad", "tau_ff_share"):
+            assert float(row[f"stance_{col}"]) == pytest.approx(float(stance[col]), rel=1e-9)
     # again, with a row of a pruned checkpoint in the table: it stays, the tested ones are replaced
     with out.open("a") as f:
         f.write("7,9.5,0.1,0,1,0.05,0.6,0.95\n")

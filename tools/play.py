@@ -236,7 +236,9 @@ def _flat_walk_env(args: argparse.Namespace):
 
 
 def walk_test(args: argparse.Namespace) -> list[dict]:
-    """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances.
+    """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances,
+    each in an env of its own: a row is the same whichever checkpoints come before it (an env reused across
+    them carries its generator and the solver's warm start from one rollout into the next).
 
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
     first ``--settle`` seconds, the start from standstill), the mean speed along the command, falls, whether it walks (error below
@@ -252,11 +254,11 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     if not os.path.isdir(run_dir):
         raise ValueError(f"--walk-test needs a run directory, got {run_dir!r}")
     found = list_checkpoints(run_dir)
-    cfg, _, env, device = _flat_walk_env(args)
     wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}
-    steps = int(round(args.seconds / env.dt))
     rows = []
     for iteration, path in found:
+        cfg, _, env, device = _flat_walk_env(args)
+        steps = int(round(args.seconds / env.dt))
         policy, _ = load_policy(cfg, path, env, device)
         joints = _JointSamples(env, cfg)
         err, falls, speed = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
