@@ -30,6 +30,9 @@ def check_base_compatible(cfg: TaskCfg, base: TaskCfg, source: str = "daac.base_
     if base.env.actuator.mode == "hybrid":  # position actions carry no tau_ff, so no torque scale or zero to agree on
         pairs["env.actuator.torque_scale"] = (cfg.env.actuator.torque_scale, base.env.actuator.torque_scale)
         pairs["env.actuator.feedforward_offset"] = (cfg.env.actuator.feedforward_offset, base.env.actuator.feedforward_offset)
+        # the split of its PD error the motors got: without it the same actions carry another joint_tracking charge,
+        # and another torque wherever the joints' Kp is not the trained one
+        pairs["env.actuator.pd_fraction"] = (cfg.env.actuator.pd_fraction, base.env.actuator.pd_fraction)
     for key, (mine, theirs) in pairs.items():
         if mine != theirs:
             daac_task = "use the DAAC task made for that base (hfplp_daac for HFPLP, dreamwaq_daac for DreamWaQ)"

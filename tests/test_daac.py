@@ -163,6 +163,16 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
         check_base_compatible(load_task("hfplp_daac"), zero_base)
     with pytest.raises(ConfigError, match="feedforward_offset='none'"):
         check_base_compatible(load_task("hfplp_ft"), zero_base, fine_tune=True)
+    # a base trained with the PD split in the actuator (checkpoints/hfplp_rough_split) needs the same split
+    split_base = load_task("hfplp")
+    split_base.env.actuator.pd_fraction = 0.25
+    with pytest.raises(ConfigError, match="env.actuator.pd_fraction = 0.25 but this task has 1.0; pass --set env.actuator.pd_fraction=0.25"):
+        check_base_compatible(load_task("hfplp_daac"), split_base)
+    with pytest.raises(ConfigError, match="pd_fraction=0.25"):
+        check_base_compatible(load_task("hfplp_ft"), split_base, fine_tune=True)
+    split_task = load_task("hfplp_ft")
+    split_task.env.actuator.pd_fraction = 0.25
+    check_base_compatible(split_task, split_base, fine_tune=True)
 
 
 def test_only_the_actor_terms_scales_must_match():
