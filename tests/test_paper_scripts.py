@@ -39,6 +39,23 @@ def test_each_variant_starts_from_its_base_under_the_forces_and_the_paper_terms(
             assert "env.rewards.weights.smoothness=-0.01" in line
 
 
+def test_an_hfplp_base_with_the_pd_split_gives_its_variants_the_same_split(tmp_path):
+    import json
+
+    (tmp_path / "h_base").mkdir()
+    (tmp_path / "h_base" / "config.json").write_text(json.dumps({"env": {"actuator": {"pd_fraction": 0.25}}}))
+    (tmp_path / "d_base").mkdir()
+    (tmp_path / "d_base" / "config.json").write_text(json.dumps({"env": {"actuator": {"mode": "position"}}}))
+    assert _run(tmp_path).returncode == 0
+    for task in ("hfplp_ft", "hfplp_daac", "hfplp_daac_wo_do", "dreamwaq_ft", "dreamwaq_daac"):
+        line = _line(tmp_path, task, 1)
+        assert ("--set env.actuator.pd_fraction=0.25" in line) == task.startswith("hfplp"), (task, line)
+    # a base without the split (every committed one before 2026-12-25) adds nothing
+    (tmp_path / "h_base" / "config.json").write_text(json.dumps({"env": {"actuator": {"mode": "hybrid"}}}))
+    assert _run(tmp_path).returncode == 0
+    assert "pd_fraction" not in _line(tmp_path, "hfplp_daac", 1)
+
+
 def test_an_existing_run_is_resumed(tmp_path):
     run = tmp_path / "s2" / "hfplp_daac" / "2026-12-20_06-00-00_seed2"
     run.mkdir(parents=True)

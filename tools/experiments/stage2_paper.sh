@@ -3,7 +3,8 @@
 # rough-terrain curriculum with the paper's random forces (ramped in over the first 200 iterations), the
 # paper's rewards (tools/experiments/paper_protocol.sh), the same env count and iteration budget for every
 # variant. Runs are named seed<N> under OUT_DIR/<task>/ and resume themselves when their folder exists, so
-# calls of a few minutes add up. The twin of stage1_paper.sh; tools/reproduce.sh and the device call's s2train
+# calls of a few minutes add up. An HFPLP base trained with the PD split in the actuator (checkpoints/hfplp_rough_split)
+# gives its variants the same split. The twin of stage1_paper.sh; tools/reproduce.sh and the device call's s2train
 # stage run it.
 #
 # Usage: tools/experiments/stage2_paper.sh OUT_DIR HFPLP_BASE DREAMWAQ_BASE [VARIANT ...]
@@ -33,11 +34,21 @@ base_args() {  # how variant $1 starts from its stage-1 base
   esac
 }
 
+split_args() {  # the HFPLP base's PD split (env.actuator.pd_fraction), which an HFPLP variant's env applies too
+  # (a run that resumes reads its own config, and a call that only resumes may carry no base: then nothing)
+  case "$1" in hfplp_*) ;; *) return 0 ;; esac
+  local dir=$H; [ -d "$dir" ] || dir=$(dirname "$H")
+  [ -f "$dir/config.json" ] || return 0
+  python3 -c 'import json, sys
+a = json.load(open(sys.argv[1]))["env"]["actuator"].get("pd_fraction", 1.0)
+print(f"--set env.actuator.pd_fraction={a}" if a != 1.0 else "")' "$dir/config.json"
+}
+
 run_one() {  # TASK SEED: a new run, or the existing one resumed
   # shellcheck disable=SC2046
   train_run "$OUT/${1}_seed$2.log" "$OUT/$1" "seed$2" \
     --task "$1" $(base_args "$1") --num-envs "$ENVS" --seed "$2" --run-name "seed$2" --logdir "$OUT" \
-    --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1")
+    --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1") $(split_args "$1")
 }
 
 # every name checked before anything starts, and the stage-1 base of every run that starts fresh (a run that resumes
