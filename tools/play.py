@@ -238,7 +238,7 @@ def _flat_walk_env(args: argparse.Namespace):
 def walk_test(args: argparse.Namespace) -> list[dict]:
     """Every checkpoint of a run on flat ground at ``--command`` (default v_x = 1 m/s), without disturbances,
     each in an env of its own: a row is the same whichever checkpoints come before it (an env reused across
-    them carries its generator and the solver's warm start from one rollout into the next).
+    them carries its generator, and some simulation state, from one rollout into the next).
 
     Returns one row per checkpoint: iteration, the run's wall time there, tracking error (after the
     first ``--settle`` seconds, the start from standstill), the mean speed along the command, falls, whether it walks (error below
