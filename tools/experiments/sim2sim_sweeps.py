@@ -41,6 +41,13 @@ CHECKPOINTS = {
     "HFPLP-DAAC (rough base, seed 2)": "hfplp_daac_rough_s2",
     "HFPLP (rough, closing phase)": "hfplp_rough_closing",
     "HFPLP (rough, closing phase, seed 2)": "hfplp_rough_closing_s2",
+    "DreamWaQ-FT (rough base, seed 3)": "dreamwaq_ft_rough_s3",
+    "DreamWaQ-DAAC (rough base, seed 3)": "dreamwaq_daac_rough_s3",
+    "HFPLP-FT (rough base, seed 3)": "hfplp_ft_rough_s3",
+    "HFPLP-DAAC w/o DO (rough base, seed 3)": "hfplp_daac_wo_do_rough_s3",
+    "HFPLP-DAAC (rough base, seed 3)": "hfplp_daac_rough_s3",
+    "HFPLP (rough, closing phase with the PD split)": "hfplp_rough_split",
+    "HFPLP (rough, closing phase with the PD split, seed 2)": "hfplp_rough_split_s2",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
