@@ -156,23 +156,29 @@ def test_only_a_hybrid_base_must_match_the_torque_scale():
     hybrid_base.env.actuator.torque_scale = 5.0
     with pytest.raises(ConfigError, match=r"env.actuator.torque_scale = 5.0 but this task has 1.0; pass --set env.actuator.torque_scale=5.0"):
         check_base_compatible(load_task("hfplp_daac"), hybrid_base)
-    # a base whose tau_ff is zeroed at 0 N·m acts on another torque than the tasks' zero at the stance torques
-    zero_base = load_task("hfplp")
-    zero_base.env.actuator.feedforward_offset = "none"
-    with pytest.raises(ConfigError, match="env.actuator.feedforward_offset = 'none' but this task has 'stance'"):
-        check_base_compatible(load_task("hfplp_daac"), zero_base)
-    with pytest.raises(ConfigError, match="feedforward_offset='none'"):
-        check_base_compatible(load_task("hfplp_ft"), zero_base, fine_tune=True)
-    # a base trained with the PD split in the actuator (checkpoints/hfplp_rough_split) needs the same split
-    split_base = load_task("hfplp")
-    split_base.env.actuator.pd_fraction = 0.25
-    with pytest.raises(ConfigError, match="env.actuator.pd_fraction = 0.25 but this task has 1.0; pass --set env.actuator.pd_fraction=0.25"):
-        check_base_compatible(load_task("hfplp_daac"), split_base)
-    with pytest.raises(ConfigError, match="pd_fraction=0.25"):
-        check_base_compatible(load_task("hfplp_ft"), split_base, fine_tune=True)
-    split_task = load_task("hfplp_ft")
-    split_task.env.actuator.pd_fraction = 0.25
-    check_base_compatible(split_task, split_base, fine_tune=True)
+
+
+@pytest.mark.parametrize(
+    "key, value, shown",
+    [
+        # a base whose tau_ff is zeroed at 0 N·m acts on another torque than the tasks' zero at the stance torques
+        ("feedforward_offset", "none", "'none' but this task has 'stance'"),
+        # a base trained with the PD split in the actuator (checkpoints/hfplp_rough_split) needs the same split
+        ("pd_fraction", 0.25, "0.25 but this task has 1.0"),
+    ],
+)
+def test_a_hybrid_base_and_its_task_must_share_the_actuator_law(key, value, shown):
+    from hfplp_newton.tasks import check_base_compatible
+
+    base = load_task("hfplp")
+    setattr(base.env.actuator, key, value)
+    with pytest.raises(ConfigError, match=f"env.actuator.{key} = {shown}"):
+        check_base_compatible(load_task("hfplp_daac"), base)
+    with pytest.raises(ConfigError, match=f"pass --set env.actuator.{key}={value!r}"):
+        check_base_compatible(load_task("hfplp_ft"), base, fine_tune=True)
+    task = load_task("hfplp_ft")  # the fine-tune that passes the base's value
+    setattr(task.env.actuator, key, value)
+    check_base_compatible(task, base, fine_tune=True)
 
 
 def test_only_the_actor_terms_scales_must_match():
