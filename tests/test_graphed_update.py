@@ -23,15 +23,19 @@ FUSED = ["--set", "train.fused_optimizer=true"]
 ADAPTIVE = ["--set", "train.algorithm.desired_kl=0.0005", "--max-iterations", "3"]
 
 
-@pytest.mark.parametrize("task", ["hfplp", "dreamwaq"])
-def test_graphed_update_trains_the_same_run_as_rsl_rl_and_resumes(task, tmp_path):
+@pytest.mark.parametrize("task", ["hfplp", "dreamwaq", "hfplp_daac"])
+def test_graphed_update_trains_the_same_run_as_rsl_rl_and_resumes(task, tmp_path, request):
+    # stage 2's DAAC (AuxiliaryPPO: the DO trained eagerly after the graphed PPO update) on a stand-in base
+    base = ["--base", request.getfixturevalue("tiny_hfplp_run")] if task == "hfplp_daac" else []
+
     def run(name, *extra):
-        return train(parse_args(["--task", task, "--logdir", str(tmp_path / name), "--seed", "3", *TINY, *FUSED,
+        return train(parse_args(["--task", task, *base, "--logdir", str(tmp_path / name), "--seed", "3", *TINY, *FUSED,
                                  *ADAPTIVE, *extra]))
 
     (plain, plain_runner), (graphed, graphed_runner) = run("plain"), run("graphed", "--set", "train.graphed_update=true")
     assert isinstance(graphed_runner.alg.graphed_update, GraphedPPOUpdate)
-    for model in ("actor", "critic"):
+    models = ("actor", "critic", "auxiliary") if task == "hfplp_daac" else ("actor", "critic")
+    for model in models:
         want = getattr(plain_runner.alg, model).state_dict()
         for key, value in getattr(graphed_runner.alg, model).state_dict().items():
             torch.testing.assert_close(value, want[key], rtol=1e-5, atol=1e-6, msg=f"{model}.{key}")
