@@ -129,10 +129,12 @@ stage_s2train() {
   if [ $runs -gt 5 ]; then mark "s2train: $runs runs, more files than a call brings back; not trained"; return 0; fi
   local m; m=$(minutes_left)
   mark start s2train
-  # the NaN check off: it only reads (the env resets a non-finite world itself), so a seed's numbers do not change
+  # the NaN check off: it only reads (the env resets a non-finite world itself), so a seed's numbers do not change.
+  # S2_EXTRA: more settings of every run, e.g. the graphed update for a new series. A resumed run takes them on top of
+  # its saved config, so a series keeps the same S2_EXTRA in every call
   # shellcheck disable=SC2086
   SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m \
-    EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false" \
+    EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false ${S2_EXTRA:-}" \
     tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
     $variants > $L/driver_s2train.log 2>&1 &
   watch_packing $! pack_s2
