@@ -106,13 +106,16 @@ def test_check_graphable_names_what_it_does_not_support(changes, message):
         check_graphable(_alg(**changes))
 
 
-def test_the_check_script_restores_one_state_and_finds_both_updates_alike(tmp_path):
-    """tools/experiments/graphed_update_check.py on the CPU: both updates start from the same restored state."""
+@pytest.mark.parametrize("task", ["hfplp", "hfplp_daac"])
+def test_the_check_script_restores_one_state_and_finds_both_updates_alike(task, tmp_path, request):
+    """tools/experiments/graphed_update_check.py on the CPU: both updates start from the same restored state. For DAAC
+    that state includes the DO's own Adam, and both ways end with the DO's eager update, as training runs them."""
     import json
 
+    base = ["--set", f"daac.base_checkpoint={request.getfixturevalue('tiny_hfplp_run')}"] if task == "hfplp_daac" else []
     main = load_experiment("graphed_update_check").main
     out = tmp_path / "check.json"
-    assert main(["--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
+    assert main(["--task", task, *base, "--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
                  "--set", "env.terrain.kind=plane", "--json", str(out)]) == 0  # fmt: skip
     result = json.loads(out.read_text())
     assert result["max_param_diff"] <= 1e-5 * result["max_param"] and result["agrees"]
@@ -120,6 +123,7 @@ def test_the_check_script_restores_one_state_and_finds_both_updates_alike(tmp_pa
     versus = result["versus_eager"]
     assert versus["eager_repeat"] == {"max": 0.0, "rel": 0.0}  # rsl-rl's update on the CPU is deterministic
     assert versus["eager_ulp"]["max"] > 0.0, "a one-ulp higher learning rate must move some parameter"
+    assert result["losses"]["graphed"].keys() == result["losses"]["eager"].keys()  # DAAC: the DO's losses both ways
     for key, value in result["losses"]["eager"].items():
         assert result["losses"]["graphed"][key] == pytest.approx(value, rel=1e-4, abs=1e-7), key
     assert len(result["update_s_all"]["eager"]) == len(result["update_s_all"]["graphed"]) == 1

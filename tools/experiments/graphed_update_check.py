@@ -32,13 +32,20 @@ __all__ = ["agrees", "main", "restore", "snapshot", "update_difference"]
 _STORAGE = ("actions", "rewards", "dones", "values", "actions_log_prob", "returns", "advantages")
 
 
+def _optimizers(alg) -> dict:
+    """PPO's Adam and, for AuxiliaryPPO (DreamWaQ's CENet, DAAC's DO), the auxiliary network's own."""
+    aux = getattr(alg, "auxiliary_optimizer", None)
+    return {"adam": alg.optimizer, **({"auxiliary_adam": aux} if aux is not None else {})}
+
+
 def snapshot(alg) -> dict:
-    """Copies of what one update reads and writes: models, Adam's state, the rollout storage, the RNG."""
+    """Copies of what one update reads and writes: models, the optimizers' state, the rollout storage, the RNG."""
     s = alg.storage
     return {
         "actor": {k: v.clone() for k, v in alg.actor.state_dict().items()},
         "critic": {k: v.clone() for k, v in alg.critic.state_dict().items()},
-        "adam": {id(p): {k: v.clone() for k, v in st.items() if torch.is_tensor(v)} for p, st in alg.optimizer.state.items()},
+        **{name: {id(p): {k: v.clone() for k, v in st.items() if torch.is_tensor(v)} for p, st in opt.state.items()}
+           for name, opt in _optimizers(alg).items()},
         "observations": s.observations.clone(),
         "storage": {n: getattr(s, n).clone() for n in _STORAGE},
         "distribution_params": tuple(p.clone() for p in s.distribution_params),
@@ -53,9 +60,10 @@ def restore(alg, snap: dict) -> None:
     """Put ``snap`` back in place (same storages: a recorded graph stays valid)."""
     alg.actor.load_state_dict(snap["actor"])
     alg.critic.load_state_dict(snap["critic"])
-    for p, st in alg.optimizer.state.items():
-        for k, v in snap["adam"][id(p)].items():
-            st[k].copy_(v)
+    for name, opt in _optimizers(alg).items():
+        for p, st in opt.state.items():
+            for k, v in snap[name][id(p)].items():
+                st[k].copy_(v)
     s = alg.storage
     with torch.inference_mode():  # the runner filled the storage in inference mode
         s.observations.update_(snap["observations"])
@@ -134,6 +142,11 @@ def main(argv: list[str] | None = None) -> int:
         runner.learn(num_learning_iterations=2)
     snap = held[1]
     graphed = GraphedPPOUpdate(alg)
+    auxiliary = getattr(alg, "update_auxiliary", None)
+
+    def graphed_update():  # as train.graphed_update runs it (graph_update): then the auxiliary network's eager update
+        return {**graphed(), **(auxiliary() if auxiliary is not None else {})}
+
     sync = torch.cuda.synchronize if cuda else (lambda: None)
     tf32 = torch.backends.cuda.matmul.allow_tf32
     torch.backends.cuda.matmul.allow_tf32 = args.tf32
@@ -159,10 +172,10 @@ def main(argv: list[str] | None = None) -> int:
         plain_update()
         sync()
         ulp_params = _params(alg)
-        _, graphed_losses = timed(graphed)  # warm-up minibatches, the recording, the replays
+        _, graphed_losses = timed(graphed_update)  # warm-up minibatches, the recording, the replays
         graphed_params, graphed_lr = _params(alg), alg.learning_rate
         eager_s = [timed(plain_update)[0] for _ in range(args.reps)]
-        graphed_s = [timed(graphed)[0] for _ in range(args.reps)]
+        graphed_s = [timed(graphed_update)[0] for _ in range(args.reps)]
     finally:
         torch.backends.cuda.matmul.allow_tf32 = tf32
     minibatches = alg.num_learning_epochs * alg.num_mini_batches
