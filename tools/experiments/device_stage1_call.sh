@@ -259,12 +259,15 @@ stage_s2() {
 }
 stage_gucheck() {
   # the graphed PPO update against rsl-rl's (issue 19 item 2): one update each way from one state, its parameters,
-  # learning rate and losses, and the seconds of an update each way; GU_CASES: envs:steps-per-env, TF32 on both
+  # learning rate and losses, and the seconds of an update each way; GU_CASES: envs:steps-per-env, TF32 on both.
+  # GU_TASK (hfplp): e.g. hfplp_daac, on the base S2_H (default .device/base/hfplp_rough), for stage 2's AuxiliaryPPO
+  local task=${GU_TASK:-hfplp} sets=()
+  case $task in *_daac*) sets=(--set "daac.base_checkpoint=$PWD/${S2_H:-.device/base/hfplp_rough}") ;; esac
   for case in ${GU_CASES:-4096:24 16384:12}; do
     n=${case%%:*}; k=${case#*:}
     LEFT=$(left); [ $LEFT -gt 45 ] || break
-    timeout $LEFT python3 tools/experiments/graphed_update_check.py --num-envs $n --steps-per-env $k --tf32 \
-      --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
+    timeout $LEFT python3 tools/experiments/graphed_update_check.py --task $task "${sets[@]}" --num-envs $n --steps-per-env $k \
+      --tf32 --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
     # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does, within what
     # a one-ulp change of rsl-rl's learning rate moves them (graphed_update_check.agrees)
     local verdict=agrees
