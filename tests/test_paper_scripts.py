@@ -223,3 +223,7 @@ def test_the_walk_against_the_joints_names_a_missing_checkpoint_folder_and_write
     r = subprocess.run(["bash", script, str(tmp_path / "out"), str(tmp_path / "empty")], capture_output=True, text=True)
     assert r.returncode == 2 and f"ranges in {tmp_path / 'empty'}/config.json" in r.stderr
     assert not (tmp_path / "out" / "walk_vs_joints.csv").exists()
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), str(tmp_path / "empty")], capture_output=True, text=True,
+                       env={**os.environ, "JOINTS": "ideal shipped"})
+    assert r.returncode == 2 and "JOINTS holds shipped, not ideal or mid_range" in r.stderr
+    assert not (tmp_path / "out" / "walk_vs_joints.csv").exists()

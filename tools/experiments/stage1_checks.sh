@@ -7,13 +7,17 @@
 # trot's two stances, 5 kg) of its export; then the
 # verdict against the issues' targets (tools/experiments/acceptance.py -> OUT_DIR/acceptance.json).
 #
-# Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10)
+# The walk test and the joint report run WALK_ENVS (64) envs from random start states: at 16 envs (the checks until
+# 2026-12-25) the walk error moved by 0.002 m/s (std) with the env seed alone, enough to flip a target met at the edge
+# (docs/training.md, 2026-12-25, CPU).
+#
+# Usage: tools/experiments/stage1_checks.sh RUN_DIR OUT_DIR   (env: PLAY=hfplp-play SECONDS_=10 WALK_ENVS=64)
 set -euo pipefail
 RUN=${1:?usage: stage1_checks.sh RUN_DIR OUT_DIR}; OUT=${2:?usage: stage1_checks.sh RUN_DIR OUT_DIR}
-PLAY=${PLAY:-hfplp-play}; S=${SECONDS_:-10}
+PLAY=${PLAY:-hfplp-play}; S=${SECONDS_:-10}; N=${WALK_ENVS:-64}
 mkdir -p "$OUT"
-$PLAY "$RUN" --walk-test "$OUT/walk_test.csv" --num-envs 16 --seconds "$S" > "$OUT/walk_test.log" 2>&1 &
-$PLAY "$RUN" --joint-report "$OUT/joint_report.csv" --num-envs 16 --seconds "$S" > "$OUT/joint_report.log" 2>&1 &
+$PLAY "$RUN" --walk-test "$OUT/walk_test.csv" --num-envs "$N" --seconds "$S" > "$OUT/walk_test.log" 2>&1 &
+$PLAY "$RUN" --joint-report "$OUT/joint_report.csv" --num-envs "$N" --seconds "$S" > "$OUT/joint_report.log" 2>&1 &
 exported=$(mktemp -d)
 hfplp-export "$RUN" --out "$exported" --format jit > /dev/null
 hfplp-sim2sim "$exported" --scenario all --push-trials 4 --seconds "$S" --csv "$OUT/sim2sim.csv" > "$OUT/sim2sim.log" 2>&1
