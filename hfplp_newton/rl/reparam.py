@@ -1,8 +1,8 @@
 """Re-express a trained policy for a fine-tune that changes its parameterization, acting the same.
 
-Three changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`), a
-longer observation history for the actor (:func:`extend_history`) and another critic observation
-(:func:`remap_critic_inputs`).
+Four changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`), a
+longer observation history for the actor (:func:`extend_history`), the stance legs' odometry as a further actor
+input (:func:`add_odometry_input`) and another critic observation (:func:`remap_critic_inputs`).
 
 HFPLP's actions map to ``tau_ff = offset + torque_scale * a_tau`` (:class:`~hfplp_newton.actuator.HybridActuator`).
 A policy trained at scale ``s`` is the same policy at scale ``s'`` when its tau_ff outputs (mean and
@@ -22,10 +22,12 @@ import re
 import torch
 
 from ..config import ConfigError, TaskCfg
+from ..deploy import ODOMETRY_ACTOR_GROUPS
 
 __all__ = [
     "PD_FRACTION_MODEL",
     "adapt_for_fine_tune",
+    "add_odometry_input",
     "critic_input_layout",
     "extend_history",
     "last_action_columns",
@@ -102,6 +104,29 @@ def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, sour
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not a whole number of {old} history steps")
     step = weight.shape[1] // old
     actor["mlp.0.weight"] = torch.cat([weight.new_zeros(weight.shape[0], (history_length - old) * step), weight], dim=1)
+    return _with_networks(checkpoint, actor_state_dict=actor)
+
+
+def add_odometry_input(trained: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> dict:
+    """``checkpoint``'s actor (trained as ``trained``, reading the history alone) re-wired to read
+    :data:`ODOMETRY_ACTOR_GROUPS`: the history, then the stance legs' odometry.
+
+    The three velocity inputs enter with zero weights after the history's columns, so the policy starts acting as it
+    was trained, and fine-tuning may teach it to use the velocity (the walk's speed follows the joint damping it
+    meets while it sees no velocity: docs/training.md, 2026-12-25, CPU). The critic is untouched.
+
+    Returns:
+        A new checkpoint dict with the re-wired actor and without optimizer state.
+    """
+    if trained.train.obs_groups.get("actor") != ["policy"]:
+        raise ConfigError(f"{source}: its actor reads {trained.train.obs_groups.get('actor')}, not ['policy']: only an "
+                          "actor that reads the history alone can be given the odometry after it")
+    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    if any(k.startswith("estimator.") for k in actor):
+        raise ConfigError(f"{source}: its actor reads the history through an estimator (DreamWaQ's CENet); such an "
+                          "actor takes the odometry as train.actor.velocity_input=odometry instead")
+    weight = actor["mlp.0.weight"]
+    actor["mlp.0.weight"] = torch.cat([weight, weight.new_zeros(weight.shape[0], 3)], dim=1)
     return _with_networks(checkpoint, actor_state_dict=actor)
 
 
@@ -289,8 +314,10 @@ def reexpress_pd_fraction(cfg: TaskCfg, checkpoint: dict, alpha: float, source: 
 def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source: str = "checkpoint") -> tuple[dict, list[str]]:
     """``checkpoint`` (trained as ``trained``) re-expressed for a fine-tune as ``cfg``, acting the same.
 
-    Applies what differs of: the tau_ff scale (:func:`rescale_feedforward`), the history length
-    (:func:`extend_history`) and the critic's privileged terms (:func:`remap_critic_inputs`), and
+    Applies what differs of: the tau_ff scale (:func:`rescale_feedforward`), the split of the PD error
+    (``env.actuator.pd_fraction``, which needs no new weights), the history length
+    (:func:`extend_history`), the actor's odometry input (:func:`add_odometry_input`) and the critic's privileged
+    terms (:func:`remap_critic_inputs`), and
     updates ``trained`` in place to match, so that a compatibility check then compares the rest.
 
     Returns:
@@ -302,6 +329,12 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         checkpoint = rescale_feedforward(trained, checkpoint, mine.torque_scale, source)
         changes.append(f"rescaled from tau_ff = {theirs.torque_scale:g} N·m x a to {mine.torque_scale:g} N·m x a (the same policy)")
         theirs.torque_scale = mine.torque_scale
+    if mine.mode == theirs.mode == "hybrid" and mine.pd_fraction != theirs.pd_fraction:
+        # no weight changes: the split re-expresses the motors' targets at the observed joints, so every torque at the
+        # trained Kp is the plain law's (env.actuator.pd_fraction); the closing phase of stage 1 starts so
+        changes.append(f"the motors get {mine.pd_fraction:g} of the policy's PD error instead of {theirs.pd_fraction:g}, "
+                       f"the rest as tau_ff (the same torques at Kp {theirs.kp:g})")
+        theirs.pd_fraction = mine.pd_fraction
     ours, old = cfg.env.observations.history_length, trained.env.observations.history_length
     if ours != old:
         checkpoint = extend_history(trained, ours, checkpoint, source)
@@ -312,6 +345,10 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         changes.append(f"re-wired the critic from privileged {trained.env.observations.privileged} to "
                        f"{cfg.env.observations.privileged} (new terms at zero weight)")
         trained.env.observations.privileged = list(cfg.env.observations.privileged)
+    if cfg.train.obs_groups.get("actor") == ODOMETRY_ACTOR_GROUPS and trained.train.obs_groups.get("actor") == ["policy"]:
+        checkpoint = add_odometry_input(trained, checkpoint, source)  # after the history's extension
+        changes.append("gave the actor the stance legs' odometry after its history (at zero weight)")
+        trained.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
     if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and trained.train.actor.get("class_name") != PD_FRACTION_MODEL:
         alpha = float(cfg.train.actor.get("pd_fraction", 1.0))
         checkpoint = reexpress_pd_fraction(trained, checkpoint, alpha, source)  # after the history's extension
