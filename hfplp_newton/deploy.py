@@ -28,8 +28,8 @@ import numpy as np
 
 from .leg_kinematics import CONTACT_FORCE_THRESHOLD, stance_velocity
 
-__all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
-           "reexpress_targets", "spec_from_config"]
+__all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_ACTOR_GROUPS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
+           "reads_stance_odometry", "reexpress_targets", "spec_from_config"]
 
 DEPLOY_OBS_TERMS = ("base_ang_vel", "projected_gravity", "velocity_command", "joint_pos", "joint_vel", "joint_torque", "last_action")
 """The proprioceptive terms a deploy loop can measure, in any order a policy was trained with."""
@@ -102,8 +102,30 @@ class DeploySpec:
 
 
 ODOMETRY_INPUT = "stance_odometry"
-"""The extra input of a policy trained with ``train.actor.velocity_input = "odometry"``: the base velocity estimate
+"""The extra input of a policy that reads the stance legs' odometry (:func:`reads_stance_odometry`): the base velocity estimate
 of the stance legs [m/s, base frame], after the history."""
+
+
+ODOMETRY_ACTOR_GROUPS = ["policy", "odometry"]
+"""``train.obs_groups.actor`` of an MLP actor (HFPLP's) that reads the stance legs' odometry (3, m/s, base frame) after
+the history: the input order of its export."""
+
+
+def reads_stance_odometry(cfg) -> bool:
+    """Whether the actor of a task config (``TaskCfg``) reads the stance legs' odometry after the history: DreamWaQ's
+    with ``train.actor.velocity_input = "odometry"``, or an MLP actor (HFPLP's) whose ``train.obs_groups.actor`` is
+    ``["policy", "odometry"]``. Raises ValueError where the actor reads the odometry in another order (its export would
+    take another input than the deploy loop gives)."""
+    groups = list(cfg.train.obs_groups.get("actor", []))
+    by_groups = groups == ODOMETRY_ACTOR_GROUPS
+    if "odometry" in groups and not by_groups:
+        raise ValueError(f"train.obs_groups.actor = {groups}: a policy reads the stance odometry as {ODOMETRY_ACTOR_GROUPS} "
+                         "(the history, then the velocity)")
+    by_estimate = cfg.train.actor.get("velocity_input") == "odometry"
+    if by_groups and by_estimate:
+        raise ValueError("train.actor.velocity_input = 'odometry' and train.obs_groups.actor ['policy', 'odometry'] read "
+                         "the odometry twice: DreamWaQ's actor takes it as its velocity input, an MLP actor as a group")
+    return by_groups or by_estimate
 
 
 def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limits, tau_offset,
@@ -113,9 +135,9 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
 
     Raises ValueError if such a policy gets no ``legs``."""
     a, o, s = cfg.env.actuator, cfg.env.observations, cfg.env.sim
-    odometry = cfg.train.actor.get("velocity_input") == "odometry"
+    odometry = reads_stance_odometry(cfg)
     if odometry and not legs:
-        raise ValueError("train.actor.velocity_input = 'odometry': the deploy spec needs the robot's legs")
+        raise ValueError("the policy reads the stance legs' odometry: the deploy spec needs the robot's legs")
     extra = ["base_action"] if cfg.daac.base_checkpoint else [ODOMETRY_INPUT] if odometry else []
     return DeploySpec(
         joint_names=list(joint_names),

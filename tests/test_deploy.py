@@ -17,7 +17,8 @@ NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joi
 # numpy): 1e-7 at the first step, growing about tenfold per second of walking, faster with DAAC on top.
 @pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50),
                                          ("dreamwaq_rough_dist:train.actor.velocity_input=odometry", 100),
-                                         ("hfplp_rough_dist:env.actuator.pd_fraction=0.25", 100)])
+                                         ("hfplp_rough_dist:env.actuator.pd_fraction=0.25", 100),
+                                         ("hfplp_rough_dist+odometry", 100)])
 def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
     (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
@@ -26,7 +27,9 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     which the loop computes from MuJoCo's foot contacts and the exported legs (``hfplp_newton.leg_kinematics``), the
     env from Newton's bodies (``mdp.odometry``). ``pd_fraction``: the motors get a quarter of the PD error, the rest
     in tau_ff, split by the exported spec in the loop and by the actuator in the env; both sims then run the motors
-    at 1.5 times the trained Kp, where the split changes the torque (at the trained Kp it does not)."""
+    at 1.5 times the trained Kp, where the split changes the torque (at the trained Kp it does not). ``+odometry``: the
+    HFPLP policy given the stance odometry after its history (``train.obs_groups.actor = ["policy", "odometry"]``), its
+    three new input columns set to small random weights so that the velocity the loop computes steers it."""
     import dataclasses
 
     import mujoco
@@ -40,7 +43,10 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     from hfplp_newton.tools.export import export
 
     name, _, setting = name.partition(":")
+    name, odometry, _ = name.partition("+odometry")
     checkpoint = os.path.join(CHECKPOINTS, name)
+    if odometry:
+        checkpoint = _with_odometry_input(checkpoint, str(tmp_path / "run"))
     if setting:
         key, _, value = setting.partition("=")
         checkpoint = _with_setting(checkpoint, str(tmp_path / "run"), key, json.loads(value) if value[0].isdigit() else value)
@@ -101,6 +107,25 @@ def _with_setting(run: str, out: str, key: str, value) -> str:
     with open(os.path.join(out, "config.json"), "w") as f:
         json.dump(cfg, f)
     return out
+
+
+def _with_odometry_input(run: str, out: str) -> str:
+    """A copy of ``run`` in ``out`` whose actor reads the stance odometry after the history (``add_odometry_input``),
+    with the odometry's columns at N(0, 0.02^2) weights (seeded) instead of zero."""
+    import shutil
+
+    from hfplp_newton.io import atomic_torch_save
+    from hfplp_newton.rl.policy import load_run_config
+    from hfplp_newton.rl.reparam import add_odometry_input
+    from hfplp_newton.rl.runner import load_checkpoint
+
+    shutil.copytree(run, out, ignore=shutil.ignore_patterns("progress.csv", "exported"))
+    cfg, ckpt = load_run_config(out)
+    data = add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"))
+    weight = data["actor_state_dict"]["mlp.0.weight"]
+    weight[:, -3:] = 0.02 * torch.randn(weight.shape[0], 3, generator=torch.Generator().manual_seed(0))
+    atomic_torch_save(data, ckpt)
+    return _with_setting(out, out + "_odometry", "train.obs_groups.actor", ["policy", "odometry"])
 
 
 def _spec(**changes):
@@ -364,3 +389,21 @@ def test_sim2sim_reports_how_far_the_stance_odometry_is_from_the_truth(tmp_path,
     assert DeploySpec.load(str(out / "deploy.json")).odometry_contact_force == 1.0
     assert main([str(out), "--contact-threshold", "0"]) == 2
     assert "--contact-threshold must be a force above 0 N, got 0.0" in capsys.readouterr().err
+
+
+def test_a_policy_reads_the_stance_odometry_by_its_velocity_input_or_after_the_history_and_in_no_other_way():
+    from hfplp_newton.config import load_task
+    from hfplp_newton.deploy import reads_stance_odometry
+
+    hfplp, dreamwaq = load_task("hfplp"), load_task("dreamwaq")
+    assert not reads_stance_odometry(hfplp) and not reads_stance_odometry(dreamwaq)
+    hfplp.train.obs_groups["actor"] = ["policy", "odometry"]
+    assert reads_stance_odometry(hfplp)
+    dreamwaq.train.actor["velocity_input"] = "odometry"
+    assert reads_stance_odometry(dreamwaq)
+    hfplp.train.obs_groups["actor"] = ["odometry", "policy"]  # the export would take the velocity first
+    with pytest.raises(ValueError, match=r"train.obs_groups.actor = \['odometry', 'policy'\]"):
+        reads_stance_odometry(hfplp)
+    dreamwaq.train.obs_groups["actor"] = ["policy", "odometry"]
+    with pytest.raises(ValueError, match="read the odometry twice"):
+        reads_stance_odometry(dreamwaq)

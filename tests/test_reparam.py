@@ -1,5 +1,6 @@
 """A policy rescaled to another tau_ff scale acts the same: same torques, same trajectory, same noise in N·m.
-An actor given a longer history acts the same; a critic re-wired to another critic observation gives the same values."""
+An actor given a longer history, or the stance odometry after it, acts the same; a critic re-wired to another critic
+observation gives the same values."""
 
 import os
 
@@ -276,3 +277,66 @@ def test_fine_tune_into_a_pd_fraction_actor_extends_the_history_first(tiny_hfplp
     x = torch.randn(3, skip.shape[1])
     with torch.no_grad():
         torch.testing.assert_close(jit(x), runner.alg.actor.mlp(x))
+
+
+def test_an_actor_given_the_odometry_acts_the_same_whatever_velocity_it_reads(tiny_hfplp_run, tmp_path):
+    """``add_odometry_input``: the three velocity columns enter at zero weight after the history, so the policy's
+    actions do not depend on them until a fine-tune teaches it to; the policy as exported takes them last."""
+    from hfplp_newton.rl.reparam import add_odometry_input
+
+    cfg, ckpt = load_run_config(tiny_hfplp_run)
+    data = add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"), source="ckpt")
+    assert "optimizer_state_dict" not in data
+    cfg.train.obs_groups["actor"] = ["policy", "odometry"]
+    run = str(tmp_path / "odo")
+    _save_run(cfg, data, run, ckpt)
+    old_cfg, old_ckpt = load_run_config(tiny_hfplp_run, nominal_overrides(4, 0))
+    new_cfg, new_ckpt = load_run_config(run, nominal_overrides(4, 0))
+    env = make_env(new_cfg, "cpu")
+    old, _ = load_policy(old_cfg, old_ckpt, env, "cpu")
+    new, runner = load_policy(new_cfg, new_ckpt, env, "cpu")
+    obs = env.get_observations()
+    with torch.no_grad():
+        reference = old(obs)
+        assert reference.abs().max() > 0.01  # the policy acts: the check has teeth
+        actions = []
+        for velocity in (torch.zeros(4, 3), torch.tensor([[1.0, 0.0, 0.0], [-0.5, 0.3, 0.0], [2.0, -1.0, 0.5], [0.1, 0.1, 0.1]])):
+            obs["odometry"] = velocity
+            actions.append(new(obs))
+        torch.testing.assert_close(actions[1], actions[0], rtol=0, atol=0)  # zero weights: the velocity adds nothing
+        torch.testing.assert_close(actions[0], reference, rtol=0, atol=1e-6)  # a wider matmul rounds otherwise
+        jit = torch.jit.script(runner.alg.actor.as_jit())  # what hfplp-export writes: the history, then the velocity
+        torch.testing.assert_close(jit(torch.cat([obs["policy"], obs["odometry"]], dim=-1)), reference, rtol=1e-6, atol=1e-6)
+
+
+def test_the_odometry_input_refuses_an_actor_that_does_not_read_the_history_alone(tiny_hfplp_run, tiny_variants):
+    from hfplp_newton.rl.reparam import add_odometry_input
+
+    cfg, ckpt = load_run_config(tiny_variants["DreamWaQ-FT"])
+    with pytest.raises(ConfigError, match="ckpt: its actor reads the history through an estimator"):
+        add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"), source="ckpt")
+    cfg, ckpt = load_run_config(tiny_hfplp_run)
+    cfg.train.obs_groups["actor"] = ["policy", "odometry"]
+    with pytest.raises(ConfigError, match=r"ckpt: its actor reads \['policy', 'odometry'\], not \['policy'\]"):
+        add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"), source="ckpt")
+
+
+def test_a_fine_tune_onto_the_pd_split_and_the_odometry_starts_from_the_same_policy(tiny_hfplp_run, tmp_path, capsys):
+    """The closing phase with the split and the odometry input (``stage1_closing.sh``) from a plain base: the split
+    needs no new weights, the odometry three zero columns; the export's deploy spec asks the loop for the odometry."""
+    import json
+
+    from hfplp_newton.tools.export import export
+
+    args = ["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY, "--max-iterations", "1",
+            "--set", "env.actuator.pd_fraction=0.25", "--set", 'train.obs_groups.actor=["policy", "odometry"]']
+    summary, _ = train(parse_args(args))
+    out = capsys.readouterr().out
+    assert "the motors get 0.25 of the policy's PD error instead of 1" in out
+    assert "gave the actor the stance legs' odometry after its history" in out
+    actor = load_checkpoint(summary["checkpoint"], "cpu")["actor_state_dict"]["mlp.0.weight"]
+    old = load_checkpoint(load_run_config(tiny_hfplp_run)[1], "cpu")["actor_state_dict"]["mlp.0.weight"]
+    assert actor.shape[1] == old.shape[1] + 3
+    export(summary["run_dir"], str(tmp_path / "exported"), ["jit"])
+    spec = json.loads((tmp_path / "exported" / "deploy.json").read_text())
+    assert spec["extra_inputs"] == ["stance_odometry"] and len(spec["legs"]) == 4 and spec["pd_fraction"] == 0.25
