@@ -79,6 +79,20 @@ def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
     return {"policy": [h * step + c for h in range(cfg.env.observations.history_length) for c in tau], "critic": tau}
 
 
+def _history_actor(trained: TaskCfg, checkpoint: dict, source: str, change: str) -> dict[str, torch.Tensor]:
+    """A copy of ``checkpoint``'s actor state, whose first layer must read the history alone (HFPLP's MLP over the
+    ``"policy"`` observation) for a re-wiring that ``change`` names; raises ``ConfigError`` naming ``source`` otherwise."""
+    groups = trained.train.obs_groups.get("actor")
+    if groups != ["policy"]:
+        raise ConfigError(f"{source}: its actor reads {groups}, not ['policy']: only an actor that reads the history "
+                          f"alone can be {change}")
+    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    if any(k.startswith("estimator.") for k in actor):
+        raise ConfigError(f"{source}: its actor reads the history through an estimator (DreamWaQ's CENet); only an "
+                          f"actor whose first layer reads the whole history (HFPLP's) can be {change}")
+    return actor
+
+
 def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, source: str = "checkpoint") -> dict:
     """``checkpoint``'s actor (trained as ``trained``) re-wired to read ``history_length`` steps of o_t.
 
@@ -90,15 +104,10 @@ def extend_history(trained: TaskCfg, history_length: int, checkpoint: dict, sour
         A new checkpoint dict with the re-wired actor and without optimizer state.
     """
     old = trained.env.observations.history_length
-    if trained.train.obs_groups.get("actor") != ["policy"]:
-        raise ConfigError(f"{source}: only an actor that reads the 'policy' observation can be re-wired")
+    actor = _history_actor(trained, checkpoint, source, "given a longer one")
     if history_length < old:
         raise ConfigError(f"env.observations.history_length {history_length} is shorter than the {old} steps {source} "
                           "was trained with: a history can only grow in a fine-tune")
-    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
-    if any(k.startswith("estimator.") for k in actor):
-        raise ConfigError(f"{source}: its actor reads the history through an estimator (DreamWaQ's CENet); only an "
-                          "actor whose first layer reads the whole history (HFPLP's) can be given a longer one")
     weight = actor["mlp.0.weight"]
     if weight.shape[1] % old:
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not a whole number of {old} history steps")
@@ -118,13 +127,8 @@ def add_odometry_input(trained: TaskCfg, checkpoint: dict, source: str = "checkp
     Returns:
         A new checkpoint dict with the re-wired actor and without optimizer state.
     """
-    if trained.train.obs_groups.get("actor") != ["policy"]:
-        raise ConfigError(f"{source}: its actor reads {trained.train.obs_groups.get('actor')}, not ['policy']: only an "
-                          "actor that reads the history alone can be given the odometry after it")
-    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
-    if any(k.startswith("estimator.") for k in actor):
-        raise ConfigError(f"{source}: its actor reads the history through an estimator (DreamWaQ's CENet); such an "
-                          "actor takes the odometry as train.actor.velocity_input=odometry instead")
+    actor = _history_actor(trained, checkpoint, source, "given the odometry after it (DreamWaQ's takes it as "
+                           "train.actor.velocity_input=odometry)")
     weight = actor["mlp.0.weight"]
     actor["mlp.0.weight"] = torch.cat([weight, weight.new_zeros(weight.shape[0], 3)], dim=1)
     return _with_networks(checkpoint, actor_state_dict=actor)
