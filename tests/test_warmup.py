@@ -31,3 +31,27 @@ def test_a_module_compiles_for_sm90_into_the_cache_layout_once(tmp_path):
 def test_bad_arguments_are_one_clear_error(argv, message, capsys):
     assert warmup_main(["--task", "hfplp", *argv]) == 2
     assert_one_error_line(capsys, "hfplp-warmup", message)
+
+
+def test_a_module_launched_at_its_own_block_size_also_compiles_at_it(tmp_path):
+    """A launch that asks for a block size (MuJoCo-Warp's tile kernels) runs at 1 on the CPU, but a CUDA launch looks
+    the module up at the size asked for: the recorder keeps that size, and the module compiles under that name too."""
+    from hfplp_newton.tools.warmup import requested_block_dims
+
+    from . import warp_block_kernels as k
+
+    a = wp.zeros(8, dtype=float, device="cpu")
+    launch, launch_tiled = wp.launch, wp.launch_tiled
+    with requested_block_dims() as requested:
+        wp.launch(k.fill_one, dim=8, inputs=[a], device="cpu", block_dim=64)
+        wp.launch_tiled(k.fill_one, dim=[2], inputs=[a], device="cpu", block_dim=32)
+        wp.launch(k.fill_one, dim=8, inputs=[a], device="cpu")  # the module's own size: nothing to record
+    assert (wp.launch, wp.launch_tiled) == (launch, launch_tiled)  # Warp's own again
+    assert requested == {k.fill_one.module: {32, 64}}
+    assert a.numpy().tolist() == [1.0] * 8  # the launches ran
+    module = k.fill_one.module
+    written = compile_modules([module], 90, str(tmp_path), block_dim=64)
+    name = module.get_module_identifier(block_dim=64)
+    assert written == [str(tmp_path / name)] and name != module.get_module_identifier(block_dim=module.options["block_dim"])
+    assert (tmp_path / name / f"{name}.sm90.cubin").read_bytes()[:4] == b"\x7fELF"
+    assert module.options["block_dim"] == 256  # restored

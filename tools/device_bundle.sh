@@ -2,7 +2,8 @@
 # Build .device/, the git-ignored folder every device call carries (docs/gpu_runbook.md), on a fresh
 # checkout of this CPU machine: the shared GPU-side packages (../shared/device), usd-core and
 # newton-usd-schemas for the GPU's Python 3.12, the Warp kernel cache compiled ahead of time for the
-# H100/H200 (hfplp-warmup --arch 90, about 2.5 min on 2 cores), and the committed rough-terrain HFPLP
+# H100/H200 (hfplp-warmup --arch 90, about 4.5 min on 2 cores: 66 modules, the tile kernels also at the block sizes
+# their launches ask for), and the committed rough-terrain HFPLP
 # as the stage-2 check's base (.device/base). What is already there is kept: delete a file to rebuild it.
 #
 # Usage: tools/device_bundle.sh [SHARED_DEVICE_DIR]   (default: ../shared/device)

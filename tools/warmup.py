@@ -9,8 +9,10 @@ own process, so those kernels compile side by side; later runs load them from th
 With ``--arch`` it needs no GPU: the env is built and stepped on the CPU, and every Warp module it
 loaded is compiled ahead of time for that CUDA architecture (CUBIN, as GPU runs load it: see
 ``hfplp_newton.device.compile_to_cubin``) into
-the kernel cache's layout. A kernel whose code depends on the device (tile kernels, block sizes)
-gets another name on the GPU and still compiles there on first use.
+the kernel cache's layout. A module launched with its own ``block_dim`` (MuJoCo-Warp's tile kernels: the CPU runs
+them at 1) is compiled at the block size the launch asked for as well, under the name a CUDA launch of it looks up. A
+kernel whose block size or code is chosen only on a GPU (``device.is_cuda`` branches) gets another name there and
+still compiles there on first use.
 
 Examples:
     hfplp-warmup --task hfplp --device cuda
@@ -20,12 +22,13 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import subprocess
 import sys
 import time
 
-__all__ = ["compile_for_arch", "compile_modules", "main", "warm"]
+__all__ = ["compile_for_arch", "compile_modules", "main", "requested_block_dims", "warm"]
 
 
 def warm(task: str, device: str, overrides: list[str], steps: int = 2) -> float:
@@ -52,14 +55,54 @@ def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str 
     import warp as wp
     from warp._src import context  # Warp lists its modules only here
 
-    warm(task, "cpu", overrides)
+    with requested_block_dims() as requested:
+        warm(task, "cpu", overrides)
     loaded = [m for m in context.user_modules.values() if m.execs]
-    return compile_modules(loaded, arch, cache_dir if cache_dir is not None else wp.config.kernel_cache_dir)
+    root = cache_dir if cache_dir is not None else wp.config.kernel_cache_dir
+    written = compile_modules(loaded, arch, root)
+    for block_dim in sorted({b for dims in requested.values() for b in dims}):
+        written += compile_modules([m for m in loaded if block_dim in requested.get(m, ())], arch, root, block_dim)
+    return written
 
 
-def compile_modules(modules: list, arch: int, root: str) -> list[str]:
-    """Compile Warp ``modules`` for CUDA ``arch`` as CUBIN into the cache layout under ``root``; returns
-    the module folders written (one already there is kept)."""
+@contextlib.contextmanager
+def requested_block_dims():
+    """Record, while inside, the ``block_dim`` each Warp launch asks for (``wp.launch`` and ``wp.launch_tiled``) where it
+    is not its module's default: yields ``{module: {block_dim, ...}}``. On the CPU Warp runs such a launch at 1, but a
+    CUDA launch compiles and looks up the module at the size asked for."""
+    import warp as wp
+    from warp._src import context
+
+    requested: dict = {}
+    originals = {name: getattr(context, name) for name in ("launch", "launch_tiled")}
+    inside = []  # a launch_tiled under way: the launch it makes asks for the CPU's size, not the caller's
+
+    def recording(name):
+        def launch(kernel, *args, **kwargs):
+            block_dim = kwargs.get("block_dim")
+            if not inside and block_dim is not None and block_dim != kernel.module.options["block_dim"]:
+                requested.setdefault(kernel.module, set()).add(int(block_dim))
+            inside.append(name)
+            try:
+                return originals[name](kernel, *args, **kwargs)
+            finally:
+                inside.pop()
+        return launch
+
+    try:
+        for name in originals:
+            setattr(context, name, recording(name))
+            setattr(wp, name, getattr(context, name))
+        yield requested
+    finally:
+        for name, function in originals.items():
+            setattr(context, name, function)
+            setattr(wp, name, function)
+
+
+def compile_modules(modules: list, arch: int, root: str, block_dim: int | None = None) -> list[str]:
+    """Compile Warp ``modules`` for CUDA ``arch`` as CUBIN into the cache layout under ``root``, at each module's
+    default block size or at ``block_dim``; returns the module folders written (one already there is kept)."""
     import os
     import shutil
     import tempfile
@@ -69,8 +112,10 @@ def compile_modules(modules: list, arch: int, root: str) -> list[str]:
     os.makedirs(root, exist_ok=True)
     written = []
     for module in modules:
+        default = module.options["block_dim"]
         try:
             with tempfile.TemporaryDirectory(dir=root) as tmp:
+                module.options["block_dim"] = default if block_dim is None else block_dim  # the size it compiles at
                 (artifact,) = wp.compile_aot_module(module, arch=arch, module_dir=tmp, use_ptx=False)
                 name = os.path.basename(str(artifact)).split(f".sm{arch}")[0]
                 folder = os.path.join(root, name)
@@ -81,6 +126,8 @@ def compile_modules(modules: list, arch: int, root: str) -> list[str]:
             lines = str(err).strip().splitlines()
             print(f"[hfplp-warmup] note: {module.name} not compiled here: {lines[-1] if lines else type(err).__name__}",
                   flush=True)
+        finally:
+            module.options["block_dim"] = default
     return written
 
 
