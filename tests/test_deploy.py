@@ -112,20 +112,18 @@ def _with_setting(run: str, out: str, key: str, value) -> str:
 def _with_odometry_input(run: str, out: str) -> str:
     """A copy of ``run`` in ``out`` whose actor reads the stance odometry after the history (``add_odometry_input``),
     with the odometry's columns at N(0, 0.02^2) weights (seeded) instead of zero."""
-    import shutil
-
     from hfplp_newton.io import atomic_torch_save
     from hfplp_newton.rl.policy import load_run_config
     from hfplp_newton.rl.reparam import add_odometry_input
     from hfplp_newton.rl.runner import load_checkpoint
 
-    shutil.copytree(run, out, ignore=shutil.ignore_patterns("progress.csv", "exported"))
-    cfg, ckpt = load_run_config(out)
+    cfg, ckpt = load_run_config(run)
     data = add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"))
     weight = data["actor_state_dict"]["mlp.0.weight"]
     weight[:, -3:] = 0.02 * torch.randn(weight.shape[0], 3, generator=torch.Generator().manual_seed(0))
-    atomic_torch_save(data, ckpt)
-    return _with_setting(out, out + "_odometry", "train.obs_groups.actor", ["policy", "odometry"])
+    _with_setting(run, out, "train.obs_groups.actor", ["policy", "odometry"])
+    atomic_torch_save(data, os.path.join(out, os.path.basename(ckpt)))
+    return out
 
 
 def _spec(**changes):

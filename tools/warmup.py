@@ -60,8 +60,9 @@ def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str 
     loaded = [m for m in context.user_modules.values() if m.execs]
     root = cache_dir if cache_dir is not None else wp.config.kernel_cache_dir
     written = compile_modules(loaded, arch, root)
-    for block_dim in sorted({b for dims in requested.values() for b in dims}):
-        written += compile_modules([m for m in loaded if block_dim in requested.get(m, ())], arch, root, block_dim)
+    for module, block_dims in requested.items():
+        for block_dim in sorted(block_dims):
+            written += compile_modules([module], arch, root, block_dim)
     return written
 
 
