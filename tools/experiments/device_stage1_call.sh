@@ -261,8 +261,10 @@ stage_gucheck() {
   # the graphed PPO update against rsl-rl's (issue 19 item 2): one update each way from one state, its parameters,
   # learning rate and losses, and the seconds of an update each way; GU_CASES: envs:steps-per-env, TF32 on both.
   # GU_TASK (hfplp): e.g. hfplp_daac, on the base S2_H (default .device/base/hfplp_rough), for stage 2's AuxiliaryPPO
-  local task=${GU_TASK:-hfplp} sets=()
-  case $task in *_daac*) sets=(--set "daac.base_checkpoint=$PWD/${S2_H:-.device/base/hfplp_rough}") ;; esac
+  # (and on an HFPLP base with a PD split, that split: the DAAC env must apply its base's law)
+  local task=${GU_TASK:-hfplp} base=$PWD/${S2_H:-.device/base/hfplp_rough} sets=()
+  # shellcheck disable=SC2207
+  case $task in *_daac*) sets=(--set "daac.base_checkpoint=$base" $(base_split_args "$task" "$base")) ;; esac
   for case in ${GU_CASES:-4096:24 16384:12}; do
     n=${case%%:*}; k=${case#*:}
     LEFT=$(left); [ $LEFT -gt 45 ] || break
@@ -270,10 +272,12 @@ stage_gucheck() {
       --tf32 --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
     # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does, within what
     # a one-ulp change of rsl-rl's learning rate moves them (graphed_update_check.agrees)
+    # (no JSON: the check did not run, e.g. a base its env refused; gucheck_<n>_<k>.log says why)
     local verdict=agrees
-    if ! python3 -c "import json,sys; sys.exit(not json.load(open(sys.argv[1]))['agrees'])" \
-        $L/gucheck_${n}_$k.json 2> /dev/null; then
-      touch $L/gucheck_failed; verdict=FAILED
+    if [ ! -f $L/gucheck_${n}_$k.json ]; then
+      touch $L/gucheck_failed; verdict="FAILED: no result, see gucheck_${n}_$k.log"
+    elif ! python3 -c "import json,sys; sys.exit(not json.load(open(sys.argv[1]))['agrees'])" $L/gucheck_${n}_$k.json; then
+      touch $L/gucheck_failed; verdict="FAILED: disagrees"
     fi
     mark gucheck $n $k done $verdict
   done
@@ -296,5 +300,6 @@ stage_sbs() {
     mark sbs $n done
   done
 }
+. tools/experiments/paper_protocol.sh   # base_split_args
 for st in ${ORDER:-train tp}; do stage_$st; done
 ls -la $OUT > $L/out_listing.txt; mark all done

@@ -11,7 +11,8 @@
 #                  docs/training.md, 2026-12-20 morning)
 #   STAGE2_VARIANTS the paper's five stage-2 variants as LABEL=FOLDER (the label the figures print, the folder of its
 #                  runs and checkpoints), in the order of the paper's tables
-# paper_args TASK prints the arguments of TASK. find_run and train_run are the protocol scripts' way to resume.
+# paper_args TASK prints the arguments of TASK; base_split_args TASK BASE those a task on an HFPLP base needs for its
+# PD split. find_run and train_run are the protocol scripts' way to resume.
 PAPER_REWARDS="--set env.rewards.weights.base_height=-1.0 --set env.rewards.weights.smoothness=-0.01
                --set env.rewards.weights.power_distribution=-1e-5 --set env.rewards.weights.foot_clearance=-0.01"
 HFPLP_TRACKING="--set env.rewards.weights.joint_tracking=-0.2 --set env.rewards.joint_tracking_target=\"mean\""
@@ -26,6 +27,16 @@ paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACT
 WARMUP=${WARMUP:-20}
 # find_run DIR SUFFIX: the newest run folder DIR/<date>_SUFFIX that holds a checkpoint, if there is one (a run that
 # failed before its first checkpoint left a folder that cannot be resumed)
+base_split_args() {  # TASK BASE: the HFPLP base's PD split (env.actuator.pd_fraction), which an HFPLP variant's env
+  # applies too (BASE: a run folder or a checkpoint in one; a run that resumes reads its own config, and a call that only
+  # resumes may carry no base: then nothing)
+  case "$1" in hfplp_*) ;; *) return 0 ;; esac
+  local dir=$2; [ -d "$dir" ] || dir=$(dirname "$2")
+  [ -f "$dir/config.json" ] || return 0
+  python3 -c 'import json, sys
+a = json.load(open(sys.argv[1]))["env"]["actuator"].get("pd_fraction", 1.0)
+print(f"--set env.actuator.pd_fraction={a}" if a != 1.0 else "")' "$dir/config.json"
+}
 find_run() {
   local d
   for d in $(ls -d "$1/"*"_$2" 2>/dev/null | sort -r); do

@@ -34,21 +34,11 @@ base_args() {  # how variant $1 starts from its stage-1 base
   esac
 }
 
-split_args() {  # the HFPLP base's PD split (env.actuator.pd_fraction), which an HFPLP variant's env applies too
-  # (a run that resumes reads its own config, and a call that only resumes may carry no base: then nothing)
-  case "$1" in hfplp_*) ;; *) return 0 ;; esac
-  local dir=$H; [ -d "$dir" ] || dir=$(dirname "$H")
-  [ -f "$dir/config.json" ] || return 0
-  python3 -c 'import json, sys
-a = json.load(open(sys.argv[1]))["env"]["actuator"].get("pd_fraction", 1.0)
-print(f"--set env.actuator.pd_fraction={a}" if a != 1.0 else "")' "$dir/config.json"
-}
-
 run_one() {  # TASK SEED: a new run, or the existing one resumed
   # shellcheck disable=SC2046
   train_run "$OUT/${1}_seed$2.log" "$OUT/$1" "seed$2" \
     --task "$1" $(base_args "$1") --num-envs "$ENVS" --seed "$2" --run-name "seed$2" --logdir "$OUT" \
-    --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1") $(split_args "$1")
+    --set env.disturbance.enabled=true --set env.disturbance.curriculum_steps=4800 $(paper_args "$1") $(base_split_args "$1" "$H")
 }
 
 # every name checked before anything starts, and the stage-1 base of every run that starts fresh (a run that resumes
