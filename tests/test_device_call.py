@@ -72,30 +72,51 @@ def test_the_tf32_ab_drops_the_graphed_update_only_when_this_calls_check_failed(
     assert "graphed_update" not in line and "--set train.num_steps_per_env=12" in line
 
 
-def test_the_graphed_update_check_fails_the_gate_when_the_updates_disagree_or_it_wrote_no_result(tmp_path):
-    import json
-
+def _gucheck(tmp_path, result, **env):
+    """stage_gucheck with a stand-in python3 whose check writes the JSON given in ``result`` (or nothing) and records
+    its arguments in ``args.txt``; returns the call's log folder."""
     logs = tmp_path / "call_logs"
-    bin_dir = tmp_path / "bin"  # a stand-in python3 whose check writes the JSON given in RESULT (or nothing)
-    bin_dir.mkdir()
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir(exist_ok=True)
     real = subprocess.run(["bash", "-c", "command -v python3"], capture_output=True, text=True).stdout.strip()
     (bin_dir / "python3").write_text(
         f'#!/usr/bin/env bash\nif [ "$1" = tools/experiments/graphed_update_check.py ]; then\n'
+        f'  echo "$*" >> {tmp_path}/args.txt\n'
         f'  while [ $# -gt 0 ]; do [ "$1" = --json ] && out=$2; shift; done\n'
         f'  [ -n "$RESULT" ] && echo "$RESULT" > "$out"; exit 0\nfi\nexec {real} "$@"\n')
     (bin_dir / "python3").chmod(0o755)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; left() {{ echo 600; }}\n'
-              f'{_functions("stage_gucheck")}\nstage_gucheck\n')
-    for result, failed in ((json.dumps({"agrees": True}), False), (json.dumps({"agrees": False}), True), ("", True)):
-        logs.mkdir(exist_ok=True)
-        for f in logs.iterdir():
-            f.unlink()
-        r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
-                           env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "RESULT": result,
-                                "GU_CASES": "64:8"})
-        assert r.returncode == 0, r.stderr
-        assert (logs / "gucheck_failed").exists() == failed, result
-        assert ("FAILED" in (logs / "gpu.txt").read_text()) == failed
+              f'. tools/experiments/paper_protocol.sh\n{_functions("stage_gucheck")}\nstage_gucheck\n')
+    logs.mkdir(exist_ok=True)
+    for f in [*logs.iterdir(), tmp_path / "args.txt"]:
+        f.unlink(missing_ok=True)
+    r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
+                       env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "RESULT": result,
+                            "GU_CASES": "64:8", **env})
+    assert r.returncode == 0, r.stderr
+    return logs
+
+
+def test_the_graphed_update_check_fails_the_gate_when_the_updates_disagree_or_it_wrote_no_result(tmp_path):
+    import json
+
+    for result, verdict in ((json.dumps({"agrees": True}), "agrees"), (json.dumps({"agrees": False}), "FAILED: disagrees"),
+                            ("", "FAILED: no result, see gucheck_64_8.log")):
+        logs = _gucheck(tmp_path, result)
+        assert (logs / "gucheck_failed").exists() == (verdict != "agrees"), result
+        assert (logs / "gpu.txt").read_text() == f"gucheck 64 8 done {verdict}\n"
+
+
+@pytest.mark.parametrize("base, split", [("checkpoints/hfplp_rough_split", "env.actuator.pd_fraction=0.25"),
+                                         ("checkpoints/hfplp_rough", None)])
+def test_the_graphed_update_check_on_a_daac_task_builds_its_env_with_the_bases_pd_split(base, split, tmp_path):
+    """A DAAC env refuses a base whose PD split it lacks (2026-12-25 on an H100: the check wrote no result)."""
+    import json
+
+    _gucheck(tmp_path, json.dumps({"agrees": True}), GU_TASK="hfplp_daac", S2_H=base)
+    args = (tmp_path / "args.txt").read_text()
+    assert f"/{base} " in args.split("daac.base_checkpoint=", 1)[1] + " "  # the base the call names
+    assert ("pd_fraction" in args) == (split is not None) and (split is None or split in args)
 
 
 def test_the_tf32_ab_refuses_an_unknown_arm_before_it_starts_any(tmp_path):
