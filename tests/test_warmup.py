@@ -55,3 +55,29 @@ def test_a_module_launched_at_its_own_block_size_also_compiles_at_it(tmp_path):
     assert written == [str(tmp_path / name)] and name != module.get_module_identifier(block_dim=module.options["block_dim"])
     assert (tmp_path / name / f"{name}.sm90.cubin").read_bytes()[:4] == b"\x7fELF"
     assert module.options["block_dim"] == 256  # restored
+
+
+def test_the_manifest_of_an_arch_build_says_when_the_carried_cache_covers_a_task(tmp_path):
+    """A cache that holds every module an --arch build listed, for the same task, overrides and Warp, needs no
+    parallel builds on the GPU; one module gone, another task or another override, and it does."""
+    import hfplp_newton.kernels.terrain as terrain
+    from hfplp_newton.tools.warmup import cache_covers, write_manifest
+
+    present: list[str] = []
+    written = compile_modules([wp.get_module(terrain.__name__)], 90, str(tmp_path), present=present)
+    assert present == written and compile_modules([wp.get_module(terrain.__name__)], 90, str(tmp_path), present=present) == []
+    assert present == written * 2  # a kept module is still listed as present
+    overrides = ["env.disturbance.enabled=false"]
+    assert cache_covers(str(tmp_path), "hfplp", overrides, 90) == 0  # no manifest yet
+    write_manifest(str(tmp_path), "hfplp", overrides, 90, present)
+    assert cache_covers(str(tmp_path), "hfplp", overrides, 90) == 1
+    assert cache_covers(str(tmp_path), "hfplp", overrides, 80) == 0  # another architecture's manifest
+    assert cache_covers(str(tmp_path), "dreamwaq", overrides, 90) == 0
+    assert cache_covers(str(tmp_path), "hfplp", [], 90) == 0
+    (tmp_path / "hfplp-warmup-sm90.json").write_text("{not json")
+    assert cache_covers(str(tmp_path), "hfplp", overrides, 90) == 0
+    write_manifest(str(tmp_path), "hfplp", overrides, 90, present)
+    import shutil
+
+    shutil.rmtree(written[0])
+    assert cache_covers(str(tmp_path), "hfplp", overrides, 90) == 0

@@ -12,7 +12,9 @@ loaded is compiled ahead of time for that CUDA architecture (CUBIN, as GPU runs 
 the kernel cache's layout. A module launched with its own ``block_dim`` (MuJoCo-Warp's tile kernels: the CPU runs
 them at 1) is compiled at the block size the launch asked for as well, under the name a CUDA launch of it looks up. A
 kernel whose block size or code is chosen only on a GPU (``device.is_cuda`` branches) gets another name there and
-still compiles there on first use.
+still compiles there on first use. The build leaves a manifest of its modules in the cache (``hfplp-warmup-sm90.json``):
+on the GPU machine the cache is carried to, a warm-up that finds every one of them there skips the parallel builds and
+checks the cache with one build, which compiles only what a GPU alone picks (2026-12-25 on an H100: two modules).
 
 Examples:
     hfplp-warmup --task hfplp --device cuda
@@ -28,7 +30,7 @@ import subprocess
 import sys
 import time
 
-__all__ = ["compile_for_arch", "compile_modules", "main", "requested_block_dims", "warm"]
+__all__ = ["cache_covers", "compile_for_arch", "compile_modules", "main", "requested_block_dims", "warm", "write_manifest"]
 
 
 def warm(task: str, device: str, overrides: list[str], steps: int = 2) -> float:
@@ -59,11 +61,54 @@ def compile_for_arch(task: str, overrides: list[str], arch: int, cache_dir: str 
         warm(task, "cpu", overrides)
     loaded = [m for m in context.user_modules.values() if m.execs]
     root = cache_dir if cache_dir is not None else wp.config.kernel_cache_dir
-    written = compile_modules(loaded, arch, root)
+    present: list[str] = []
+    written = compile_modules(loaded, arch, root, present=present)
     for module, block_dims in requested.items():
         for block_dim in sorted(block_dims):
-            written += compile_modules([module], arch, root, block_dim)
+            written += compile_modules([module], arch, root, block_dim, present=present)
+    write_manifest(root, task, overrides, arch, present)
     return written
+
+
+def _manifest_path(root: str, arch: int) -> str:
+    import os
+
+    return os.path.join(root, f"hfplp-warmup-sm{arch}.json")
+
+
+def write_manifest(root: str, task: str, overrides: list[str], arch: int, folders: list[str]) -> None:
+    """Record in ``root`` which module folders a build of ``task`` (with ``overrides``) needs for CUDA ``arch``, for
+    :func:`cache_covers` to check on the GPU machine the cache is carried to."""
+    import os
+
+    import warp as wp
+
+    from hfplp_newton.io import atomic_write_json
+
+    atomic_write_json(_manifest_path(root, arch), {
+        "task": task, "overrides": list(overrides), "arch": arch, "warp": wp.config.version,
+        "modules": sorted({os.path.basename(f) for f in folders}),
+    })
+
+
+def cache_covers(root: str, task: str, overrides: list[str], arch: int) -> int:
+    """The number of modules of ``task`` (with ``overrides``) that ``root`` holds for CUDA ``arch`` when a
+    ``--arch`` build of the same task, overrides and Warp version put every one of them there; 0 otherwise."""
+    import json
+    import os
+
+    import warp as wp
+
+    try:
+        with open(_manifest_path(root, arch)) as f:
+            manifest = json.load(f)
+    except (OSError, ValueError):
+        return 0
+    same = (manifest.get("task"), manifest.get("overrides"), manifest.get("warp")) == (task, list(overrides), wp.config.version)
+    modules = manifest.get("modules") or []
+    if not same or not all(os.path.isdir(os.path.join(root, m)) for m in modules):
+        return 0
+    return len(modules)
 
 
 @contextlib.contextmanager
@@ -101,9 +146,11 @@ def requested_block_dims():
             setattr(wp, name, function)
 
 
-def compile_modules(modules: list, arch: int, root: str, block_dim: int | None = None) -> list[str]:
+def compile_modules(modules: list, arch: int, root: str, block_dim: int | None = None,
+                    present: list[str] | None = None) -> list[str]:
     """Compile Warp ``modules`` for CUDA ``arch`` as CUBIN into the cache layout under ``root``, at each module's
-    default block size or at ``block_dim``; returns the module folders written (one already there is kept)."""
+    default block size or at ``block_dim``; returns the module folders written (one already there is kept). Every
+    module's folder, written or kept, is appended to ``present`` when given."""
     import os
     import shutil
     import tempfile
@@ -123,6 +170,8 @@ def compile_modules(modules: list, arch: int, root: str, block_dim: int | None =
                 if not os.path.isdir(folder):
                     shutil.copytree(tmp, folder)
                     written.append(folder)
+                if present is not None:
+                    present.append(folder)
         except Exception as err:  # noqa: BLE001  one module that fails here still compiles on the GPU at first use
             lines = str(err).strip().splitlines()
             print(f"[hfplp-warmup] note: {module.name} not compiled here: {lines[-1] if lines else type(err).__name__}",
@@ -174,9 +223,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError, ValueError) as err:
         print(f"hfplp-warmup: error: {err}", file=sys.stderr)
         return 2
-    # one process per terrain-touching pattern (its collision kernels), plus the task as configured
+    # one process per terrain-touching pattern (its collision kernels), plus the task as configured; a cache an
+    # --arch build filled for this device's architecture needs the last build only (it compiles what only a GPU picks)
     patterns = list(cfg.env.robot.terrain_collision_shapes) if cfg.env.terrain.kind == "heightfield" else []
     t0 = time.monotonic()
+    covered = _covered_on(args.device, args.task, args.overrides)
+    if covered:
+        print(f"[hfplp-warmup] the cache holds the {covered} modules an --arch build of {args.task} put there: "
+              "one build checks it", flush=True)
+        patterns = []
     jobs = [(pat, subprocess.Popen(_child(args, pat))) for pat in patterns]
     failed = [pat for pat, job in jobs if job.wait() != 0]
     if failed:
@@ -186,6 +241,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(f"[hfplp-warmup] {args.task} kernels cached in {time.monotonic() - t0:.0f} s ({len(patterns)} parallel builds)")
     return 0
+
+
+def _covered_on(device: str, task: str, overrides: list[str]) -> int:
+    """:func:`cache_covers` for Warp's kernel cache and the architecture of ``device`` (0 on a CPU)."""
+    import warp as wp
+
+    from hfplp_newton.device import resolve_device
+
+    dev = wp.get_device(resolve_device(device))
+    return cache_covers(wp.config.kernel_cache_dir, task, overrides, dev.arch) if dev.is_cuda else 0
 
 
 if __name__ == "__main__":

@@ -92,7 +92,9 @@ if [ ! -f ~/.cache/warp/.hfplp_warm ]; then
   fi
   mark warmup done
   touch ~/.cache/warp/.hfplp_warm
-  tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz
+  # packed beside the first stage, at low priority: in the foreground it held the first iteration back 14 s (2026-12-25)
+  ( nice -n 10 tar -cJf /tmp/warp_cache.tar.xz -C ~/.cache warp && mv /tmp/warp_cache.tar.xz $OUT/warp_cache.tar.xz ) &
+  CACHE_PACK=$!
 fi
 stage_train() {
   TASKS=${TASKS:-hfplp}
@@ -302,4 +304,5 @@ stage_sbs() {
 }
 . tools/experiments/paper_protocol.sh   # base_split_args
 for st in ${ORDER:-train tp}; do stage_$st; done
+[ -z "${CACHE_PACK:-}" ] || wait $CACHE_PACK   # the cache, when the stages ended before it was packed
 ls -la $OUT > $L/out_listing.txt; mark all done
