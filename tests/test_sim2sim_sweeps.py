@@ -32,3 +32,15 @@ def test_only_names_an_unknown_checkpoint_and_a_missing_table(tmp_path):
         sweeps.kept_rows(str(tmp_path / "sweeps.csv"), ["hfplp_nope"])
     with pytest.raises(FileNotFoundError, match="without --only first"):
         sweeps.kept_rows(str(tmp_path / "sweeps.csv"), ["hfplp_rough"])
+
+
+def test_the_sweeps_cover_every_committed_checkpoint():
+    """Issue 21 item 5 runs the sweeps for every committed policy: a checkpoint folder added without its row here
+    would be missing from the table and its figures."""
+    import os
+
+    root = os.path.join(os.path.dirname(__file__), "..", "checkpoints")
+    folders = {d for d in os.listdir(root) if d != "unfinished" and os.path.isdir(os.path.join(root, d))
+               and any(f.startswith("model_") and f.endswith(".pt") for f in os.listdir(os.path.join(root, d)))}
+    assert folders - set(sweeps.CHECKPOINTS.values()) == set()
+    assert set(sweeps.CHECKPOINTS.values()) - folders == set()  # and none it names is gone

@@ -31,6 +31,7 @@ __all__ = [
     "critic_input_layout",
     "extend_history",
     "last_action_columns",
+    "policy_step_layout",
     "reexpress_pd_fraction",
     "remap_critic_inputs",
     "rescale_feedforward",
@@ -59,6 +60,12 @@ def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list
     return env.observation_layout("policy"), env.observation_layout("privileged")
 
 
+def policy_step_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
+    """(term, first column, width) of one step of the ``"policy"`` observation (the actor's history holds
+    ``history_length`` such steps, oldest first)."""
+    return _observation_layouts(cfg)[0]
+
+
 def critic_input_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
     """(term, first column, width) of the ``"critic"`` observation: one noise-free step of the policy
     terms, then the privileged terms (named ``privileged/<term>``, a term may sit in both groups)."""
@@ -70,7 +77,7 @@ def critic_input_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
 def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
     """Input columns of the ``"policy"`` observation (the history) and of the ``"critic"`` one (one
     step, then the privileged terms) that hold the tau_ff half of ``last_action``; empty if unobserved."""
-    layout = {name: (start, width) for name, start, width in _observation_layouts(cfg)[0]}
+    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
     if "last_action" not in layout:
         return {"policy": [], "critic": []}
     start = layout["last_action"][0] + num_joints  # the q_ref half first, then tau_ff
@@ -286,7 +293,7 @@ def reexpress_pd_fraction(cfg: TaskCfg, checkpoint: dict, alpha: float, source: 
         raise ConfigError(f"{source}: the actor has no std_param (std_type 'scalar') to re-express")
     std = actor["distribution.std_param"]
     actor["distribution.std_param"] = torch.sqrt((m**2) @ std**2)
-    layout = {name: (start, width) for name, start, width in _observation_layouts(cfg)[0]}
+    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
     if "last_action" not in layout or "joint_pos" not in layout:
         raise ConfigError(f"{source}: its observation lacks last_action or joint_pos, which the re-expression reads")
     step = sum(width for _, width in layout.values())

@@ -48,6 +48,10 @@ CHECKPOINTS = {
     "HFPLP-DAAC (rough base, seed 3)": "hfplp_daac_rough_s3",
     "HFPLP (rough, closing phase with the PD split)": "hfplp_rough_split",
     "HFPLP (rough, closing phase with the PD split, seed 2)": "hfplp_rough_split_s2",
+    "HFPLP (rough, paper stage 1, seed 2)": "hfplp_rough_s2",
+    "DreamWaQ (rough, paper stage 1, seed 2)": "dreamwaq_rough_s2",
+    "HFPLP (rough, PD split, odometry input)": "hfplp_rough_split_odo",
+    "HFPLP (rough, PD split, odometry input, seed 2)": "hfplp_rough_split_odo_s2",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
