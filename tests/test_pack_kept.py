@@ -51,15 +51,36 @@ def test_packs_this_calls_checkpoints_slim_and_by_iteration(tmp_path):
     assert data["iter"] == 1000 and float(data["actor_state_dict"]["w"][0]) == 1000.0
 
 
-def test_keeps_the_newest_that_fit(tmp_path):
+def _files(tmp_path, name, count, size=100):
     files = []
-    for i, size in enumerate((300, 200, 100)):
-        f = tmp_path / f"f{i}"
+    for i in range(count):
+        f = tmp_path / f"{name}_{i}"
         f.write_bytes(b"x" * size)
         files.append(f)
-    assert pack_kept.newest_that_fit(files, 300) == files[1:]
-    assert pack_kept.newest_that_fit(files, 99) == []
-    assert pack_kept.newest_that_fit(files, 600) == files
+    return files
+
+
+def test_spread_keeps_the_first_and_the_newest_evenly_between(tmp_path):
+    files = _files(tmp_path, "a", 9)
+    assert pack_kept.spread(files, 5) == [files[i] for i in (0, 2, 4, 6, 8)]
+    assert pack_kept.spread(files, 2) == [files[0], files[8]]
+    assert pack_kept.spread(files, 1) == [files[8]]   # the newest alone
+    assert pack_kept.spread(files, 0) == []
+    assert pack_kept.spread(files, 12) == files
+
+
+def test_what_fits_is_shared_between_the_runs(tmp_path):
+    """Two runs of nine checkpoints and room for ten: five each, spread over each run (until 2026-12-25 the newest
+    ten of the two were kept: the second run's nine and the first run's newest)."""
+    a, b = _files(tmp_path, "a", 9), _files(tmp_path, "b", 9)
+    kept = pack_kept.spread_that_fit([a, b], 1000)
+    assert kept == [a[i] for i in (0, 2, 4, 6, 8)] + [b[i] for i in (0, 2, 4, 6, 8)]
+    # an odd room goes to the first run; a short run leaves its share to the other
+    assert pack_kept.spread_that_fit([a, b], 300) == [a[0], a[8], b[8]]
+    short = _files(tmp_path, "c", 2)
+    assert pack_kept.spread_that_fit([short, b], 1000) == short + [b[round(i * 8 / 7)] for i in range(8)]
+    assert pack_kept.spread_that_fit([a, b], 99) == []
+    assert pack_kept.spread_that_fit([a, b], 10**6) == a + b
 
 
 def test_no_new_checkpoint_writes_no_tar(tmp_path):

@@ -4,8 +4,8 @@ kept checkpoint (time to walk, issue "HFPLP as the paper defines it") can run he
 A device call brings back at most 8 files of 16 MiB each (the device README): a checkpoint with its
 optimizer state is 7.8 MB, the actor alone 1.4 MB. For every run under RUNS_ROOT/<task>/<run>/ this
 slims (actor only) each ``model_N.pt`` newer than NEWER_THAN that is not slimmed yet, into
-CACHE/<task>/<run>/, and writes one tar per task, OUT_DIR/kept_<task>.tar, of the newest of them
-that fit in --max-mib (atomically). ``tools/experiments/device_ingest.sh`` unpacks them into logs/kept/.
+CACHE/<task>/<run>/, and writes one tar per task, OUT_DIR/kept_<task>.tar, of as many as fit in --max-mib
+(atomically), shared out between the runs and spread over each run's iterations, its first and newest included. ``tools/experiments/device_ingest.sh`` unpacks them into logs/kept/.
 
 Usage: python tools/experiments/pack_kept.py RUNS_ROOT NEWER_THAN CACHE OUT_DIR [--max-mib 15]
 """
@@ -29,34 +29,57 @@ def kept_checkpoints(run: Path, newer_than: float) -> list[Path]:
     return [Path(p) for _, p in found if Path(p).stat().st_mtime > newer_than]
 
 
-def newest_that_fit(files: list[Path], max_bytes: int) -> list[Path]:
-    """The longest tail of ``files`` (oldest first) whose sizes sum to at most ``max_bytes``."""
-    kept, total = [], 0
-    for f in reversed(files):
-        total += f.stat().st_size
-        if total > max_bytes:
-            break
-        kept.append(f)
-    return kept[::-1]
+def spread(files: list[Path], count: int) -> list[Path]:
+    """``count`` of ``files`` (one run's, oldest first) evenly spaced over them, the first and the newest included."""
+    if count >= len(files):
+        return list(files)
+    if count <= 0:
+        return []
+    if count == 1:
+        return [files[-1]]
+    last = len(files) - 1
+    return [files[round(i * last / (count - 1))] for i in range(count)]
+
+
+def spread_that_fit(runs: list[list[Path]], max_bytes: int) -> list[Path]:
+    """As many of each run's ``files`` (oldest first) as fit in ``max_bytes`` together, shared out one run at a time
+    and spread over each run's iterations (:func:`spread`): every run keeps its newest and its first, so the time to
+    walk of each run can be read off (2026-12-25: the newest alone that fit left seed 1 two of its nine)."""
+    counts = [0] * len(runs)
+    total = 0
+    grew = True
+    while grew:
+        grew = False
+        for i, files in enumerate(runs):
+            if counts[i] >= len(files):
+                continue
+            size = max(f.stat().st_size for f in files)  # the slims of one task are one size
+            if total + size > max_bytes:
+                continue
+            counts[i] += 1
+            total += size
+            grew = True
+    return [f for files, n in zip(runs, counts) for f in spread(files, n)]
 
 
 def pack_task(task_dir: Path, newer_than: float, cache: Path, out_dir: Path, max_bytes: int) -> Path | None:
     """Slim the new checkpoints of every run of one task and write ``kept_<task>.tar``; None if none."""
-    slims: list[Path] = []
+    slims: list[list[Path]] = []
     for run in sorted(p for p in task_dir.iterdir() if p.is_dir()):
         dst_dir = cache / task_dir.name / run.name
         dst_dir.mkdir(parents=True, exist_ok=True)
+        slims.append([])
         for ckpt in kept_checkpoints(run, newer_than):
             dst = dst_dir / ckpt.name
             if not dst.exists():
                 slim_checkpoint(str(ckpt), str(dst), keep_critic=False)
-            slims.append(dst)
-    if not slims:
+            slims[-1].append(dst)
+    if not any(slims):
         return None
     out = out_dir / f"kept_{task_dir.name}.tar"
     tmp = out.with_name(out.name + ".tmp")
     with tarfile.open(tmp, "w") as tar:
-        for f in newest_that_fit(slims, max_bytes):
+        for f in spread_that_fit(slims, max_bytes):
             tar.add(f, arcname=str(f.relative_to(cache)))
     os.replace(tmp, out)
     return out
