@@ -340,3 +340,47 @@ def test_a_fine_tune_onto_the_pd_split_and_the_odometry_starts_from_the_same_pol
     export(summary["run_dir"], str(tmp_path / "exported"), ["jit"])
     spec = json.loads((tmp_path / "exported" / "deploy.json").read_text())
     assert spec["extra_inputs"] == ["stance_odometry"] and len(spec["legs"]) == 4 and spec["pd_fraction"] == 0.25
+
+
+def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed_error(tiny_hfplp_run, tmp_path):
+    """``add_speed_feedback``: the re-wired actor on (command c, odometry v) acts as the actor before it on
+    (c + k (c - v), v) in v_x and v_y, every history frame alike; where v reads c it acts as before."""
+    from hfplp_newton.rl.policy import load_policy
+    from hfplp_newton.rl.reparam import add_odometry_input, add_speed_feedback, policy_step_layout
+
+    cfg, ckpt = load_run_config(tiny_hfplp_run)
+    data = add_odometry_input(cfg, load_checkpoint(ckpt, "cpu"), source="ckpt")
+    cfg.train.obs_groups["actor"] = ["policy", "odometry"]
+    torch.manual_seed(0)
+    data["actor_state_dict"]["mlp.0.weight"][:, -3:] = 0.05 * torch.randn(data["actor_state_dict"]["mlp.0.weight"].shape[0], 3)
+    plain, looped = str(tmp_path / "plain"), str(tmp_path / "looped")
+    _save_run(cfg, data, plain, ckpt)
+    _save_run(cfg, add_speed_feedback(cfg, data, 0.8, source="ckpt"), looped, ckpt)
+    run_cfg, run_ckpt = load_run_config(plain, nominal_overrides(4, 0))
+    env = make_env(run_cfg, "cpu")
+    before, _ = load_policy(run_cfg, run_ckpt, env, "cpu")
+    after, _ = load_policy(*load_run_config(looped, nominal_overrides(4, 0)), env, "cpu")
+    step_layout = policy_step_layout(run_cfg)
+    layout = {name: start for name, start, _ in step_layout}
+    step, history = sum(width for _, _, width in step_layout), run_cfg.env.observations.history_length
+    obs = env.get_observations()
+    obs["policy"] = obs["policy"].clone()
+    commands = torch.tensor([[1.0, 0.0, 0.0], [0.5, -0.3, 0.2], [-0.4, 0.6, -0.5], [0.0, 0.0, 0.0]])
+    velocity = torch.tensor([[1.2, 0.1, 0.0], [0.5, -0.3, 0.0], [0.0, 0.2, 0.1], [0.3, -0.4, 0.0]])
+    corrected = obs["policy"].clone()
+    for h in range(history):
+        at = h * step + layout["velocity_command"]
+        obs["policy"][:, at:at + 3] = commands
+        corrected[:, at:at + 3] = commands
+        corrected[:, at:at + 2] = commands[:, :2] + 0.8 * (commands[:, :2] - velocity[:, :2])
+    obs["odometry"] = velocity
+    with torch.no_grad():
+        reference = before({**obs, "policy": corrected})
+        torch.testing.assert_close(after(obs), reference, rtol=1e-5, atol=1e-5)
+        assert (reference - before(obs)).abs().max() > 0.01  # the loop changes the actions: the check has teeth
+        torch.testing.assert_close(after(obs)[1], before(obs)[1], rtol=1e-5, atol=1e-5)  # v reads c: as before
+    with pytest.raises(ConfigError, match="gain must be a finite number >= 0, got -1"):
+        add_speed_feedback(cfg, data, -1.0)
+    cfg.train.obs_groups["actor"] = ["policy"]
+    with pytest.raises(ConfigError, match="ckpt: its actor reads \\['policy'\\], not"):
+        add_speed_feedback(cfg, data, 1.0, source="ckpt")

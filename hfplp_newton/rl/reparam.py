@@ -2,7 +2,9 @@
 
 Four changes are supported: another feed-forward torque scale (:func:`rescale_feedforward`), a
 longer observation history for the actor (:func:`extend_history`), the stance legs' odometry as a further actor
-input (:func:`add_odometry_input`) and another critic observation (:func:`remap_critic_inputs`).
+input (:func:`add_odometry_input`) and another critic observation (:func:`remap_critic_inputs`). One change acts
+differently on purpose: :func:`add_speed_feedback` closes a proportional loop on the base speed through that odometry
+input, exact in the first layer, acting as before wherever the odometry reads the command.
 
 HFPLP's actions map to ``tau_ff = offset + torque_scale * a_tau`` (:class:`~hfplp_newton.actuator.HybridActuator`).
 A policy trained at scale ``s`` is the same policy at scale ``s'`` when its tau_ff outputs (mean and
@@ -17,6 +19,7 @@ env.actuator.torque_scale=S`` rescales a checkpoint trained at another scale thi
 from __future__ import annotations
 
 import copy
+import math
 import re
 
 import torch
@@ -28,6 +31,7 @@ __all__ = [
     "PD_FRACTION_MODEL",
     "adapt_for_fine_tune",
     "add_odometry_input",
+    "add_speed_feedback",
     "critic_input_layout",
     "extend_history",
     "last_action_columns",
@@ -138,6 +142,40 @@ def add_odometry_input(trained: TaskCfg, checkpoint: dict, source: str = "checkp
                            "train.actor.velocity_input=odometry)")
     weight = actor["mlp.0.weight"]
     actor["mlp.0.weight"] = torch.cat([weight, weight.new_zeros(weight.shape[0], 3)], dim=1)
+    return _with_networks(checkpoint, actor_state_dict=actor)
+
+
+def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str = "checkpoint") -> dict:
+    """``checkpoint``'s actor (trained as ``cfg``, reading :data:`ODOMETRY_ACTOR_GROUPS`) re-wired to act, wherever it
+    reads the velocity command c, as the same actor does on c + ``gain`` (c - v) in the planar components, v being the
+    stance legs' odometry [m/s, base frame]: a proportional loop on the base speed around the trained policy.
+
+    Its first layer is linear in both inputs, so this is exact: each history frame's v_x and v_y command columns are
+    scaled by 1 + gain, and the odometry's v_x and v_y columns get -gain times their sum (in the command's observation
+    scale) added to what training gave them. Where the odometry reads the command (v = c) the policy acts as before.
+    The yaw-rate command, which the odometry does not measure, and the critic are untouched.
+
+    Returns:
+        A new checkpoint dict with the re-wired actor and without optimizer state.
+    """
+    groups = cfg.train.obs_groups.get("actor")
+    if groups != ODOMETRY_ACTOR_GROUPS:
+        raise ConfigError(f"{source}: its actor reads {groups}, not {ODOMETRY_ACTOR_GROUPS}: a speed loop needs the "
+                          "odometry input (add_odometry_input)")
+    if not math.isfinite(gain) or gain < 0:
+        raise ConfigError(f"speed feedback gain must be a finite number >= 0, got {gain}")
+    actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
+    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
+    step, history = sum(width for _, width in layout.values()), cfg.env.observations.history_length
+    weight = actor["mlp.0.weight"]
+    if weight.shape[1] != history * step + 3:
+        raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not {history} history steps of {step} "
+                          "and the 3 of the odometry")
+    scale = cfg.env.observations.scales.get("velocity_command", 1.0)
+    for axis in (0, 1):  # v_x, v_y: the command's first two, the odometry's first two
+        columns = [h * step + layout["velocity_command"][0] + axis for h in range(history)]
+        weight[:, history * step + axis] -= gain * scale * weight[:, columns].sum(dim=1)
+        weight[:, columns] *= 1.0 + gain
     return _with_networks(checkpoint, actor_state_dict=actor)
 
 

@@ -1,0 +1,31 @@
+"""tools/experiments/speed_feedback.py: a run folder with the speed loop, which the project's tools load like any run."""
+
+import os
+
+import torch
+
+from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS, reads_stance_odometry
+from hfplp_newton.rl.policy import load_run_config
+from hfplp_newton.rl.runner import load_checkpoint
+
+from .conftest import assert_one_error_line, load_experiment
+
+speed_feedback = load_experiment("speed_feedback")
+
+
+def test_a_plain_run_gets_the_odometry_and_the_loop_in_a_folder_of_its_own(tiny_hfplp_run, tmp_path, capsys):
+    dst = str(tmp_path / "looped")
+    assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "1"]) == 0
+    cfg, ckpt = load_run_config(dst)
+    assert cfg.train.obs_groups["actor"] == ODOMETRY_ACTOR_GROUPS and reads_stance_odometry(cfg)  # its export asks for it
+    data = load_checkpoint(ckpt, "cpu")
+    assert "optimizer_state_dict" not in data and os.path.isfile(os.path.join(dst, "progress.csv"))
+    _, plain_ckpt = load_run_config(tiny_hfplp_run)
+    before = load_checkpoint(plain_ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"]
+    after = data["actor_state_dict"]["mlp.0.weight"]
+    assert after.shape[1] == before.shape[1] + 3
+    assert after[:, -1].abs().max() == 0 and after[:, -3].abs().max() > 0  # v_x looped, v_z (unmeasured by c) not
+    # a second write into the same folder is refused, the first kept
+    assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "2"]) == 2
+    assert_one_error_line(capsys, "speed_feedback", "exists")
+    assert torch.equal(load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"], after)

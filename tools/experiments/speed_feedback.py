@@ -1,0 +1,71 @@
+"""An HFPLP checkpoint with a proportional loop on the base speed closed through the stance odometry
+(``reparam.add_speed_feedback``): the policy acts on the command c + GAIN (c - v) in v_x and v_y, v the stance legs'
+odometry. A checkpoint that does not read the odometry yet is given it first, at zero weight
+(``reparam.add_odometry_input``). The result is a run folder (config.json, progress.csv, the checkpoint without its
+optimizer state) that hfplp-play, hfplp-export, hfplp-sim2sim and ``hfplp-train --fine-tune`` take like any other;
+its export asks the deploy loop for the odometry.
+
+Why: every closing's speed follows the joint damping it meets, by 0.18-0.24 m/s per N·m·s/rad, and a policy trained on
+the odometry input gives it 2.5 % of the command's weight (docs/training.md, 2026-12-25).
+
+Usage: python tools/experiments/speed_feedback.py SRC DST --gain K   (SRC: a run folder, its newest checkpoint, or a
+       checkpoint file with config.json beside it; DST: a new folder)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+
+__all__ = ["main", "write_speed_feedback"]
+
+
+def write_speed_feedback(src: str, dst: str, gain: float) -> str:
+    """Write ``src`` with the speed loop at ``gain`` as the run folder ``dst`` (which must not exist); returns the
+    checkpoint written."""
+    from hfplp_newton.config import ConfigError, config_to_dict
+    from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS
+    from hfplp_newton.io import atomic_torch_save, atomic_write_json
+    from hfplp_newton.rl.policy import load_run_config
+    from hfplp_newton.rl.reparam import add_odometry_input, add_speed_feedback
+    from hfplp_newton.rl.runner import load_checkpoint
+
+    if os.path.exists(dst):
+        raise ConfigError(f"{dst!r} exists: the speed-loop checkpoint needs a new folder")
+    cfg, path = load_run_config(src)
+    data = load_checkpoint(path, "cpu")
+    if cfg.train.obs_groups.get("actor") != ODOMETRY_ACTOR_GROUPS:
+        data = add_odometry_input(cfg, data, source=path)
+        cfg.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
+    data = add_speed_feedback(cfg, data, gain, source=path)
+    os.makedirs(dst)
+    atomic_write_json(os.path.join(dst, "config.json"), config_to_dict(cfg))
+    progress = os.path.join(os.path.dirname(path), "progress.csv")
+    if os.path.isfile(progress):  # hfplp-play's walk test reads the training time beside the checkpoint
+        shutil.copy2(progress, os.path.join(dst, "progress.csv"))
+    out = os.path.join(dst, os.path.basename(path))
+    atomic_torch_save({k: v for k, v in data.items() if k != "optimizer_state_dict"}, out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hfplp_newton.config import ConfigError
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("src")
+    p.add_argument("dst")
+    p.add_argument("--gain", type=float, required=True, help="the loop's gain K (0: the odometry input alone)")
+    args = p.parse_args(argv)
+    try:
+        out = write_speed_feedback(args.src, args.dst, args.gain)
+    except (ConfigError, FileNotFoundError) as err:
+        print(f"speed_feedback: error: {err}", file=sys.stderr)
+        return 2
+    print(f"[speed_feedback] wrote {out} (gain {args.gain:g})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
