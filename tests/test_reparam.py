@@ -384,3 +384,33 @@ def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed
     cfg.train.obs_groups["actor"] = ["policy"]
     with pytest.raises(ConfigError, match="ckpt: its actor reads \\['policy'\\], not"):
         add_speed_feedback(cfg, data, 1.0, source="ckpt")
+
+
+def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys):
+    """``train.speed_feedback_gain`` at a fine-tune from a policy without the loop closes it at the start (the
+    odometry input first); the run records its gain, so a fine-tune from it keeps it or is refused another, and a run
+    from scratch or without the odometry input is refused before it starts."""
+    from hfplp_newton.rl.reparam import policy_step_layout
+
+    odometry = ["--set", 'train.obs_groups.actor=["policy", "odometry"]']
+    args = ["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY, "--max-iterations", "1",
+            *odometry, "--set", "train.speed_feedback_gain=1.0"]
+    summary, _ = train(parse_args(args))
+    assert "closed a speed loop of gain 1 through the odometry input" in capsys.readouterr().out
+    cfg, ckpt = load_run_config(summary["run_dir"])
+    assert cfg.train.speed_feedback_gain == 1.0
+    w = load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"]
+    start = {name: s for name, s, _ in policy_step_layout(cfg)}["velocity_command"]
+    step = sum(width for _, _, width in policy_step_layout(cfg))
+    command_vx = sum(w[:, h * step + start] for h in range(cfg.env.observations.history_length))
+    # one PPO iteration later the odometry's v_x column is still -k/(1+k) of the (scaled-up) command columns' sum
+    assert torch.nn.functional.cosine_similarity(w[:, -3], -command_vx, dim=0) > 0.99
+    again = ["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", summary["run_dir"], *TINY, "--max-iterations", "1",
+             *odometry]
+    with pytest.raises(ConfigError, match="carries a speed loop of gain 1 in its weights"):
+        train(parse_args([*again, "--set", "train.speed_feedback_gain=2.0"]))
+    with pytest.raises(ConfigError, match="pass --fine-tune CHECKPOINT"):
+        train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, *odometry, "--set", "train.speed_feedback_gain=1"]))
+    with pytest.raises(ConfigError, match="closes its loop through the odometry input"):
+        train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY,
+                          "--set", "train.speed_feedback_gain=1"]))

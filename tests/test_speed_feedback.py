@@ -18,6 +18,7 @@ def test_a_plain_run_gets_the_odometry_and_the_loop_in_a_folder_of_its_own(tiny_
     assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "1"]) == 0
     cfg, ckpt = load_run_config(dst)
     assert cfg.train.obs_groups["actor"] == ODOMETRY_ACTOR_GROUPS and reads_stance_odometry(cfg)  # its export asks for it
+    assert cfg.train.speed_feedback_gain == 1.0
     data = load_checkpoint(ckpt, "cpu")
     assert "optimizer_state_dict" not in data and os.path.isfile(os.path.join(dst, "progress.csv"))
     _, plain_ckpt = load_run_config(tiny_hfplp_run)
@@ -29,3 +30,6 @@ def test_a_plain_run_gets_the_odometry_and_the_loop_in_a_folder_of_its_own(tiny_
     assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "2"]) == 2
     assert_one_error_line(capsys, "speed_feedback", "exists")
     assert torch.equal(load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"], after)
+    # and a folder that carries the loop is not given a second one
+    assert speed_feedback.main([dst, str(tmp_path / "twice"), "--gain", "1"]) == 2
+    assert_one_error_line(capsys, "speed_feedback", "carries a speed loop of gain 1 already")

@@ -116,6 +116,9 @@ def train(args: argparse.Namespace):
     if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and not (args.fine_tune or resume_ckpt):
         raise ConfigError(f"train.actor.class_name={PD_FRACTION_MODEL!r} re-expresses a trained HFPLP policy: pass "
                           "--fine-tune CHECKPOINT (from scratch its skip would stay zero)")
+    if cfg.train.speed_feedback_gain and not (args.fine_tune or resume_ckpt):
+        raise ConfigError(f"train.speed_feedback_gain={cfg.train.speed_feedback_gain:g} closes a loop around a trained "
+                          "policy: pass --fine-tune CHECKPOINT (from scratch there is no policy to close it around)")
     if args.fine_tune:
         fine_tune_path = find_checkpoint(args.fine_tune)
         fine_tune = load_checkpoint(fine_tune_path, "cpu")
@@ -136,6 +139,9 @@ def train(args: argparse.Namespace):
             for change in changes:
                 print(f"[hfplp-train] {fine_tune_path}: {change}", flush=True)
             check_base_compatible(cfg, trained_cfg, source=f"--fine-tune {args.fine_tune}", fine_tune=True)
+        elif cfg.train.speed_feedback_gain:
+            raise ConfigError(f"--fine-tune {args.fine_tune}: no config.json beside {fine_tune_path}, so whether its "
+                              "weights carry a speed loop is unknown; train.speed_feedback_gain needs the run's config")
     run_dir = run_dir or _new_run_dir(cfg)
 
     from hfplp_newton.io import atomic_write_json

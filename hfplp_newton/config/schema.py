@@ -423,6 +423,11 @@ class TrainCfg:
     learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``
     from a checkpoint without a critic (an actor-only slim one), whose fresh critic would otherwise steer the
     policy with random advantages."""
+    speed_feedback_gain: float = 0.0
+    """The gain k of a proportional loop on the base speed in the actor's weights (``reparam.add_speed_feedback``): the
+    policy acts on the command c + k (c - v) in v_x and v_y, v the stance legs' odometry. A fine-tune (``--fine-tune``)
+    from a checkpoint trained without the loop closes it at its start; needs ``obs_groups.actor = ["policy",
+    "odometry"]``. 0: no loop."""
     episode_log_per_rollout: bool = True
     """rsl-rl's bookkeeping of the ended episodes (the logged mean reward and episode length) moved to the host once
     per rollout instead of at every env step (``hfplp_newton.rl.episode_log``): the same numbers, without a device

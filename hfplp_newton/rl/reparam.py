@@ -365,8 +365,9 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
 
     Applies what differs of: the tau_ff scale (:func:`rescale_feedforward`), the split of the PD error
     (``env.actuator.pd_fraction``, which needs no new weights), the history length
-    (:func:`extend_history`), the actor's odometry input (:func:`add_odometry_input`) and the critic's privileged
-    terms (:func:`remap_critic_inputs`), and
+    (:func:`extend_history`), the actor's odometry input (:func:`add_odometry_input`), a speed loop through it
+    (:func:`add_speed_feedback`, which acts differently on purpose) and the critic's privileged terms
+    (:func:`remap_critic_inputs`), and
     updates ``trained`` in place to match, so that a compatibility check then compares the rest.
 
     Returns:
@@ -398,6 +399,15 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         checkpoint = add_odometry_input(trained, checkpoint, source)  # after the history's extension
         changes.append("gave the actor the stance legs' odometry after its history (at zero weight)")
         trained.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
+    gain, trained_gain = cfg.train.speed_feedback_gain, trained.train.speed_feedback_gain
+    if gain != trained_gain:
+        if trained_gain:
+            raise ConfigError(f"{source} carries a speed loop of gain {trained_gain:g} in its weights; a fine-tune adds "
+                              f"one only to a policy without (train.speed_feedback_gain={trained_gain:g} keeps it)")
+        checkpoint = add_speed_feedback(trained, checkpoint, gain, source)  # after the odometry input
+        changes.append(f"closed a speed loop of gain {gain:g} through the odometry input (the command corrected by "
+                       "the speed error)")
+        trained.train.speed_feedback_gain = gain
     if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and trained.train.actor.get("class_name") != PD_FRACTION_MODEL:
         alpha = float(cfg.train.actor.get("pd_fraction", 1.0))
         checkpoint = reexpress_pd_fraction(trained, checkpoint, alpha, source)  # after the history's extension

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import glob
 import inspect
+import math
 import os
 import re
 
@@ -12,6 +13,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils import resolve_callable
 
 from ..config import ConfigError, TaskCfg
+from ..deploy import ODOMETRY_ACTOR_GROUPS
 from ..io import atomic_torch_save
 
 __all__ = [
@@ -69,6 +71,12 @@ def validate_train_config(cfg: TaskCfg) -> None:
                           f" (got {cfg.train.torch_compile_mode!r})")
     if cfg.train.critic_warmup_iterations < 0:
         raise ConfigError(f"train.critic_warmup_iterations must be 0 or more, got {cfg.train.critic_warmup_iterations}")
+    gain = cfg.train.speed_feedback_gain
+    if not math.isfinite(gain) or gain < 0:
+        raise ConfigError(f"train.speed_feedback_gain must be a finite number >= 0, got {gain}")
+    if gain and cfg.train.obs_groups.get("actor") != ODOMETRY_ACTOR_GROUPS:
+        raise ConfigError(f"train.speed_feedback_gain={gain:g} closes its loop through the odometry input: set "
+                          f"train.obs_groups.actor={ODOMETRY_ACTOR_GROUPS} (got {cfg.train.obs_groups.get('actor')})")
     for section in ("algorithm", "actor", "critic"):
         data = getattr(cfg.train, section)
         if "class_name" not in data:

@@ -3,7 +3,8 @@
 odometry. A checkpoint that does not read the odometry yet is given it first, at zero weight
 (``reparam.add_odometry_input``). The result is a run folder (config.json, progress.csv, the checkpoint without its
 optimizer state) that hfplp-play, hfplp-export, hfplp-sim2sim and ``hfplp-train --fine-tune`` take like any other;
-its export asks the deploy loop for the odometry.
+its export asks the deploy loop for the odometry, and its config records the gain (``train.speed_feedback_gain``).
+A fine-tune from a stage-1 run closes the same loop at its start with ``--set train.speed_feedback_gain=K``.
 
 Why: every closing's speed follows the joint damping it meets, by 0.18-0.24 m/s per N·m·s/rad, and a policy trained on
 the odometry input gives it 2.5 % of the command's weight (docs/training.md, 2026-12-25).
@@ -39,7 +40,10 @@ def write_speed_feedback(src: str, dst: str, gain: float) -> str:
     if cfg.train.obs_groups.get("actor") != ODOMETRY_ACTOR_GROUPS:
         data = add_odometry_input(cfg, data, source=path)
         cfg.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
+    if cfg.train.speed_feedback_gain:
+        raise ConfigError(f"{path} carries a speed loop of gain {cfg.train.speed_feedback_gain:g} already")
     data = add_speed_feedback(cfg, data, gain, source=path)
+    cfg.train.speed_feedback_gain = gain  # the weights carry the loop: a fine-tune from the folder keeps it
     os.makedirs(dst)
     atomic_write_json(os.path.join(dst, "config.json"), config_to_dict(cfg))
     progress = os.path.join(os.path.dirname(path), "progress.csv")
