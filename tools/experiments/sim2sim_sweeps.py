@@ -52,6 +52,8 @@ CHECKPOINTS = {
     "DreamWaQ (rough, paper stage 1, seed 2)": "dreamwaq_rough_s2",
     "HFPLP (rough, PD split, odometry input)": "hfplp_rough_split_odo",
     "HFPLP (rough, PD split, odometry input, seed 2)": "hfplp_rough_split_odo_s2",
+    "HFPLP (rough, PD split, speed loop 1)": "hfplp_rough_split_loop",
+    "HFPLP (rough, PD split, speed loop 1, seed 2)": "hfplp_rough_split_loop_s2",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
