@@ -409,6 +409,8 @@ def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys
              *odometry]
     with pytest.raises(ConfigError, match="carries a speed loop of gain 1 in its weights"):
         train(parse_args([*again, "--set", "train.speed_feedback_gain=2.0"]))
+    with pytest.raises(ConfigError, match="can add the odometry input, not take one away"):  # not a shape error
+        train(parse_args(again[:-2]))
     with pytest.raises(ConfigError, match="pass --fine-tune CHECKPOINT"):
         train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, *odometry, "--set", "train.speed_feedback_gain=1"]))
     with pytest.raises(ConfigError, match="closes its loop through the odometry input"):

@@ -19,6 +19,7 @@ env.actuator.torque_scale=S`` rescales a checkpoint trained at another scale thi
 from __future__ import annotations
 
 import copy
+import json
 import math
 import re
 
@@ -399,6 +400,10 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         checkpoint = add_odometry_input(trained, checkpoint, source)  # after the history's extension
         changes.append("gave the actor the stance legs' odometry after its history (at zero weight)")
         trained.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
+    mine_groups, their_groups = cfg.train.obs_groups.get("actor"), trained.train.obs_groups.get("actor")
+    if mine_groups != their_groups:
+        raise ConfigError(f"{source}: its actor reads {their_groups}, this run's {mine_groups}; a fine-tune can add the "
+                          f"odometry input, not take one away: pass --set 'train.obs_groups.actor={json.dumps(their_groups)}'")
     gain, trained_gain = cfg.train.speed_feedback_gain, trained.train.speed_feedback_gain
     if gain != trained_gain:
         if trained_gain:
