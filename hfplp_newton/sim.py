@@ -76,6 +76,11 @@ class Simulation:
         self.terrain = scene.terrain
         self.spawn_origins = scene.spawn_origins
         self.num_joints = len(lay.joint_names)
+        # one world's bodies as the scene built them, before the domain randomization draws each world's own
+        self.nominal_body_mass = self.model.body_mass.numpy()[: lay.body_stride].copy()
+        """[kg] world 0's body masses before randomization (what every world's robot is nominally)."""
+        self.nominal_body_com = self.model.body_com.numpy()[: lay.body_stride].copy()
+        """[m] world 0's body COMs in their body frames before randomization."""
         randomize_model(self.model, lay, n, cfg.domain_rand, cfg.seed)
 
         self.solver = newton.solvers.SolverMuJoCo(

@@ -18,7 +18,8 @@ NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joi
 @pytest.mark.parametrize("name, steps", [("hfplp_rough_dist", 100), ("dreamwaq_rough_dist", 100), ("hfplp_daac", 50),
                                          ("dreamwaq_rough_dist:train.actor.velocity_input=odometry", 100),
                                          ("hfplp_rough_dist:env.actuator.pd_fraction=0.25", 100),
-                                         ("hfplp_rough_dist+odometry", 100)])
+                                         ("hfplp_rough_dist+odometry", 100), ("hfplp_rough", 100),
+                                         ("hfplp_rough_split_loop", 100)])
 def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
     (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
@@ -29,7 +30,11 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     in tau_ff, split by the exported spec in the loop and by the actuator in the env; both sims then run the motors
     at 1.5 times the trained Kp, where the split changes the torque (at the trained Kp it does not). ``+odometry``: the
     HFPLP policy given the stance odometry after its history (``train.obs_groups.actor = ["policy", "odometry"]``), its
-    three new input columns set to small random weights so that the velocity the loop computes steers it."""
+    three new input columns set to small random weights so that the velocity the loop computes steers it.
+    ``hfplp_rough``: tau_ff zeroed at the stance torques, which the export and the env must compute alike (until
+    2026-12-25 each on its own randomized world 0: 0.96 N·m apart). ``hfplp_rough_split_loop``: the split HFPLP with a
+    speed loop of gain 1 through that odometry in its weights, where the estimate steers the policy as the command
+    does."""
     import dataclasses
 
     import mujoco

@@ -61,3 +61,20 @@ def test_feedforward_offset_needs_hybrid_actions():
         make_env(1, task="dreamwaq", overrides=['env.actuator.feedforward_offset="stance"'])
     with pytest.raises(ConfigError, match="feedforward_offset"):
         make_env(1, overrides=['env.actuator.feedforward_offset="gravity"'])
+
+
+def test_the_stance_offset_is_the_nominal_robots_whatever_the_randomization_draws():
+    """The offset is a property of the policy's actuator law: the same for a training env (randomized masses and COMs,
+    any seed, any env count), an evaluation and an export. Until 2026-12-25 it was computed on world 0's randomized
+    model: it moved by up to 0.96 N·m between them, and the deploy loop left the env by 0.02 m over 2 s."""
+    offset = ['env.actuator.feedforward_offset="stance"']
+    nominal = make_env(1, overrides=[*NOMINAL, *offset]).sim.actuator.tau_offset.numpy()
+    for n, seed in ((1, 0), (3, 7)):
+        drawn = make_env(n, overrides=[*offset, f"env.seed={seed}", "env.domain_rand.added_mass=[-1.0, 3.0]",
+                                       "env.domain_rand.com_shift=[-0.05, 0.05]"])
+        mass = drawn.sim.model.body_mass.numpy()[drawn.sim.layout.base_body]
+        assert abs(mass - drawn.sim.nominal_body_mass[drawn.sim.layout.base_body]) > 1e-3  # world 0 was drawn
+        np.testing.assert_allclose(drawn.sim.actuator.tau_offset.numpy(), nominal, rtol=0, atol=1e-6)
+    # the nominal Go2 is left-right symmetric: its hips' offsets mirror, its thighs' and knees' agree
+    fl, fr = nominal[0:3], nominal[3:6]
+    np.testing.assert_allclose([fl[0], fl[1], fl[2]], [-fr[0], fr[1], fr[2]], atol=1e-3)
