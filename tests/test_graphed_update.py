@@ -38,7 +38,12 @@ def test_graphed_update_trains_the_same_run_as_rsl_rl_and_resumes(task, tmp_path
     for model in models:
         want = getattr(plain_runner.alg, model).state_dict()
         for key, value in getattr(graphed_runner.alg, model).state_dict().items():
-            torch.testing.assert_close(value, want[key], rtol=1e-5, atol=1e-6, msg=f"{model}.{key}")
+            # the DO learns eagerly in both runs, on rollouts whose actions differ by the PPO updates' last-bit
+            # rounding; Adam turns a near-zero gradient's rounding into up to a whole step (lr 1e-3), so its weights
+            # agree to a few steps (2026-12-25: 1.7e-4), where a DO left untrained would be off by its training (0.02 in
+            # two iterations)
+            atol = 2e-3 if model == "auxiliary" or "observer" in key else 1e-6
+            torch.testing.assert_close(value, want[key], rtol=1e-5, atol=atol, msg=f"{model}.{key}")
     rates = [[row["learning_rate"] for row in read_progress(s["run_dir"] + "/progress.csv")] for s in (plain, graphed)]
     assert len(set(rates[0])) > 1, f"the schedule never moved the learning rate: {rates[0]}"
     assert rates[1] == rates[0]  # the adaptive schedule in float64, rsl-rl's arithmetic to the bit
