@@ -46,18 +46,16 @@ def spread_that_fit(runs: list[list[Path]], max_bytes: int) -> list[Path]:
     and spread over each run's iterations (:func:`spread`): every run keeps its newest and its first, so the time to
     walk of each run can be read off (2026-12-25: the newest alone that fit left seed 1 two of its nine)."""
     counts = [0] * len(runs)
+    sizes = [max((f.stat().st_size for f in files), default=0) for files in runs]  # the slims of one task are one size
     total = 0
     grew = True
     while grew:
         grew = False
         for i, files in enumerate(runs):
-            if counts[i] >= len(files):
-                continue
-            size = max(f.stat().st_size for f in files)  # the slims of one task are one size
-            if total + size > max_bytes:
+            if counts[i] >= len(files) or total + sizes[i] > max_bytes:
                 continue
             counts[i] += 1
-            total += size
+            total += sizes[i]
             grew = True
     return [f for files, n in zip(runs, counts) for f in spread(files, n)]
 

@@ -25,8 +25,6 @@ paper_args() { case "$1" in hfplp*) echo "$PAPER_REWARDS $HFPLP_TERMS $HFPLP_ACT
 # WARMUP: the first iterations of a fine-tune that train a fresh critic alone (train.critic_warmup_iterations): the
 # seed-2 stage-1 bases are actor-only slim checkpoints
 WARMUP=${WARMUP:-20}
-# find_run DIR SUFFIX: the newest run folder DIR/<date>_SUFFIX that holds a checkpoint, if there is one (a run that
-# failed before its first checkpoint left a folder that cannot be resumed)
 base_split_args() {  # TASK BASE: the HFPLP base's PD split (env.actuator.pd_fraction), which an HFPLP variant's env
   # applies too (BASE: a run folder or a checkpoint in one; a run that resumes reads its own config, and a call that only
   # resumes may carry no base: then nothing)
@@ -37,6 +35,8 @@ base_split_args() {  # TASK BASE: the HFPLP base's PD split (env.actuator.pd_fra
 a = json.load(open(sys.argv[1]))["env"]["actuator"].get("pd_fraction", 1.0)
 print(f"--set env.actuator.pd_fraction={a}" if a != 1.0 else "")' "$dir/config.json"
 }
+# find_run DIR SUFFIX: the newest run folder DIR/<date>_SUFFIX that holds a checkpoint, if there is one (a run that
+# failed before its first checkpoint left a folder that cannot be resumed)
 find_run() {
   local d
   for d in $(ls -d "$1/"*"_$2" 2>/dev/null | sort -r); do
