@@ -16,6 +16,7 @@ Usage: python tools/experiments/speed_feedback.py SRC DST --gain K   (SRC: a run
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import shutil
 import sys
@@ -30,20 +31,20 @@ def write_speed_feedback(src: str, dst: str, gain: float) -> str:
     from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS
     from hfplp_newton.io import atomic_torch_save, atomic_write_json
     from hfplp_newton.rl.policy import load_run_config
-    from hfplp_newton.rl.reparam import add_odometry_input, add_speed_feedback
+    from hfplp_newton.rl.reparam import adapt_for_fine_tune
     from hfplp_newton.rl.runner import load_checkpoint
 
     if os.path.exists(dst):
         raise ConfigError(f"{dst!r} exists: the speed-loop checkpoint needs a new folder")
     cfg, path = load_run_config(src)
-    data = load_checkpoint(path, "cpu")
-    if cfg.train.obs_groups.get("actor") != ODOMETRY_ACTOR_GROUPS:
-        data = add_odometry_input(cfg, data, source=path)
-        cfg.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
     if cfg.train.speed_feedback_gain:
         raise ConfigError(f"{path} carries a speed loop of gain {cfg.train.speed_feedback_gain:g} already")
-    data = add_speed_feedback(cfg, data, gain, source=path)
-    cfg.train.speed_feedback_gain = gain  # the weights carry the loop: a fine-tune from the folder keeps it
+    # what a fine-tune with the loop starts from: the odometry input where it has none, then the loop; cfg is updated
+    # to match, so the folder's config records both (a fine-tune from it keeps the loop)
+    looped = copy.deepcopy(cfg)
+    looped.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
+    looped.train.speed_feedback_gain = gain
+    data, _ = adapt_for_fine_tune(cfg, looped, load_checkpoint(path, "cpu"), source=path)
     os.makedirs(dst)
     atomic_write_json(os.path.join(dst, "config.json"), config_to_dict(cfg))
     progress = os.path.join(os.path.dirname(path), "progress.csv")
