@@ -360,16 +360,14 @@ def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed
     env = make_env(run_cfg, "cpu")
     before, _ = load_policy(run_cfg, run_ckpt, env, "cpu")
     after, _ = load_policy(*load_run_config(looped, nominal_overrides(4, 0)), env, "cpu")
-    step_layout = policy_step_layout(run_cfg)
-    layout = {name: start for name, start, _ in step_layout}
-    step, history = sum(width for _, _, width in step_layout), run_cfg.env.observations.history_length
+    (layout, step), history = policy_step_layout(run_cfg), run_cfg.env.observations.history_length
     obs = env.get_observations()
     obs["policy"] = obs["policy"].clone()
     commands = torch.tensor([[1.0, 0.0, 0.0], [0.5, -0.3, 0.2], [-0.4, 0.6, -0.5], [0.0, 0.0, 0.0]])
     velocity = torch.tensor([[1.2, 0.1, 0.0], [0.5, -0.3, 0.0], [0.0, 0.2, 0.1], [0.3, -0.4, 0.0]])
     corrected = obs["policy"].clone()
     for h in range(history):
-        at = h * step + layout["velocity_command"]
+        at = h * step + layout["velocity_command"][0]
         obs["policy"][:, at:at + 3] = commands
         corrected[:, at:at + 3] = commands
         corrected[:, at:at + 2] = commands[:, :2] + 0.8 * (commands[:, :2] - velocity[:, :2])
@@ -400,8 +398,8 @@ def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys
     cfg, ckpt = load_run_config(summary["run_dir"])
     assert cfg.train.speed_feedback_gain == 1.0
     w = load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"]
-    start = {name: s for name, s, _ in policy_step_layout(cfg)}["velocity_command"]
-    step = sum(width for _, _, width in policy_step_layout(cfg))
+    layout, step = policy_step_layout(cfg)
+    start = layout["velocity_command"][0]
     command_vx = sum(w[:, h * step + start] for h in range(cfg.env.observations.history_length))
     # one PPO iteration later the odometry's v_x column is still -k/(1+k) of the (scaled-up) command columns' sum
     assert torch.nn.functional.cosine_similarity(w[:, -3], -command_vx, dim=0) > 0.99

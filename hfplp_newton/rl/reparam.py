@@ -65,10 +65,11 @@ def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list
     return env.observation_layout("policy"), env.observation_layout("privileged")
 
 
-def policy_step_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
-    """(term, first column, width) of one step of the ``"policy"`` observation (the actor's history holds
-    ``history_length`` such steps, oldest first)."""
-    return _observation_layouts(cfg)[0]
+def policy_step_layout(cfg: TaskCfg) -> tuple[dict[str, tuple[int, int]], int]:
+    """``({term: (first column, width)}, width)`` of one step of the ``"policy"`` observation (the actor's history
+    holds ``history_length`` such steps, oldest first)."""
+    step = _observation_layouts(cfg)[0]
+    return {name: (start, width) for name, start, width in step}, sum(width for _, _, width in step)
 
 
 def critic_input_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
@@ -82,12 +83,11 @@ def critic_input_layout(cfg: TaskCfg) -> list[tuple[str, int, int]]:
 def last_action_columns(cfg: TaskCfg, num_joints: int) -> dict[str, list[int]]:
     """Input columns of the ``"policy"`` observation (the history) and of the ``"critic"`` one (one
     step, then the privileged terms) that hold the tau_ff half of ``last_action``; empty if unobserved."""
-    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
+    layout, step = policy_step_layout(cfg)
     if "last_action" not in layout:
         return {"policy": [], "critic": []}
     start = layout["last_action"][0] + num_joints  # the q_ref half first, then tau_ff
     tau = list(range(start, start + num_joints))
-    step = sum(width for _, width in layout.values())
     return {"policy": [h * step + c for h in range(cfg.env.observations.history_length) for c in tau], "critic": tau}
 
 
@@ -166,8 +166,7 @@ def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str 
     if not math.isfinite(gain) or gain < 0:
         raise ConfigError(f"speed feedback gain must be a finite number >= 0, got {gain}")
     actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
-    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
-    step, history = sum(width for _, width in layout.values()), cfg.env.observations.history_length
+    (layout, step), history = policy_step_layout(cfg), cfg.env.observations.history_length
     weight = actor["mlp.0.weight"]
     if weight.shape[1] != history * step + 3:
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not {history} history steps of {step} "
@@ -332,10 +331,9 @@ def reexpress_pd_fraction(cfg: TaskCfg, checkpoint: dict, alpha: float, source: 
         raise ConfigError(f"{source}: the actor has no std_param (std_type 'scalar') to re-express")
     std = actor["distribution.std_param"]
     actor["distribution.std_param"] = torch.sqrt((m**2) @ std**2)
-    layout = {name: (start, width) for name, start, width in policy_step_layout(cfg)}
+    layout, step = policy_step_layout(cfg)
     if "last_action" not in layout or "joint_pos" not in layout:
         raise ConfigError(f"{source}: its observation lacks last_action or joint_pos, which the re-expression reads")
-    step = sum(width for _, width in layout.values())
     k_la = cfg.env.observations.scales.get("last_action", 1.0)
     la = torch.arange(layout["last_action"][0], layout["last_action"][0] + 2 * n)
     jp = torch.arange(layout["joint_pos"][0], layout["joint_pos"][0] + n)

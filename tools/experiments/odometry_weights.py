@@ -49,11 +49,11 @@ def _row(checkpoint: str) -> dict:
     groups = cfg.train.obs_groups.get("actor")
     if groups != ODOMETRY_ACTOR_GROUPS:
         raise ValueError(f"{path}: its actor reads {groups}, not {ODOMETRY_ACTOR_GROUPS}")
-    layout = {name: start for name, start, _ in policy_step_layout(cfg)}
+    layout, _ = policy_step_layout(cfg)
     weight = load_checkpoint(path, "cpu")["actor_state_dict"]["mlp.0.weight"]
     scale = cfg.env.observations.scales.get("velocity_command", 1.0)
     return {"checkpoint": path, **input_weights(weight, cfg.env.observations.history_length,
-                                                 layout["velocity_command"], scale)}
+                                                 layout["velocity_command"][0], scale)}
 
 
 def main(argv: list[str] | None = None) -> int:
