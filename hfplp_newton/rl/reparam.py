@@ -55,13 +55,15 @@ def _with_networks(checkpoint: dict, **networks: dict) -> dict:
 
 def _observation_layouts(cfg: TaskCfg) -> tuple[list[tuple[str, int, int]], list[tuple[str, int, int]]]:
     """(term, first column, width) of one step of the ``"policy"`` group and of the ``"privileged"``
-    group, read from a one-env probe of ``cfg``'s env on a plane."""
+    group, read from a one-env probe of ``cfg``'s env on a plane: on the GPU where there is one (a GPU machine
+    may have no CPU compiler for Warp: the device bundle ships Warp without its LLVM), else on the CPU."""
+    from ..device import resolve_device
     from ..env import LocomotionEnv
 
     probe = copy.deepcopy(cfg.env)
     probe.num_envs, probe.terrain.kind, probe.disturbance.enabled = 1, "plane", False
     probe.sim.capture_env_step = False  # CUDA only; the layout is the same without it
-    env = LocomotionEnv(probe, "cpu")
+    env = LocomotionEnv(probe, resolve_device("auto"))
     return env.observation_layout("policy"), env.observation_layout("privileged")
 
 
