@@ -20,7 +20,10 @@ def test_only_keeps_the_other_checkpoints_rows_as_numbers(tmp_path):
     ])
     rows = sweeps.kept_rows(str(table), ["hfplp_daac_rough"])
     assert [r["checkpoint"] for r in rows] == ["hfplp_rough"]
-    assert rows[0]["value"] == 5.0 and rows[0]["fell"] == 0.0 and rows[0]["fell_at_s"] == ""
+    assert rows[0]["value"] == 5.0 and rows[0]["fell"] == 0 and rows[0]["fell_at_s"] == ""
+    # written back as a fresh sweep writes them: ``fell`` stays "0", not "0.0"
+    save_csv(str(table), rows)
+    assert table.read_text().splitlines()[1].split(",")[5] == "0"
     # the rows run again may carry a column the kept ones predate: the table takes it, the kept rows' cells empty
     save_csv(str(table), rows + [{**rows[0], "checkpoint": "hfplp_daac_rough", "odometry_error_mps": 0.05}])
     again = table.read_text().splitlines()

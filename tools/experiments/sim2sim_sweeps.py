@@ -59,7 +59,8 @@ LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained
 
 
 def kept_rows(path: str, only: list[str]) -> list[dict]:
-    """The rows of the sweeps table at ``path`` of every checkpoint not in ``only``, with their numbers as numbers.
+    """The rows of the sweeps table at ``path`` of every checkpoint not in ``only``, with their numbers as numbers
+    (written back as a fresh sweep writes them).
     Raises ValueError naming a checkpoint of ``only`` that is not in ``CHECKPOINTS``."""
     from hfplp_newton.io import read_csv_rows
 
@@ -68,9 +69,14 @@ def kept_rows(path: str, only: list[str]) -> list[dict]:
         raise ValueError(f"--only: {unknown} not among the checkpoints {sorted(CHECKPOINTS.values())}")
     rows = read_csv_rows(path, ["variant", "checkpoint", "sweep", "value", "vel_tracking_error_mps", "fell"],
                          hint="run sim2sim_sweeps.py without --only first")
-    numeric = ("value", "vel_tracking_error_mps", "fell", "torque_limit_share", "distance_m")
-    return [{k: (float(v) if k in numeric and v != "" else v) for k, v in r.items()}
-            for r in rows if r["checkpoint"] not in only]
+    numeric = ("value", "vel_tracking_error_mps", "torque_limit_share", "distance_m")
+
+    def number(k: str, v: str):  # as a fresh sweep writes it: ``fell`` an int (0 or 1), the others floats
+        if v == "" or (k not in numeric and k != "fell"):
+            return v
+        return int(float(v)) if k == "fell" else float(v)
+
+    return [{k: number(k, v) for k, v in r.items()} for r in rows if r["checkpoint"] not in only]
 
 
 def main(out: str, only: list[str] | None = None) -> int:
