@@ -16,6 +16,7 @@ _FAKE_TRAIN = """#!/usr/bin/env bash
 echo "ARGS $*"
 while [ $# -gt 0 ]; do case $1 in --logdir) d=$2; shift;; --run-name) r=$2; shift;; --task) t=$2; shift;; esac; shift; done
 mkdir -p "$d/$t/2026-12-21_00-00-00_$r" && printf 'iteration,mean_reward\\n0,1.0\\n' > "$d/$t/2026-12-21_00-00-00_$r/progress.csv"
+echo '{"seed": "'$r'"}' > "$d/$t/2026-12-21_00-00-00_$r/config.json"; echo "$r" > "$d/$t/2026-12-21_00-00-00_$r/model_9.pt"
 """
 
 
@@ -28,12 +29,14 @@ def _stage(tmp_path, call, **env):
     fake = tmp_path / "train.sh"
     fake.write_text(_FAKE_TRAIN)
     fake.chmod(0o755)
-    logs = tmp_path / "call_logs"
+    logs, out = tmp_path / "call_logs", tmp_path / "out"
     logs.mkdir(exist_ok=True)
+    out.mkdir(exist_ok=True)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; pack_logs() {{ :; }}; minutes_left() {{ echo 1; }}\n'
               f'{_functions("watch_packing", "pack_ab", "drop_graphed", "stage_tf32ab")}\n{call}\n')
     r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
-                       env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "POLL_S": "0.2", **env})
+                       env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "OUT": str(out),
+                            "POLL_S": "0.2", **env})
     assert r.returncode == 0, r.stderr
     return logs
 
@@ -52,6 +55,13 @@ def test_the_tf32_ab_trains_every_seed_in_both_arms_and_brings_back_their_progre
             assert ("train.tf32_update=true" in line) == (arm == "tf32")
     assert (logs / "gpu.txt").read_text().splitlines() == ["start tf32ab", "end tf32ab"]
     assert "--seed 2" in (logs / "ab_tf32_s2.log").read_text()  # each run's log comes back beside its progress
+    # and its newest checkpoint, with its config and device path: a stage-1 seed the next call can close
+    assert sorted(p.name for p in (tmp_path / "out").glob("ab_*_latest.pt")) == [
+        "ab_f32_s1_latest.pt", "ab_f32_s2_latest.pt", "ab_tf32_s1_latest.pt", "ab_tf32_s2_latest.pt"]
+    assert (tmp_path / "out" / "ab_tf32_s2_latest.pt").read_text() == "paper_s2\n"
+    assert (logs / "ab_tf32_s2_latest.txt").read_text().strip() == str(
+        tmp_path / "ab" / "tf32" / "logs" / "hfplp" / "2026-12-21_00-00-00_paper_s2" / "model_9.pt")
+    assert "paper_s2" in (logs / "ab_tf32_s2_config.json").read_text()
 
 
 def test_the_tf32_ab_passes_its_shared_settings_to_every_arm(tmp_path):

@@ -48,3 +48,29 @@ def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older
     stored = repo / "checkpoints" / "unfinished" / "logs" / run
     assert sorted(p.name for p in stored.iterdir()) == ["config.json", "model_480.pt", "progress.csv"]
     assert (stored / "model_480.pt").read_bytes() == b"newest"
+
+
+def test_a_tf32ab_call_leaves_each_run_a_run_folder_to_close(tmp_path):
+    """The plateau runs of the tf32ab stage are stage 1 from scratch: their newest checkpoint comes back as a run
+    folder (checkpoint, config, progress) in .device/ab/, which stage1_closing.sh can take as a base."""
+    repo = tmp_path / "repo"
+    (repo / "tools" / "experiments").mkdir(parents=True)
+    shutil.copy(_INGEST, repo / "tools" / "experiments" / "device_ingest.sh")
+    call = tmp_path / "call"
+    (call / "call_logs").mkdir(parents=True)
+    (call / "call_logs" / "gpu.txt").write_text("NVIDIA H100\n")
+    run = "ab/tf32/logs/hfplp/2026-12-25_06-47-12_paper_s2"
+    (call / "call_logs" / "ab_tf32_s2_latest.txt").write_text(f"/tmp/{run}/model_1200.pt\n")
+    (call / "call_logs" / "ab_tf32_s2_config.json").write_text('{"seed": 2}')
+    (call / "call_logs" / "ab_tf32_s2_progress.csv").write_text("iteration\n1200\n")
+    files = tmp_path / "files"
+    files.mkdir()
+    _tar(files / "call_logs.tar", call, ["call_logs"])
+    (files / "ab_tf32_s2_latest.pt").write_bytes(b"full")
+    r = subprocess.run(["bash", str(repo / "tools" / "experiments" / "device_ingest.sh"), str(files), "logs/device/c1"],
+                       capture_output=True, text=True, cwd=repo)
+    assert r.returncode == 0, r.stderr
+    folder = repo / ".device" / run
+    assert sorted(p.name for p in folder.iterdir()) == ["config.json", "model_1200.pt", "progress.csv"]
+    assert (folder / "model_1200.pt").read_bytes() == b"full" and (folder / "config.json").read_text() == '{"seed": 2}'
+    assert not (repo / ".device" / "s1").exists()  # a call without stage-1 logs leaves .device/s1 as it was

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Unpack what one device call (tools/experiments/device_stage1_call.sh) brought back, so the next call
 # resumes from it: the Warp kernel cache into .device/warp_cache.tar.xz, the stage-1 logs and latest
-# checkpoints into .device/s1 (carried to the next call), the kept slim checkpoints into logs/kept/, stage 2
+# checkpoints into .device/s1 (carried to the next call), the tf32ab stage's runs into .device/ab/, the kept slim
+# checkpoints into logs/kept/, stage 2
 # into logs/s2/ (and its unfinished runs into checkpoints/unfinished, tools/experiments/unfinished_runs.py), and the
 # call's logs into DEST (with the kernel cache it replaced, and the stage-1 logs it replaced as DEST/s1.replaced).
 #
@@ -35,7 +36,7 @@ if [ -f "$F/s1_logs.tar" ]; then
   [ -d .device/s1 ] && mv .device/s1 "$DEST/s1.replaced"
   tar -xf "$F/s1_logs.tar" -C .device/
   s1=()  # <task>_<run name>_latest.txt (earlier: <task>_latest.txt); stage 2's s2_* ones below
-  for txt in "$DEST"/call_logs/*_latest.txt; do case $(basename "$txt") in s2_*) ;; *) s1+=("$txt") ;; esac; done
+  for txt in "$DEST"/call_logs/*_latest.txt; do case $(basename "$txt") in s2_*|ab_*) ;; *) s1+=("$txt") ;; esac; done
   restore_latest .device "${s1[@]}"
   # a run this call did not train keeps the checkpoint it had (a call brings back only the runs it trained)
   if [ -d "$DEST/s1.replaced/logs" ]; then
@@ -64,6 +65,18 @@ if [ -f "$F/s2_logs.tar" ]; then
   # (commit checkpoints/unfinished; unfinished_runs.py restore brings it back)
   python3 tools/experiments/unfinished_runs.py save logs/s2
 fi
+# the tf32ab stage's runs (HFPLP stage 1 from scratch): the newest checkpoint of each with its config and progress, a
+# run folder in .device/ab/<arm>/logs/hfplp/<run>/ like those of .device/s1 (to close one: copy the folder into
+# .device/s1/logs/hfplp/ and carry .device/s1)
+for txt in "$DEST"/call_logs/ab_*_latest.txt; do
+  [ -f "$txt" ] || continue
+  t=$(basename "$txt" _latest.txt); restore_latest .device "$txt"
+  dir=.device/$(dirname "$(sed 's|^/tmp/||' "$txt")")
+  [ -d "$dir" ] || continue
+  for part in config.json progress.csv; do
+    if [ -f "$DEST/call_logs/${t}_$part" ]; then cp "$DEST/call_logs/${t}_$part" "$dir/$part"; fi
+  done
+done
 # the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
 # logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)
 for k in "$F"/kept_*.tar; do

@@ -17,12 +17,15 @@
 #          update (tools/experiments/graphed_update_check.py), GU_CASES envs:steps-per-env
 #   tf32ab the learning-curve A/B of the TF32 update (issue 19 item 2): HFPLP's stage 1 from scratch, AB_SEEDS of a
 #          float32 and a TF32 arm (AB_ARMS, default "f32 tf32"; both fused Adam, NaN check off), side by side; brings
-#          back their progress.csv (AB_ARMS=tf32 AB_SEEDS=1: one run alone, its time to the plateau)
+#          back their progress.csv and newest checkpoint (AB_ARMS=tf32 AB_SEEDS=1: one run alone, its time to the
+#          plateau, and a stage-1 seed: device_ingest.sh puts it in .device/ab/<arm>/logs/hfplp/<run>/)
 # Everything under $OUT is written atomically (tmp + mv), so a call cut at its limit keeps the last pack.
 # A call brings back at most 8 files: the logs and small results live in $L and travel as one
 # $OUT/call_logs.tar (repacked at every mark); beside it come warp_cache.tar.xz, s1_logs.tar, the
 # latest checkpoint of each run it trained (<task>_<run name>_latest.pt) and this call's kept checkpoints of each
-# task, slim (kept_<task>.tar, tools/experiments/pack_kept.py): at most two runs a call. tools/experiments/device_ingest.sh unpacks them.
+# task, slim (kept_<task>.tar, tools/experiments/pack_kept.py): at most two runs a call; the tf32ab stage brings its
+# runs' newest checkpoints (ab_<arm>_s<seed>_latest.pt, four at most beside the logs and the cache).
+# tools/experiments/device_ingest.sh unpacks them.
 #
 # Run on the device from the repository root, with .device/ carried (checkpoints/ moved aside):
 #   ORDER="train tp" TASKS=hfplp MIN_hfplp=7 CALL_S=585 bash tools/experiments/device_stage1_call.sh
@@ -183,6 +186,14 @@ pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv,
     for f in "$d"hfplp_paper_s*.log; do  # stage1_paper.sh's log of each run: the time to a ready environment
       [ -f "$f" ] || continue
       run=$(basename "$f" .log); head -c 200000 "$f" > "$L/ab_$(basename "$d")_${run#hfplp_paper_}.log"
+    done
+    # the newest checkpoint of each run this call trained (resumable), as $OUT/ab_<arm>_s<seed>_latest.pt, its
+    # device path and config in $L: a stage-1 run from scratch, which device_ingest.sh makes a run folder again
+    for r in "$d"logs/hfplp/*/; do
+      f=$(ls -v "$r"model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
+      run=$(basename "$r" | cut -c21-); n=ab_$(basename "$d")_${run#paper_}
+      cp "$f" /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt "$OUT/${n}_latest.pt"
+      echo "$f" > "$L/${n}_latest.txt"; cp "$r"config.json "$L/${n}_config.json" 2>/dev/null || true
     done
   done
   pack_logs
