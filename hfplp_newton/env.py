@@ -8,7 +8,6 @@ and assembles the observation groups.
 
 from __future__ import annotations
 
-import copy
 import inspect
 import math
 
@@ -99,14 +98,10 @@ class LocomotionEnv:
                                         cfg.observations.odometry_contact_force)
 
         if cfg.actuator.feedforward_offset == "stance":
-            # MuJoCo's body 0 is the world; the robot's bodies follow in Newton's order. The nominal robot's stance:
-            # the compiled model carries world 0's randomized masses, which depend on the seed and the env count
-            # (until 2026-12-25 the offset did: up to 0.96 N·m between a training env, an evaluation and an export)
+            # the nominal robot's stance (until 2026-12-25 world 0's randomized one: up to 0.96 N·m between a training
+            # env, an evaluation and an export); MuJoCo's body 0 is the world, the robot's bodies follow
             feet = [(body + 1, self._foot_offset[k].cpu().numpy()) for k, body in enumerate(lay.foot_bodies)]
-            nominal = copy.copy(self.sim.solver.mj_model)
-            nominal.body_mass[1 : 1 + lay.body_stride] = self.sim.nominal_body_mass
-            nominal.body_ipos[1 : 1 + lay.body_stride] = self.sim.nominal_body_com
-            tau = stance_torques(nominal, lay.default_joint_pos, feet, cfg.rewards.base_height_target)
+            tau = stance_torques(self.sim.nominal_mj_model(), lay.default_joint_pos, feet, cfg.rewards.base_height_target)
             self.sim.actuator.tau_offset.copy_(torch.as_tensor(tau, device=dev))
         self._init_height_scan()
         self._init_buffers()

@@ -7,6 +7,7 @@ that views the Warp array in place, so nothing is copied between physics and lea
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 
@@ -196,6 +197,15 @@ class Simulation:
         self._warmstart = wp.to_torch(self.solver.mjw_data.qacc_warmstart)
         self._fk_mask = wp.zeros(self.model.articulation_count, dtype=wp.bool, device=self.device)
         self._fk_mask_t = wp.to_torch(self._fk_mask).view(n, lay.articulation_stride)
+
+    def nominal_mj_model(self):
+        """A copy of the compiled ``MjModel`` whose robot has the scene's nominal body masses and COMs: the compiled
+        model carries world 0's randomized draw, which depends on the seed and the env count."""
+        lay = self.layout
+        nominal = copy.copy(self.solver.mj_model)  # MuJoCo's body 0 is the world; the robot's bodies follow in order
+        nominal.body_mass[1 : 1 + lay.body_stride] = self.nominal_body_mass
+        nominal.body_ipos[1 : 1 + lay.body_stride] = self.nominal_body_com
+        return nominal
 
     @property
     def termination_terrain_force(self) -> torch.Tensor:
