@@ -54,6 +54,8 @@ CHECKPOINTS = {
     "HFPLP (rough, PD split, odometry input, seed 2)": "hfplp_rough_split_odo_s2",
     "HFPLP (rough, PD split, speed loop 1)": "hfplp_rough_split_loop",
     "HFPLP (rough, PD split, speed loop 1, seed 2)": "hfplp_rough_split_loop_s2",
+    "HFPLP (rough, PD split on the nominal stance zero, speed loop 1)": "hfplp_rough_split_nominal_loop",
+    "HFPLP (rough, PD split on the nominal stance zero, speed loop 1, seed 2)": "hfplp_rough_split_nominal_loop_s2",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
