@@ -11,12 +11,25 @@ from tests.conftest import load_experiment
 ur = load_experiment("unfinished_runs")
 
 
-def make_run(path, max_iterations, iterations, base=False):
+def write_checkpoint(path, it, slim=False):
+    """A checkpoint of iteration ``it``: full (with an optimizer state, so it can resume) unless ``slim``."""
+    import torch
+
+    torch.save({"iter": it} if slim else {"iter": it, "optimizer_state_dict": {}}, path)
+
+
+def iteration_of(path):
+    import torch
+
+    return torch.load(path, weights_only=False)["iter"]
+
+
+def make_run(path, max_iterations, iterations, base=False, slim=False):
     path.mkdir(parents=True)
     (path / "config.json").write_text(json.dumps({"train": {"max_iterations": max_iterations}}))
     (path / "progress.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(iterations[-1] + 1)))
     for it in iterations:
-        (path / f"model_{it}.pt").write_bytes(f"state {it}".encode())
+        write_checkpoint(path / f"model_{it}.pt", it, slim)
     if base:
         (path / "base").mkdir()
         (path / "base" / "config.json").write_text("{}")
@@ -35,12 +48,24 @@ def test_save_keeps_the_newest_checkpoint_of_unfinished_runs_only(tmp_path):
     assert not (store / "logs/s2/hfplp_ft").exists()  # finished at model_999 of 1000
     assert len(lines) == 1 and "iteration 450 of 999" in lines[0]
     # the run goes on and then finishes: the store follows, and drops it at the end
-    (daac / "model_500.pt").write_bytes(b"state 500")
+    write_checkpoint(daac / "model_500.pt", 500)
     ur.save([repo / "logs/s2"], store, repo)
     assert sorted(p.name for p in kept.glob("model_*.pt")) == ["model_500.pt"]
-    (daac / "model_999.pt").write_bytes(b"state 999")
+    write_checkpoint(daac / "model_999.pt", 999)
     assert "dropped" in ur.save([repo / "logs/s2"], store, repo)[0]
     assert not kept.exists()
+
+
+def test_save_leaves_out_a_run_whose_newest_checkpoint_cannot_resume(tmp_path):
+    """A slim checkpoint (no optimizer state) serves evaluation and fine-tuning only: storing it would promise a run
+    that --resume refuses (the stage-1 seed 2 of 2026-12-20, kept slim only, could not go on)."""
+    repo, store = tmp_path / "repo", tmp_path / "repo" / "store"
+    make_run(repo / ".device/s1/logs/hfplp/2026-12-20_paper_s2", 3000, [1300], slim=True)
+    make_run(repo / ".device/ab/tf32/logs/hfplp/2026-12-25_paper_s2", 3000, [1200])
+    lines = ur.save([repo / ".device/s1/logs", repo / ".device/ab"], store, repo)
+    assert not (store / ".device/s1").exists()
+    assert iteration_of(store / ".device/ab/tf32/logs/hfplp/2026-12-25_paper_s2/model_1200.pt") == 1200
+    assert any("slim" in line and "paper_s2" in line and "cannot resume" in line for line in lines)
 
 
 def test_restore_brings_runs_back_to_a_new_checkout_without_overwriting_newer_ones(tmp_path):
@@ -52,7 +77,7 @@ def test_restore_brings_runs_back_to_a_new_checkout_without_overwriting_newer_on
     make_run(new / "logs/s2/dreamwaq_ft/r_seed2", 1000, [350])  # this checkout trained it further
     lines = ur.restore(store, new)
     back = new / "logs/s2/hfplp_daac/r_seed2"
-    assert (back / "model_450.pt").read_bytes() == b"state 450"
+    assert iteration_of(back / "model_450.pt") == 450
     assert (back / "base" / "model_900.pt").exists() and (back / "progress.csv").exists()
     assert sorted(p.name for p in (new / "logs/s2/dreamwaq_ft/r_seed2").glob("model_*.pt")) == ["model_350.pt"]
     assert any("kept" in line and "350" in line for line in lines)

@@ -77,6 +77,12 @@ for txt in "$DEST"/call_logs/ab_*_latest.txt; do
     if [ -f "$DEST/call_logs/${t}_$part" ]; then cp "$DEST/call_logs/${t}_$part" "$dir/$part"; fi
   done
 done
+# the stage-1 runs this call trained that stopped short of their last iteration keep their resumable state where a
+# new checkout finds it (checkpoints/unfinished; a run kept slim only cannot resume and is said so)
+if [ -f "$F/s1_logs.tar" ] || ls "$DEST"/call_logs/ab_*_latest.txt > /dev/null 2>&1; then
+  roots=(); for r in .device/s1/logs .device/ab; do if [ -d "$r" ]; then roots+=("$r"); fi; done
+  if [ ${#roots[@]} -gt 0 ]; then python3 tools/experiments/unfinished_runs.py save "${roots[@]}"; fi
+fi
 # the kept checkpoints (slim) beside their run's config and progress, for the walk test of every one:
 # logs/kept/<task>/<run>/ (tools/experiments/stage1_checks.sh logs/kept/<task>/<run> OUT)
 for k in "$F"/kept_*.tar; do

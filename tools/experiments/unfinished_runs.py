@@ -5,7 +5,8 @@ seeds need about four device calls each, a session lends three) is lost with its
 state is committed. ``save`` copies, for every unfinished run under each ROOT, what ``hfplp-train --resume`` needs
 (the newest full checkpoint with its optimizer state, ``config.json``, ``progress.csv``, and a DAAC run's frozen
 ``base/``) into STORE under the run's path relative to the repository (``logs/s2/hfplp_daac/<run>/`` is kept as
-``STORE/logs/s2/hfplp_daac/<run>/``), and drops from STORE the runs that have finished since. ``restore`` copies
+``STORE/logs/s2/hfplp_daac/<run>/``), and drops from STORE the runs that have finished since. A run whose newest
+checkpoint is slim (no optimizer state: it cannot resume) is left out, and said so. ``restore`` copies
 every stored run back to its path, never over a newer checkpoint there.
 
 A run is unfinished while its newest ``model_N.pt`` is below ``train.max_iterations - 1`` of its ``config.json``
@@ -60,6 +61,14 @@ def runs_under(root: Path) -> list[Path]:
     )
 
 
+def resumable(checkpoint: Path) -> bool:
+    """Whether ``hfplp-train --resume`` can go on from ``checkpoint``: a full one, with its optimizer state (a slim
+    one serves evaluation and ``--fine-tune`` only)."""
+    import torch
+
+    return "optimizer_state_dict" in torch.load(checkpoint, map_location="cpu", weights_only=False)
+
+
 def copy_run_files(src: Path, dst: Path, checkpoint: Path, write_checkpoint=shutil.copy2) -> None:
     """``checkpoint`` (written by ``write_checkpoint(src, dst)``) and the run files of ``src`` into the folder ``dst``,
     over what is there; ``src``'s ``base/`` where ``dst`` has none."""
@@ -106,6 +115,9 @@ def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
                 continue
             if newest_checkpoint(dst) == (it, dst / ckpt.name):
                 lines.append(f"already stored at iteration {it}: {run}")
+                continue
+            if not resumable(ckpt):
+                lines.append(f"not stored: {ckpt.name} of {run} is slim (no optimizer state), so it cannot resume")
                 continue
             copy_run(run, dst, ckpt)
             lines.append(f"stored at iteration {it} of {last}: {run} -> {dst}")
