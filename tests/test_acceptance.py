@@ -93,3 +93,33 @@ def test_a_sim2sim_check_without_a_push_is_refused_by_name(tmp_path):
     _checks(tmp_path, push_falls=())
     with pytest.raises(ValueError, match="sim2sim.csv needs at least one row with {'scenario': 'push'}"):
         judge_stage1(str(tmp_path))
+
+
+def test_from_the_plateau_on_sums_up_the_kept_checkpoints_there():
+    from hfplp_newton.evaluation.acceptance import from_plateau
+
+    checkpoints = [{"iteration": 100, "walk_error_mps": 0.9, "met": False},
+                   {"iteration": 200, "walk_error_mps": 0.12, "met": True},
+                   {"iteration": 300, "walk_error_mps": 0.30, "met": False}]
+    late = from_plateau(checkpoints, 200)
+    assert (late["kept"], late["meeting"]) == (2, 1)
+    assert late["walk_error_mean_mps"] == pytest.approx(0.21) and late["walk_error_std_mps"] == pytest.approx(0.09)
+    assert from_plateau(checkpoints, None, "still rising") == {"plateau_iteration": None, "reason": "still rising"}
+
+
+def test_the_acceptance_tool_judges_from_the_runs_plateau_or_says_it_has_none(tmp_path):
+    import json
+
+    from .conftest import load_experiment
+
+    tool = load_experiment("acceptance")
+    checks = _checks(tmp_path / "checks")
+    level = [min(i, 150) / 150 * 10.0 for i in range(400)]  # rises to iteration 150, then holds
+    _write(tmp_path / "flat.csv", [{"iteration": i, "mean_reward": r} for i, r in enumerate(level)])
+    assert tool.main([checks, str(tmp_path / "flat.csv")]) == 0
+    late = json.load(open(os.path.join(checks, "acceptance.json")))["from_plateau"]
+    assert 140 <= late["plateau_iteration"] <= 160 and (late["kept"], late["meeting"]) == (2, 2)
+    _write(tmp_path / "rising.csv", [{"iteration": i, "mean_reward": i / 40} for i in range(400)])
+    assert tool.main([checks, str(tmp_path / "rising.csv")]) == 0
+    late = json.load(open(os.path.join(checks, "acceptance.json")))["from_plateau"]
+    assert late["plateau_iteration"] is None and "still rising" in late["reason"]

@@ -13,7 +13,9 @@ it is met. The stance criteria (rms(q_ref - q) and the tau_ff share) hold for a 
 only; a position policy (DreamWaQ, no tau_ff) gets the same numbers reported beside them, not judged.
 Where the walk test carries the stance columns (``hfplp-play --walk-test`` since 2026-12-18), the
 verdict also lists the walk and stance criteria at every kept checkpoint and the first checkpoint that
-meets them all: the time to acceptance.
+meets them all: the time to acceptance. Given the run's reward plateau (issue 18 judges "at its plateau"),
+:func:`from_plateau` sums them up over the kept checkpoints from the plateau on: how many meet them, and the walk
+error's mean and spread there, so one checkpoint of a run whose speed wanders does not stand for the run.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from dataclasses import asdict, dataclass
 from ..io import read_csv_rows
 from .joint_report import stance_row
 
-__all__ = ["Criterion", "judge_stage1", "TARGETS"]
+__all__ = ["Criterion", "from_plateau", "judge_stage1", "TARGETS"]
 
 TARGETS = {
     # issue "HFPLP as the paper defines it", item 3 (rough curriculum, at the plateau)
@@ -93,6 +95,22 @@ def _per_checkpoint(walk: list[dict[str, str]], hybrid: bool) -> list[dict]:
         out.append({"iteration": int(float(r["iteration"])), "wall_time_s": float(r["wall_time_s"]), **values,
                     "met": all(_met(n, values[n]) for n in judged) if known else None})
     return out
+
+
+def from_plateau(checkpoints: list[dict], plateau_iteration: int | None, reason: str = "") -> dict:
+    """The walk-test criteria over the kept ``checkpoints`` (:func:`_per_checkpoint`) at and after
+    ``plateau_iteration``: ``{"plateau_iteration", "kept", "meeting": how many meet every judged criterion,
+    "walk_error_mean_mps", "walk_error_std_mps"}`` (population std; NaN where none is kept there).
+    ``plateau_iteration`` None (the run has none; ``reason`` says why) gives ``{"plateau_iteration": None,
+    "reason": reason}``."""
+    if plateau_iteration is None:
+        return {"plateau_iteration": None, "reason": reason}
+    late = [c for c in checkpoints if c["iteration"] >= plateau_iteration]
+    errors = [c["walk_error_mps"] for c in late]
+    mean = sum(errors) / len(errors) if errors else math.nan
+    std = math.sqrt(sum((e - mean) ** 2 for e in errors) / len(errors)) if errors else math.nan
+    return {"plateau_iteration": plateau_iteration, "kept": len(late), "meeting": sum(bool(c["met"]) for c in late),
+            "walk_error_mean_mps": mean, "walk_error_std_mps": std}
 
 
 def judge_stage1(checks_dir: str) -> dict:

@@ -24,4 +24,5 @@ hfplp-sim2sim "$exported" --scenario all --push-trials 4 --seconds "$S" --csv "$
 rm -rf "$exported"
 wait
 tail -n 3 "$OUT/walk_test.log" "$OUT/joint_report.log"; grep -v wrote "$OUT/sim2sim.log"
-python3 "$(dirname "$0")/acceptance.py" "$OUT" || [ $? -eq 1 ]   # 1: a target missed, 2: a CSV missing
+progress=(); if [ -f "$RUN/progress.csv" ]; then progress=("$RUN/progress.csv"); fi  # judged from its plateau on, too
+python3 "$(dirname "$0")/acceptance.py" "$OUT" "${progress[@]}" || [ $? -eq 1 ]   # 1: a target missed, 2: a CSV missing
