@@ -133,11 +133,15 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
     """The :class:`DeploySpec` of a task config (``TaskCfg``) and its robot's joints; ``legs``: the robot's legs
     (``LegOdometry.chains``), which a policy that reads the stance odometry needs.
 
-    Raises ValueError if such a policy gets no ``legs``."""
+    Raises ValueError if such a policy gets no ``legs``, or reads the odometry averaged over frames (the loop
+    computes one frame's)."""
     a, o, s = cfg.env.actuator, cfg.env.observations, cfg.env.sim
     odometry = reads_stance_odometry(cfg)
     if odometry and not legs:
         raise ValueError("the policy reads the stance legs' odometry: the deploy spec needs the robot's legs")
+    if odometry and getattr(o, "odometry_frames", 1) != 1:
+        raise ValueError(f"env.observations.odometry_frames = {o.odometry_frames}: the deploy loop computes the stance "
+                         "odometry of one frame; export this policy with odometry_frames = 1")
     extra = ["base_action"] if cfg.daac.base_checkpoint else [ODOMETRY_INPUT] if odometry else []
     return DeploySpec(
         joint_names=list(joint_names),

@@ -95,7 +95,7 @@ class LocomotionEnv:
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
         self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius,
-                                        cfg.observations.odometry_contact_force)
+                                        cfg.observations.odometry_contact_force, cfg.observations.odometry_frames)
 
         if cfg.actuator.feedforward_offset == "stance":
             # the nominal robot's stance (until 2026-12-25 world 0's randomized one: up to 0.96 N·m between a training
@@ -261,7 +261,7 @@ class LocomotionEnv:
     def _compute_observations(self, reset_mask: torch.Tensor) -> dict[str, torch.Tensor]:
         obs, self.obs_history, frame_noise = self.observation_groups.compute(self, self.obs_history, reset_mask)
         obs["estimator"] = self.base_lin_vel.clone()
-        obs["odometry"] = self.leg_odometry.policy_frame_estimate(self, frame_noise)
+        obs["odometry"] = self.leg_odometry.observe(self, frame_noise, reset_mask)
         return obs
 
     def get_observations(self) -> dict[str, torch.Tensor]:

@@ -410,3 +410,17 @@ def test_a_policy_reads_the_stance_odometry_by_its_velocity_input_or_after_the_h
     dreamwaq.train.obs_groups["actor"] = ["policy", "odometry"]
     with pytest.raises(ValueError, match="read the odometry twice"):
         reads_stance_odometry(dreamwaq)
+
+
+def test_the_deploy_spec_refuses_an_odometry_averaged_over_frames():
+    """The deploy loop computes one frame's stance odometry: a policy set to read it averaged over frames
+    (``env.observations.odometry_frames``) would meet another input on the robot, so its spec is refused by name."""
+    from hfplp_newton.deploy import spec_from_config
+    from hfplp_newton.rl.policy import load_run_config
+
+    run = os.path.join(CHECKPOINTS, "hfplp_rough_split_nominal_loop")
+    cfg, _ = load_run_config(run, ["env.observations.odometry_frames=5"])
+    with pytest.raises(ValueError, match="odometry_frames = 5"):
+        spec_from_config(cfg, ["j"] * 12, [0.0] * 12, [1.0] * 12, [0.0] * 12, legs=[{}])
+    cfg, _ = load_run_config(run)
+    assert spec_from_config(cfg, ["j"] * 12, [0.0] * 12, [1.0] * 12, [0.0] * 12, legs=[{}]).extra_inputs == ["stance_odometry"]

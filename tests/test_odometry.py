@@ -76,3 +76,25 @@ def test_the_env_odometry_counts_a_foot_as_standing_above_its_own_contact_force(
     assert ((force > 1.0) != env.foot_contact).sum() == 0
     with pytest.raises(ValueError, match="above 0 N, got 0.0"):
         LegOdometry(None, None, None, None, contact_force=0.0)
+
+
+def test_the_odometry_averaged_over_frames_is_the_mean_of_the_last_single_frame_estimates():
+    """``env.observations.odometry_frames = 3``: the observation is the mean of the last three one-frame estimates
+    of the same rollout (an env just reset averages the frames since its reset); the physics and the noise are
+    untouched by it, so a one-frame env driven by the same actions gives those estimates."""
+    overrides = ["env.disturbance.enabled=false"]
+    single, averaged = make_env(2, "dreamwaq", overrides), make_env(2, "dreamwaq", [*overrides, "env.observations.odometry_frames=3"])
+    one, three = [single.reset()["odometry"].clone()], [averaged.reset()["odometry"].clone()]
+    g = torch.Generator().manual_seed(0)
+    for _ in range(8):
+        a = torch.randn(2, single.num_actions, generator=g)
+        one.append(single.step(a)[0]["odometry"].clone())
+        three.append(averaged.step(a)[0]["odometry"].clone())
+        assert not single.reset_buf.any()  # no env reset on the way: every step counts
+    torch.testing.assert_close(three[0], one[0])  # right after the reset: that frame alone
+    torch.testing.assert_close(three[1], (one[0] + one[1]) / 2)
+    for t in range(2, 9):
+        torch.testing.assert_close(three[t], (one[t - 2] + one[t - 1] + one[t]) / 3, rtol=0.0, atol=1e-5)
+    assert (torch.stack(one[2:]) - torch.stack(three[2:])).abs().max() > 1e-3  # the averaging changed it
+    with pytest.raises(ValueError, match="odometry_frames must be a whole number of frames >= 1, got 0"):
+        make_env(1, "dreamwaq", [*overrides, "env.observations.odometry_frames=0"])

@@ -270,6 +270,10 @@ class ObsCfg:
     """The vertical foot force [N] above which the stance legs' odometry (``train.actor.velocity_input =
     "odometry"``) counts a foot as standing; the deploy loop reads it from ``deploy.json``. The rewards' and the
     critic's ``foot_contact`` keep ``CONTACT_FORCE_THRESHOLD`` (1 N)."""
+    odometry_frames: int = 1
+    """The ``"odometry"`` observation as the mean of the stance odometry over the last N policy frames (after a
+    reset, of the frames since): 1, the newest alone. More smooths its per-frame noise (0.25 m/s rms in the walk
+    test) for a speed loop through it, at (N - 1) / 2 frames of lag. The deploy loop takes 1 only."""
 
 
 @dataclass

@@ -39,13 +39,18 @@ class LegOdometry:
         foot_offset: Each foot sphere's centre in its body's frame (feet, 3) [m].
         foot_radius: Each foot sphere's radius (feet,) [m].
         contact_force: The vertical foot force [N] above which a foot counts as standing (``ObsCfg.odometry_contact_force``).
+        frames: The policy frames :meth:`observe` averages the estimate over (``ObsCfg.odometry_frames``).
     """
 
     def __init__(self, model, layout, foot_offset: torch.Tensor, foot_radius: torch.Tensor,
-                 contact_force: float = CONTACT_FORCE_THRESHOLD):
+                 contact_force: float = CONTACT_FORCE_THRESHOLD, frames: int = 1):
         if not contact_force > 0.0:
             raise ValueError(f"the odometry's foot contact force must be above 0 N, got {contact_force}")
+        if int(frames) != frames or frames < 1:
+            raise ValueError(f"env.observations.odometry_frames must be a whole number of frames >= 1, got {frames}")
         self.contact_force = float(contact_force)
+        self.frames = int(frames)
+        self._recent = self._count = None  # the last estimates and how many of them count, from the first observe
         parent, child = model.joint_parent.numpy(), model.joint_child.numpy()
         x_p, x_c, axis = model.joint_X_p.numpy(), model.joint_X_c.numpy(), model.joint_axis.numpy()
         qd_start = model.joint_qd_start.numpy()
@@ -123,3 +128,20 @@ class LegOdometry:
         legs = self.leg_velocities(env.sim.body_q, env.foot_pos, sensed("joint_vel", env.joint_vel),
                                    sensed("base_ang_vel", env.base_ang_vel))
         return stance_average(legs, env.sim.foot_contact_force[..., 2] > self.contact_force)
+
+    def observe(self, env, noise: torch.Tensor, reset_mask: torch.Tensor) -> torch.Tensor:
+        """The ``"odometry"`` observation (envs, 3) [m/s]: :meth:`policy_frame_estimate` averaged over the last
+        ``frames`` calls, one a policy frame; an env in ``reset_mask`` starts its average again. In place, so a
+        recorded env step replays it (the buffers are made at the first call, which runs eagerly)."""
+        estimate = self.policy_frame_estimate(env, noise)
+        if self.frames == 1:
+            return estimate
+        if self._recent is None:
+            self._recent = estimate.new_zeros((self.frames, *estimate.shape))
+            self._count = estimate.new_zeros(estimate.shape[0])
+            self._slot = torch.arange(self.frames, device=estimate.device, dtype=estimate.dtype)
+        self._recent[:-1].copy_(self._recent[1:].clone())
+        self._recent[-1].copy_(estimate)
+        self._count.copy_(torch.where(reset_mask, 1.0, (self._count + 1.0).clamp(max=float(self.frames))))
+        counted = (self._slot.unsqueeze(1) >= self.frames - self._count.unsqueeze(0)).to(estimate.dtype)
+        return (counted.unsqueeze(-1) * self._recent).sum(0) / self._count.unsqueeze(-1)
