@@ -26,6 +26,7 @@ import os
 from dataclasses import asdict, dataclass
 
 from ..io import read_csv_rows
+from .common import mean_std
 from .joint_report import stance_row
 
 __all__ = ["Criterion", "from_plateau", "judge_stage1", "TARGETS"]
@@ -106,9 +107,7 @@ def from_plateau(checkpoints: list[dict], plateau_iteration: int | None, reason:
     if plateau_iteration is None:
         return {"plateau_iteration": None, "reason": reason}
     late = [c for c in checkpoints if c["iteration"] >= plateau_iteration]
-    errors = [c["walk_error_mps"] for c in late]
-    mean = sum(errors) / len(errors) if errors else math.nan
-    std = math.sqrt(sum((e - mean) ** 2 for e in errors) / len(errors)) if errors else math.nan
+    mean, std = mean_std([c["walk_error_mps"] for c in late])
     return {"plateau_iteration": plateau_iteration, "kept": len(late), "meeting": sum(bool(c["met"]) for c in late),
             "walk_error_mean_mps": mean, "walk_error_std_mps": std}
 
