@@ -38,7 +38,7 @@ def test_a_stage2_call_leaves_each_run_its_newest_checkpoint_and_keeps_the_older
     files.mkdir()
     _tar(files / "call_logs.tar", call, ["call_logs"])
     _tar(files / "s2_logs.tar", call, ["s2"])
-    torch.save({"iter": 480, "optimizer_state_dict": {}}, files / "s2_hfplp_ft_seed1_latest.pt")
+    torch.save({"actor_state_dict": {}, "iter": 480, "optimizer_state_dict": {}}, files / "s2_hfplp_ft_seed1_latest.pt")
     r = subprocess.run(["bash", str(repo / "tools" / "experiments" / "device_ingest.sh"), str(files), "logs/device/c1"],
                        capture_output=True, text=True, cwd=repo)
     assert r.returncode == 0, r.stderr
@@ -69,7 +69,7 @@ def test_a_tf32ab_call_leaves_each_run_a_run_folder_to_close(tmp_path):
     files = tmp_path / "files"
     files.mkdir()
     _tar(files / "call_logs.tar", call, ["call_logs"])
-    torch.save({"iter": 1200, "optimizer_state_dict": {}}, files / "ab_tf32_s2_latest.pt")  # cut by the call's time
+    torch.save({"actor_state_dict": {}, "iter": 1200, "optimizer_state_dict": {}}, files / "ab_tf32_s2_latest.pt")  # cut by the call's time
     r = subprocess.run(["bash", str(repo / "tools" / "experiments" / "device_ingest.sh"), str(files), "logs/device/c1"],
                        capture_output=True, text=True, cwd=repo)
     assert r.returncode == 0, r.stderr

@@ -15,7 +15,8 @@ def write_checkpoint(path, it, slim=False):
     """A checkpoint of iteration ``it``: full (with an optimizer state, so it can resume) unless ``slim``."""
     import torch
 
-    torch.save({"iter": it} if slim else {"iter": it, "optimizer_state_dict": {}}, path)
+    data = {"actor_state_dict": {}, "iter": it}
+    torch.save(data if slim else {**data, "optimizer_state_dict": {}}, path)
 
 
 def iteration_of(path):

@@ -54,12 +54,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _resolve_config(args: argparse.Namespace):
     """The task config with CLI values applied; a resumed run reuses its saved config."""
-    from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint
+    from hfplp_newton.rl.runner import find_checkpoint, resumable
 
     overrides = list(args.overrides)
     if args.resume:
         ckpt = find_checkpoint(args.resume)
-        if "optimizer_state_dict" not in load_checkpoint(ckpt, "cpu"):
+        if not resumable(ckpt):
             raise ValueError(f"cannot resume from {ckpt!r}: a slim checkpoint (no optimizer state); use --fine-tune")
         from hfplp_newton.rl.policy import load_run_config
 

@@ -24,6 +24,7 @@ __all__ = [
     "list_checkpoints",
     "load_checkpoint",
     "make_runner",
+    "resumable",
     "runner_config",
     "seed_rngs",
     "slim_checkpoint",
@@ -201,6 +202,12 @@ def load_checkpoint(path: str, device) -> dict:
     if not isinstance(data, dict) or "actor_state_dict" not in data:
         raise ValueError(f"{path!r} is not an rsl-rl checkpoint (no actor_state_dict)")
     return data
+
+
+def resumable(path: str) -> bool:
+    """Whether ``hfplp-train --resume`` can go on from the checkpoint at ``path``: a full one, with its optimizer state
+    (a slim one serves evaluation and ``--fine-tune`` only)."""
+    return "optimizer_state_dict" in load_checkpoint(path, "cpu")
 
 
 def slim_checkpoint(src: str, dst: str, keep_critic: bool = True) -> str:

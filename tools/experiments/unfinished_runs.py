@@ -29,7 +29,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from hfplp_newton.rl.runner import list_checkpoints, slim_checkpoint
+from hfplp_newton.rl.runner import list_checkpoints, resumable, slim_checkpoint
 
 REPO = Path(__file__).resolve().parents[2]
 STORE = Path("checkpoints/unfinished")
@@ -59,14 +59,6 @@ def runs_under(root: Path) -> list[Path]:
     return sorted(
         c.parent for c in root.rglob("config.json") if c.parent.name != "base" and newest_checkpoint(c.parent)
     )
-
-
-def resumable(checkpoint: Path) -> bool:
-    """Whether ``hfplp-train --resume`` can go on from ``checkpoint``: a full one, with its optimizer state (a slim
-    one serves evaluation and ``--fine-tune`` only)."""
-    import torch
-
-    return "optimizer_state_dict" in torch.load(checkpoint, map_location="cpu", weights_only=False)
 
 
 def copy_run_files(src: Path, dst: Path, checkpoint: Path, write_checkpoint=shutil.copy2) -> None:
@@ -116,7 +108,7 @@ def save(roots: list[Path], store: Path, repo: Path = REPO) -> list[str]:
             if newest_checkpoint(dst) == (it, dst / ckpt.name):
                 lines.append(f"already stored at iteration {it}: {run}")
                 continue
-            if not resumable(ckpt):
+            if not resumable(str(ckpt)):
                 lines.append(f"not stored: {ckpt.name} of {run} is slim (no optimizer state), so it cannot resume")
                 continue
             copy_run(run, dst, ckpt)
