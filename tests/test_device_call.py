@@ -33,7 +33,7 @@ def _stage(tmp_path, call, **env):
     logs.mkdir(exist_ok=True)
     out.mkdir(exist_ok=True)
     script = (f'L={logs}; mark() {{ echo "$*" >> $L/gpu.txt; }}; pack_logs() {{ :; }}; minutes_left() {{ echo 1; }}\n'
-              f'{_functions("watch_packing", "pack_ab", "drop_graphed", "stage_tf32ab")}\n{call}\n')
+              f'{_functions("watch_packing", "pack_newest", "pack_ab", "drop_graphed", "stage_tf32ab")}\n{call}\n')
     r = subprocess.run(["bash", "-c", script], cwd=_REPO, capture_output=True, text=True,
                        env={**os.environ, "TRAIN": str(fake), "AB_DIR": str(tmp_path / "ab"), "OUT": str(out),
                             "POLL_S": "0.2", **env})

@@ -57,15 +57,21 @@ done
 touch /tmp/call_t0; cp -p /tmp/call_t0 /tmp/kept_stamp
 ( until find /tmp/s1/logs /tmp/s2 /tmp/tp /tmp/sbs /tmp/ab -name progress.csv -newer /tmp/call_t0 2>/dev/null | grep -q .; do
     sleep 1; done; mark first iteration ) &
+pack_newest() {
+  # NAME RUN_DIR: the run's newest checkpoint, if this call trained it, as $OUT/NAME_latest.pt and its device path in
+  # $L/NAME_latest.txt (device_ingest.sh puts it back there); fails when there is none
+  local f
+  f=$(ls -v "$2"/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || return 1
+  cp "$f" /tmp/$1_latest.pt && mv /tmp/$1_latest.pt "$OUT/$1_latest.pt"
+  echo "$f" > "$L/$1_latest.txt"
+}
 pack_latest() {
-  # PREFIX RUN_DIR...: the newest checkpoint of each run this call trained, as <PREFIX><task>_<run name>_latest.pt
-  # (the run folder less its date: paper_s1, closing_s1, seed1), its device path in $L/<same>_latest.txt
-  local prefix=$1 r f n; shift
+  # PREFIX RUN_DIR...: pack_newest of each run, as <PREFIX><task>_<run name> (the run folder less its date:
+  # paper_s1, closing_s1, seed1)
+  local prefix=$1 r; shift
   for r in "$@"; do
     [ -d "$r" ] || continue
-    f=$(ls -v $r/model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
-    n=$prefix$(basename $(dirname $r))_$(basename $r | cut -c21-); cp $f /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt $OUT/${n}_latest.pt
-    echo "$f" > $L/${n}_latest.txt
+    pack_newest "$prefix$(basename $(dirname $r))_$(basename $r | cut -c21-)" "$r" || true
   done
 }
 watch_packing() {  # PID PACK: run PACK every POLL_S (20) s while PID lives, and once after it ends
@@ -187,13 +193,11 @@ pack_ab() {  # the A/B runs' progress.csv into $L/ab_<arm>_s<seed>_progress.csv,
       [ -f "$f" ] || continue
       run=$(basename "$f" .log); head -c 200000 "$f" > "$L/ab_$(basename "$d")_${run#hfplp_paper_}.log"
     done
-    # the newest checkpoint of each run this call trained (resumable), as $OUT/ab_<arm>_s<seed>_latest.pt, its
-    # device path and config in $L: a stage-1 run from scratch, which device_ingest.sh makes a run folder again
+    # the newest checkpoint of each run this call trained (resumable) as ab_<arm>_s<seed>, with its config: a
+    # stage-1 run from scratch, which device_ingest.sh makes a run folder again
     for r in "$d"logs/hfplp/*/; do
-      f=$(ls -v "$r"model_*.pt 2>/dev/null | tail -1); [ -n "$f" ] && [ "$f" -nt /tmp/call_t0 ] || continue
       run=$(basename "$r" | cut -c21-); n=ab_$(basename "$d")_${run#paper_}
-      cp "$f" /tmp/${n}_latest.pt && mv /tmp/${n}_latest.pt "$OUT/${n}_latest.pt"
-      echo "$f" > "$L/${n}_latest.txt"; cp "$r"config.json "$L/${n}_config.json" 2>/dev/null || true
+      if pack_newest "$n" "${r%/}"; then cp "$r"config.json "$L/${n}_config.json" 2>/dev/null || true; fi
     done
   done
   pack_logs
