@@ -22,13 +22,17 @@ if [ -f "$F/warp_cache.tar.xz" ]; then   # the replaced cache stays in DEST
   cp "$F/warp_cache.tar.xz" .device/warp_cache.tar.xz
 fi
 # restore_latest ROOT TXT...: each <name>_latest.pt the call brought back, to ROOT/<its device path less /tmp/>
-# (<name>_latest.txt names /tmp/s1/logs/<task>/<run>/model_N.pt or /tmp/s2/<task>/<run>/model_N.pt)
+# (<name>_latest.txt names /tmp/s1/logs/<task>/<run>/model_N.pt or /tmp/s2/<task>/<run>/model_N.pt), with the
+# <name>_config.json and <name>_progress.csv the call's logs hold beside it (the tf32ab stage's) as the run's own
 restore_latest() {
-  local root=$1 txt t dst; shift
+  local root=$1 txt t dst part; shift
   for txt in "$@"; do
     t=$(basename "$txt" _latest.txt)
     [ -f "$txt" ] && [ -f "$F/${t}_latest.pt" ] || continue
     dst=$root/$(sed 's|^/tmp/||' "$txt"); mkdir -p "$(dirname "$dst")" && cp "$F/${t}_latest.pt" "$dst"
+    for part in config.json progress.csv; do
+      if [ -f "${txt%_latest.txt}_$part" ]; then cp "${txt%_latest.txt}_$part" "$(dirname "$dst")/$part"; fi
+    done
     echo "$t -> $dst"
   done
 }
@@ -68,15 +72,7 @@ fi
 # the tf32ab stage's runs (HFPLP stage 1 from scratch): the newest checkpoint of each with its config and progress, a
 # run folder in .device/ab/<arm>/logs/hfplp/<run>/ like those of .device/s1 (to close one: copy the folder into
 # .device/s1/logs/hfplp/ and carry .device/s1)
-for txt in "$DEST"/call_logs/ab_*_latest.txt; do
-  [ -f "$txt" ] || continue
-  t=$(basename "$txt" _latest.txt); restore_latest .device "$txt"
-  dir=.device/$(dirname "$(sed 's|^/tmp/||' "$txt")")
-  [ -d "$dir" ] || continue
-  for part in config.json progress.csv; do
-    if [ -f "$DEST/call_logs/${t}_$part" ]; then cp "$DEST/call_logs/${t}_$part" "$dir/$part"; fi
-  done
-done
+restore_latest .device "$DEST"/call_logs/ab_*_latest.txt
 # the stage-1 runs this call trained that stopped short of their last iteration keep their resumable state where a
 # new checkout finds it (checkpoints/unfinished; a run kept slim only cannot resume and is said so)
 if [ -f "$F/s1_logs.tar" ] || ls "$DEST"/call_logs/ab_*_latest.txt > /dev/null 2>&1; then
