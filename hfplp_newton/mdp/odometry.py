@@ -50,7 +50,8 @@ class LegOdometry:
             raise ValueError(f"env.observations.odometry_frames must be a whole number of frames >= 1, got {frames}")
         self.contact_force = float(contact_force)
         self.frames = int(frames)
-        self._recent = self._count = None  # the last estimates and how many of them count, from the first observe
+        # the last estimates, how many of them count, and their slots' order; made at the first observe
+        self._recent = self._count = self._slot = None
         parent, child = model.joint_parent.numpy(), model.joint_child.numpy()
         x_p, x_c, axis = model.joint_X_p.numpy(), model.joint_X_c.numpy(), model.joint_axis.numpy()
         qd_start = model.joint_qd_start.numpy()

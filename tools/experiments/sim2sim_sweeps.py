@@ -74,9 +74,11 @@ def kept_rows(path: str, only: list[str]) -> list[dict]:
     numeric = ("value", "vel_tracking_error_mps", "torque_limit_share", "distance_m")
 
     def number(k: str, v: str):  # as a fresh sweep writes it: ``fell`` an int (0 or 1), the others floats
-        if v == "" or (k not in numeric and k != "fell"):
+        if v == "":
             return v
-        return int(float(v)) if k == "fell" else float(v)
+        if k == "fell":
+            return int(float(v))
+        return float(v) if k in numeric else v
 
     return [{k: number(k, v) for k, v in r.items()} for r in rows if r["checkpoint"] not in only]
 
