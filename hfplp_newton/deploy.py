@@ -139,7 +139,7 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
     odometry = reads_stance_odometry(cfg)
     if odometry and not legs:
         raise ValueError("the policy reads the stance legs' odometry: the deploy spec needs the robot's legs")
-    if odometry and getattr(o, "odometry_frames", 1) != 1:
+    if odometry and o.odometry_frames != 1:
         raise ValueError(f"env.observations.odometry_frames = {o.odometry_frames}: the deploy loop computes the stance "
                          "odometry of one frame; export this policy with odometry_frames = 1")
     extra = ["base_action"] if cfg.daac.base_checkpoint else [ODOMETRY_INPUT] if odometry else []
