@@ -111,18 +111,20 @@ def test_check_graphable_names_what_it_does_not_support(changes, message):
         check_graphable(_alg(**changes))
 
 
-@pytest.mark.parametrize("task", ["hfplp", "hfplp_daac"])
-def test_the_check_script_restores_one_state_and_finds_both_updates_alike(task, tmp_path, request):
+@pytest.mark.parametrize("task, aux", [("hfplp", []), ("hfplp_daac", []), ("hfplp_daac", ["--auxiliary"])])
+def test_the_check_script_restores_one_state_and_finds_both_updates_alike(task, aux, tmp_path, request):
     """tools/experiments/graphed_update_check.py on the CPU: both updates start from the same restored state. For DAAC
-    that state includes the DO's own Adam, and both ways end with the DO's eager update, as training runs them."""
+    that state includes the DO's weights and its own Adam, and both ways end with the DO's update, as training runs
+    them: eager, or with ``--auxiliary`` the graphed one on the graphed way."""
     import json
 
     base = ["--set", f"daac.base_checkpoint={request.getfixturevalue('tiny_hfplp_run')}"] if task == "hfplp_daac" else []
     main = load_experiment("graphed_update_check").main
     out = tmp_path / "check.json"
-    assert main(["--task", task, *base, "--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
+    assert main(["--task", task, *base, *aux, "--device", "cpu", "--num-envs", "4", "--steps-per-env", "8", "--reps", "1",
                  "--set", "env.terrain.kind=plane", "--json", str(out)]) == 0  # fmt: skip
     result = json.loads(out.read_text())
+    assert result["auxiliary"] == ("graphed" if aux else "eager" if task == "hfplp_daac" else "none")
     assert result["max_param_diff"] <= 1e-5 * result["max_param"] and result["agrees"]
     assert result["learning_rate"]["graphed"] == result["learning_rate"]["eager"]  # the schedule runs in float64
     versus = result["versus_eager"]

@@ -422,6 +422,11 @@ class TrainCfg:
     rsl-rl's update, step for step, without its ~1,300 op calls and four host reads per minibatch. Needs
     ``fused_optimizer``; a feed-forward actor and critic, no RND, symmetry, multi-GPU or ``torch_compile_mode``. On
     the CPU the same steps run eagerly."""
+    graphed_auxiliary_update: bool = False
+    """The auxiliary network's update (DAAC's DO, DreamWaQ's CENet: AuxiliaryPPO's own Adam after PPO's update)
+    recorded once as a CUDA graph and replayed for every minibatch, its losses read once per update
+    (``hfplp_newton.rl.graphed_auxiliary``): the same steps as the eager update. Needs ``fused_optimizer`` and a task
+    whose actor has an auxiliary network. On the CPU the same steps run eagerly."""
     critic_warmup_iterations: int = 0
     """The run's first iterations whose PPO update trains the critic alone: the actor, its action std and PPO's
     learning rate stay as they are (an auxiliary network, CENet or the DO, still learns). For ``--fine-tune``

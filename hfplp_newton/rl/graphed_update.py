@@ -11,6 +11,7 @@ minibatch. On the CPU it runs the same steps eagerly, which is what the tests co
 
 from __future__ import annotations
 
+import abc
 import contextlib
 
 import torch
@@ -21,8 +22,10 @@ from hfplp_newton.rl.sampling import standard_normals_like
 __all__ = [
     "WARMUP_MINIBATCHES",
     "GraphedPPOUpdate",
+    "MinibatchReplay",
     "check_graphable",
     "graph_update",
+    "optimizer_key",
     "release_autograd_graph",
     "set_action_distribution",
 ]
@@ -83,7 +86,101 @@ def check_graphable(alg) -> None:
         )
 
 
-class GraphedPPOUpdate:
+def optimizer_key(opt: torch.optim.Optimizer) -> tuple:
+    """What a recorded optimizer step holds fixed: the optimizer, which parameters take a gradient, the storages of
+    the parameters and of Adam's state."""
+    params = [p for g in opt.param_groups for p in g["params"]]
+    states = [t for p in params for t in opt.state.get(p, {}).values() if torch.is_tensor(t)]
+    return (
+        id(opt),
+        tuple(p.requires_grad for p in params),
+        tuple(p.data_ptr() for p in params),
+        tuple(t.data_ptr() for t in states),
+    )
+
+
+class MinibatchReplay(abc.ABC):
+    """A training minibatch step (:meth:`step`: no host read) replayed as one CUDA graph.
+
+    On CUDA the first :data:`WARMUP_MINIBATCHES` steps run eagerly on a side stream, the next is recorded there
+    (with :meth:`optimizer`'s fused Adam made capturable) and every later one replays the recording, until
+    :meth:`_capture_key` changes: then the warm-up and the recording start again. One side stream for the warm-up
+    and the recording: autograd's gradient accumulators, which a model's output may keep alive from one minibatch to
+    the next, then run on the stream that records them. On the CPU every step runs eagerly.
+
+    A subclass gives :meth:`step`, :meth:`optimizer` and :meth:`_capture_key`; the hooks :meth:`_on_new_key`,
+    :meth:`_before_capture` and :meth:`_before_replay` do nothing unless it needs them.
+    """
+
+    def __init__(self, device):
+        self.use_graph = str(device).startswith("cuda")
+        self.graph: torch.cuda.CUDAGraph | None = None
+        self.graph_key: tuple | None = None
+        self.eager_left = WARMUP_MINIBATCHES
+        self.captures = 0
+        self.stream = torch.cuda.Stream(device=device) if self.use_graph else None
+
+    @abc.abstractmethod
+    def step(self) -> None:
+        """One minibatch on the static tensors, with no host read."""
+
+    @abc.abstractmethod
+    def optimizer(self) -> torch.optim.Optimizer:
+        """The fused Adam that :meth:`step` steps."""
+
+    @abc.abstractmethod
+    def _capture_key(self) -> tuple:
+        """What a recording holds fixed (e.g. :func:`optimizer_key` and the minibatch's shape)."""
+
+    def _on_new_key(self) -> None:
+        """Before the warm-up of a new recording."""
+
+    def _before_capture(self) -> None:
+        """Just before a recording."""
+
+    def _before_replay(self) -> None:
+        """Just before each replay."""
+
+    def _run(self) -> None:
+        if not self.use_graph:
+            self.step()
+            return
+        key = self._capture_key()
+        if key != self.graph_key:
+            self.graph, self.graph_key, self.eager_left = None, key, WARMUP_MINIBATCHES
+            self._on_new_key()
+        if self.eager_left > 0:
+            self.eager_left -= 1
+            with self._joined_side_stream(), torch.cuda.stream(self.stream):
+                self.step()
+            return
+        if self.graph is None:
+            self._capture()
+        self._before_replay()
+        self.graph.replay()
+
+    def _capture(self) -> None:
+        """Record one minibatch; the recording runs nothing, so the replay that follows makes this minibatch."""
+        opt = self.optimizer()
+        opt.zero_grad()
+        for group in opt.param_groups:
+            group["capturable"] = True  # fused Adam keeps its step counts on the device
+        self._before_capture()
+        graph = torch.cuda.CUDAGraph()
+        with self._joined_side_stream(), torch.cuda.graph(graph, stream=self.stream):
+            self.step()
+        self.graph = graph
+        self.captures += 1
+
+    @contextlib.contextmanager
+    def _joined_side_stream(self):
+        """The side stream starts after the work queued so far, and the current stream goes on after the side's."""
+        self.stream.wait_stream(torch.cuda.current_stream())
+        yield
+        torch.cuda.current_stream().wait_stream(self.stream)
+
+
+class GraphedPPOUpdate(MinibatchReplay):
     """``alg.update()`` of rsl-rl's PPO (a feed-forward actor and critic) with one replayed graph per minibatch.
 
     The minibatches come from rsl-rl's own generator (the same indices, drawn from the same generator) and are
@@ -98,22 +195,15 @@ class GraphedPPOUpdate:
 
     def __init__(self, alg):
         check_graphable(alg)
+        super().__init__(alg.device)
         self.alg = alg
-        self.use_graph = str(alg.device).startswith("cuda")
         # the adaptive schedule in float64, as rsl-rl's Python float, so that the logged learning rate is rsl-rl's to
         # the bit; Adam reads its float32 copy (a fused CUDA Adam takes a float32 tensor learning rate)
         self.lr64 = torch.tensor(float(alg.learning_rate), dtype=torch.float64, device=alg.device)
         self.lr = torch.tensor(float(alg.learning_rate), dtype=torch.float32, device=alg.device)
         self.sums = torch.zeros(3, device=alg.device)  # value loss, surrogate loss, entropy
         self.batch = None
-        self.graph: torch.cuda.CUDAGraph | None = None
-        self.graph_key: tuple | None = None
         self.pinned: list[tuple[nn.Module, str, torch.Tensor]] = []
-        self.eager_left = WARMUP_MINIBATCHES
-        self.captures = 0
-        # one side stream for the warm-up minibatches and the recording: autograd's gradient accumulators, which the
-        # actor's distribution keeps alive from one minibatch to the next, then run on the stream that records them
-        self.stream = torch.cuda.Stream(device=alg.device) if self.use_graph else None
 
     # ------------------------------------------------------------------ one minibatch
     def step(self) -> None:
@@ -190,42 +280,17 @@ class GraphedPPOUpdate:
         for dst, src in zip(s.old_distribution_params, batch.old_distribution_params):
             dst.copy_(src)
 
-    def _run(self) -> None:
-        if not self.use_graph:
-            self.step()
-            return
-        key = self._capture_key()
-        if key != self.graph_key:
-            self.graph, self.graph_key, self.eager_left = None, key, WARMUP_MINIBATCHES
-            release_autograd_graph(self.alg.actor, self.batch.observations)
-        if self.eager_left > 0:
-            self.eager_left -= 1
-            with self._joined_side_stream(), torch.cuda.stream(self.stream):
-                self.step()
-            return
-        if self.graph is None:
-            self._capture()
-        self._restore_pinned()
-        self.graph.replay()
+    def optimizer(self) -> torch.optim.Optimizer:
+        return self.alg.optimizer
 
-    def _capture(self) -> None:
-        """Record one minibatch; the recording runs nothing, so the replay that follows makes this minibatch."""
-        self.alg.optimizer.zero_grad()
-        for group in self.alg.optimizer.param_groups:
-            group["capturable"] = True  # fused Adam keeps its step counts on the device
+    def _on_new_key(self) -> None:
+        release_autograd_graph(self.alg.actor, self.batch.observations)
+
+    def _before_capture(self) -> None:
         self.pin_buffers()
-        graph = torch.cuda.CUDAGraph()
-        with self._joined_side_stream(), torch.cuda.graph(graph, stream=self.stream):
-            self.step()
-        self.graph = graph
-        self.captures += 1
 
-    @contextlib.contextmanager
-    def _joined_side_stream(self):
-        """The side stream starts after the work queued so far, and the current stream goes on after the side's."""
-        self.stream.wait_stream(torch.cuda.current_stream())
-        yield
-        torch.cuda.current_stream().wait_stream(self.stream)
+    def _before_replay(self) -> None:
+        self._restore_pinned()
 
     def pin_buffers(self) -> None:
         """Remember the actor's and critic's buffers as they are now: the tensors a recording reads."""
@@ -247,18 +312,9 @@ class GraphedPPOUpdate:
                 module._buffers[name] = recorded
 
     def _capture_key(self) -> tuple:
-        """What a recording holds fixed: the optimizer, which parameters take a gradient, the storages of the
-        parameters and of Adam's state, the minibatch shape. A change means a new recording."""
-        opt = self.alg.optimizer
-        params = [p for g in opt.param_groups for p in g["params"]]
-        states = [t for p in params for t in opt.state.get(p, {}).values() if torch.is_tensor(t)]
-        return (
-            id(opt),
-            tuple(p.requires_grad for p in params),
-            tuple(p.data_ptr() for p in params),
-            tuple(t.data_ptr() for t in states),
-            tuple(self.batch.actions.shape),
-        )
+        """What a recording holds fixed: the optimizer's (:func:`optimizer_key`) and the minibatch shape. A change
+        means a new recording."""
+        return (*optimizer_key(self.alg.optimizer), tuple(self.batch.actions.shape))
 
 
 def _clone_batch(batch):

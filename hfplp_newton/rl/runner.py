@@ -67,6 +67,9 @@ def validate_train_config(cfg: TaskCfg) -> None:
     if cfg.train.graphed_update and not cfg.train.fused_optimizer:
         raise ConfigError("train.graphed_update=true needs train.fused_optimizer=true (its Adam reads the learning rate"
                           " from the device), got train.fused_optimizer=false")
+    if cfg.train.graphed_auxiliary_update and not cfg.train.fused_optimizer:
+        raise ConfigError("train.graphed_auxiliary_update=true needs train.fused_optimizer=true (a recorded Adam step is"
+                          " fused Adam's), got train.fused_optimizer=false")
     if cfg.train.graphed_update and cfg.train.torch_compile_mode:
         raise ConfigError("train.graphed_update=true records the uncompiled models; set train.torch_compile_mode=\"\""
                           f" (got {cfg.train.torch_compile_mode!r})")
@@ -333,6 +336,13 @@ def make_runner(
         sample_without_host_reads(runner.alg.actor)
     if cfg.train.fused_optimizer:
         fuse_optimizers(runner.alg)
+    if cfg.train.graphed_auxiliary_update:  # before graph_update, whose update calls alg.update_auxiliary
+        from .graphed_auxiliary import graph_auxiliary_update
+
+        try:
+            graph_auxiliary_update(runner.alg)
+        except ValueError as err:
+            raise ConfigError(str(err)) from err
     if cfg.train.graphed_update:
         from .graphed_update import graph_update
 

@@ -278,7 +278,8 @@ stage_gucheck() {
   # the graphed PPO update against rsl-rl's (issue 19 item 2): one update each way from one state, its parameters,
   # learning rate and losses, and the seconds of an update each way; GU_CASES: envs:steps-per-env, TF32 on both.
   # GU_TASK (hfplp): e.g. hfplp_daac, on the base S2_H (default .device/base/hfplp_rough), for stage 2's AuxiliaryPPO
-  # (and on an HFPLP base with a PD split, that split: the DAAC env must apply its base's law)
+  # (and on an HFPLP base with a PD split, that split: the DAAC env must apply its base's law); GU_AUX=1: its
+  # auxiliary network's update graphed too (train.graphed_auxiliary_update; graphed_update_check.py --auxiliary)
   local task=${GU_TASK:-hfplp} base=$PWD/${S2_H:-.device/base/hfplp_rough} sets=()
   # shellcheck disable=SC2207
   case $task in *_daac*) sets=(--set "daac.base_checkpoint=$base" $(base_split_args "$task" "$base")) ;; esac
@@ -286,7 +287,7 @@ stage_gucheck() {
     n=${case%%:*}; k=${case#*:}
     LEFT=$(left); [ $LEFT -gt 45 ] || break
     timeout $LEFT python3 tools/experiments/graphed_update_check.py --task $task "${sets[@]}" --num-envs $n --steps-per-env $k \
-      --tf32 --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
+      ${GU_AUX:+--auxiliary} --tf32 --set env.terrain.kind=heightfield --json $L/gucheck_${n}_$k.json > $L/gucheck_${n}_$k.log 2>&1
     # the gate of the stages after it: the graphed update ran and moved the parameters as rsl-rl's does, within what
     # a one-ulp change of rsl-rl's learning rate moves them (graphed_update_check.agrees)
     # (no JSON: the check did not run, e.g. a base its env refused; gucheck_<n>_<k>.log says why)

@@ -10,11 +10,16 @@
 2. Speed: the seconds of one update each way (the graph recorded once, then replayed), over ``--reps`` updates
    restored to the same state, and the seconds per minibatch.
 
+For AuxiliaryPPO (DreamWaQ's CENet, DAAC's DO) both ways end with the auxiliary network's update, eager in both unless
+``--auxiliary`` makes the graphed way's the graphed one (``train.graphed_auxiliary_update``); the auxiliary network's
+weights are restored and compared with the rest.
+
 Both ways use fused Adam (``train.fused_optimizer``), as the graphed update needs it; ``--tf32`` runs both with the
 TF32 update. On the CPU the graphed update runs its steps eagerly (a smoke run of this script).
 
 Usage:
     python tools/experiments/graphed_update_check.py --task hfplp --num-envs 16384 --steps-per-env 12 --json out.json
+    python tools/experiments/graphed_update_check.py --task hfplp_daac --auxiliary --set base=... --json out.json
 """
 
 from __future__ import annotations
@@ -38,12 +43,17 @@ def _optimizers(alg) -> dict:
     return {"adam": alg.optimizer, **({"auxiliary_adam": aux} if aux is not None else {})}
 
 
+def _models(alg) -> dict:
+    """The networks an update trains: the actor, the critic and AuxiliaryPPO's auxiliary network."""
+    aux = getattr(alg, "auxiliary", None)
+    return {"actor": alg.actor, "critic": alg.critic, **({"auxiliary": aux} if aux is not None else {})}
+
+
 def snapshot(alg) -> dict:
     """Copies of what one update reads and writes: models, the optimizers' state, the rollout storage, the RNG."""
     s = alg.storage
     return {
-        "actor": {k: v.clone() for k, v in alg.actor.state_dict().items()},
-        "critic": {k: v.clone() for k, v in alg.critic.state_dict().items()},
+        **{name: {k: v.clone() for k, v in model.state_dict().items()} for name, model in _models(alg).items()},
         **{name: {id(p): {k: v.clone() for k, v in st.items() if torch.is_tensor(v)} for p, st in opt.state.items()}
            for name, opt in _optimizers(alg).items()},
         "observations": s.observations.clone(),
@@ -58,8 +68,8 @@ def snapshot(alg) -> dict:
 
 def restore(alg, snap: dict) -> None:
     """Put ``snap`` back in place (same storages: a recorded graph stays valid)."""
-    alg.actor.load_state_dict(snap["actor"])
-    alg.critic.load_state_dict(snap["critic"])
+    for name, model in _models(alg).items():
+        model.load_state_dict(snap[name])
     for name, opt in _optimizers(alg).items():
         for p, st in opt.state.items():
             for k, v in snap[name][id(p)].items():
@@ -81,7 +91,7 @@ def restore(alg, snap: dict) -> None:
 
 
 def _params(alg) -> list[torch.Tensor]:
-    return [p.detach().clone() for p in list(alg.actor.parameters()) + list(alg.critic.parameters())]
+    return [p.detach().clone() for model in _models(alg).values() for p in model.parameters()]
 
 
 def update_difference(start: list[torch.Tensor], want: list[torch.Tensor], got: list[torch.Tensor]) -> dict:
@@ -105,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps-per-env", type=int, default=24)
     p.add_argument("--reps", type=int, default=10, help="timed updates each way")
     p.add_argument("--tf32", action="store_true", help="both ways with the TF32 update")
+    p.add_argument("--auxiliary", action="store_true",
+                   help="the graphed way's auxiliary update graphed too (train.graphed_auxiliary_update)")
     p.add_argument("--device", default="cuda:0")
     p.add_argument("--json", default=None)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -114,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from hfplp_newton.config import load_task
     from hfplp_newton.io import atomic_write_json
+    from hfplp_newton.rl.graphed_auxiliary import GraphedAuxiliaryUpdate
     from hfplp_newton.rl.graphed_update import GraphedPPOUpdate
     from hfplp_newton.rl.runner import make_runner, seed_rngs
     from hfplp_newton.tasks import make_env
@@ -142,9 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         runner.learn(num_learning_iterations=2)
     snap = held[1]
     graphed = GraphedPPOUpdate(alg)
-    auxiliary = getattr(alg, "update_auxiliary", None)
+    auxiliary = GraphedAuxiliaryUpdate(alg) if args.auxiliary else getattr(alg, "update_auxiliary", None)
 
-    def graphed_update():  # as train.graphed_update runs it (graph_update): then the auxiliary network's eager update
+    def graphed_update():  # as train.graphed_update runs it (graph_update): then the auxiliary network's update
         return {**graphed(), **(auxiliary() if auxiliary is not None else {})}
 
     sync = torch.cuda.synchronize if cuda else (lambda: None)
@@ -185,7 +198,9 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "task": args.task, "device": torch.cuda.get_device_name() if cuda else "cpu", "num_envs": args.num_envs,
         "steps_per_env": args.steps_per_env, "minibatches": minibatches, "tf32": args.tf32,
+        "auxiliary": "graphed" if args.auxiliary else ("eager" if auxiliary is not None else "none"),
         "recordings": graphed.captures,
+        **({"auxiliary_recordings": auxiliary.captures} if args.auxiliary else {}),
         "max_param_diff": versus["graphed"]["max"], "max_param": scale, "versus_eager": versus,
         "agrees": agrees(versus["graphed"], versus["eager_ulp"], scale),
         "learning_rate": {"eager": eager_lr, "graphed": graphed_lr},
