@@ -82,6 +82,21 @@ def test_the_tf32_ab_drops_the_graphed_update_only_when_this_calls_check_failed(
     assert "graphed_update" not in line and "--set train.num_steps_per_env=12" in line
 
 
+def test_a_failed_check_drops_both_graphed_updates_from_a_stages_settings(tmp_path):
+    """drop_graphed, which the tf32ab and s2train stages pass their settings through: after this call's gucheck failed,
+    neither the graphed PPO update nor the graphed auxiliary update is asked for; every other setting stays."""
+    sets = ("--set train.num_steps_per_env=12 --set train.graphed_update=true "
+            "--set train.graphed_auxiliary_update=true --set train.tf32_update=true")
+
+    def dropped():
+        script = f'L={tmp_path}; {_functions("drop_graphed")}\ndrop_graphed "{sets}"'
+        return subprocess.run(["bash", "-c", script], capture_output=True, text=True, check=True).stdout.split()
+
+    assert dropped() == sets.split()
+    (tmp_path / "gucheck_failed").touch()
+    assert dropped() == ["--set", "train.num_steps_per_env=12", "--set", "train.tf32_update=true"]
+
+
 def _gucheck(tmp_path, result, **env):
     """stage_gucheck with a stand-in python3 whose check writes the JSON given in ``result`` (or nothing) and records
     its arguments in ``args.txt``; returns the call's log folder."""

@@ -142,10 +142,10 @@ stage_s2train() {
   mark start s2train
   # the NaN check off: it only reads (the env resets a non-finite world itself), so a seed's numbers do not change.
   # S2_EXTRA: more settings of every run, e.g. the graphed update for a new series. A resumed run takes them on top of
-  # its saved config, so a series keeps the same S2_EXTRA in every call
+  # its saved config, so a series keeps the same S2_EXTRA in every call (less the graphed updates after a failed gucheck)
   # shellcheck disable=SC2086
   SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m \
-    EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false ${S2_EXTRA:-}" \
+    EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false $(drop_graphed "${S2_EXTRA:-}")" \
     tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
     $variants > $L/driver_s2train.log 2>&1 &
   watch_packing $! pack_s2
@@ -300,8 +300,12 @@ stage_gucheck() {
     mark gucheck $n $k done $verdict
   done
 }
-drop_graphed() {  # SETS: the settings less train.graphed_update=true when this call's gucheck failed
-  if [ -f $L/gucheck_failed ]; then echo "${1//--set train.graphed_update=true/}"; else echo "$1"; fi
+drop_graphed() {  # SETS: the settings less the graphed updates (PPO's, the auxiliary's) when this call's gucheck failed
+  local sets=$1
+  if [ -f $L/gucheck_failed ]; then
+    sets=${sets//--set train.graphed_update=true/}; sets=${sets//--set train.graphed_auxiliary_update=true/}
+  fi
+  echo "$sets"
 }
 stage_bench() {
   LEFT=$(left); [ $LEFT -gt 60 ] || return 0
