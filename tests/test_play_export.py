@@ -43,6 +43,9 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
         assert float(r["stance_rms_q_err_rad"]) > 0.0 and 0.0 < float(r["stance_tau_ff_share"]) < 1.0
         # the speed along the command is at most what the error leaves of it (|v| >= |v_cmd| - error)
         assert float(r["speed_mps"]) >= 1.0 - float(r["vel_tracking_error_mps"]) - 1e-6
+        # the median time of the envs' first falls: NaN when none fell, else within the walk
+        first = float(r["median_first_fall_s"])
+        assert (first != first) if int(r["falls"]) == 0 else 0.0 < first <= 0.2 + 1e-9
     # an untrained policy standing still at a 1 m/s command is about 1 m/s off, and makes no speed
     assert float(rows[0]["vel_tracking_error_mps"]) > 0.5 and abs(float(rows[0]["speed_mps"])) < 0.5
     assert "no checkpoint walks yet" in capsys.readouterr().out
@@ -73,6 +76,11 @@ def test_walk_test_rows_per_checkpoint(run_dir, tmp_path, capsys):
     assert play_main([*args, "--walk-test", str(old)]) == 0
     kept = list(csv.DictReader(old.open()))[-1]
     assert kept["stance_tau_ff_share"] == "0.6" and kept["speed_mps"] == "nan"
+    # and one written before the first-fall column
+    old.write_text(",".join(WALK_COLUMNS[:8]) + "\n7,9.5,0.1,0,1,0.05,0.6,0.95\n")
+    assert play_main([*args, "--walk-test", str(old)]) == 0
+    kept = list(csv.DictReader(old.open()))[-1]
+    assert kept["speed_mps"] == "0.95" and kept["median_first_fall_s"] == "nan"
     (tmp_path / "other.csv").write_text("a,b\n1,2\n")
     assert play_main([run_dir, "--walk-test", str(tmp_path / "other.csv")]) == 2
     assert "not a walk-test table" in capsys.readouterr().err
@@ -209,3 +217,19 @@ def test_an_oracle_run_trains_and_its_export_is_refused_in_one_line_while_a_teac
     assert_one_error_line(capsys, "hfplp-export", "cannot be exported")
     assert export_main([runs["teacher"], "--out", str(tmp_path / "t"), "--format", "jit"]) == 0
     assert (tmp_path / "t" / "policy.pt").is_file()
+
+
+def test_the_walk_tests_first_fall_times_count_each_env_once_from_the_reset():
+    """Hand-made falls: env 1 falls at the second step and again at the third (after its reset), env 2 at the third;
+    env 0 never. Each fallen env's first fall, in seconds after the reset (the step's end), sorted."""
+    from types import SimpleNamespace
+
+    from hfplp_newton.tools.play import _JointSamples
+
+    env = SimpleNamespace(num_envs=3, device="cpu", dt=0.02)
+    cfg = SimpleNamespace(env=SimpleNamespace(robot=SimpleNamespace(foot_shapes=["go2/FL_foot"])))
+    joints = _JointSamples(env, cfg)
+    for fell in ([False, False, False], [False, True, False], [False, True, True], [False, False, False]):
+        joints.add(torch.tensor(fell), keep=False)
+    assert joints.first_fall_times() == pytest.approx([0.04, 0.06])
+    assert joints.fallen == 2

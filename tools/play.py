@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import tempfile
 
@@ -188,10 +189,14 @@ class _JointSamples:
         self.base = getattr(env, "env", env)  # a DAAC env wraps the locomotion env
         self.legs = [name.rsplit("/", 1)[-1] for name in cfg.env.robot.foot_shapes]
         self.up = torch.ones(self.base.num_envs, dtype=torch.bool, device=self.base.device)
+        self.first_fall_step = torch.full((self.base.num_envs,), -1, dtype=torch.long, device=self.base.device)
+        self.steps = 0
         self.rec = {k: [] for k in self.KEYS}
 
     def add(self, fell, keep: bool) -> None:
+        self.first_fall_step.masked_fill_(self.up & fell, self.steps)  # no host read
         self.up &= ~fell
+        self.steps += 1
         if keep:
             b, act = self.base, self.base.sim.actuator
             values = (act.q_ref, b.joint_pos, b.joint_vel, act.tau_ff + act.delta_tau, act.kp, act.kd, b.foot_contact, self.up)
@@ -201,6 +206,11 @@ class _JointSamples:
     @property
     def fallen(self) -> int:
         return int((~self.up).sum())
+
+    def first_fall_times(self) -> list[float]:
+        """Each fallen env's time of its first fall [s from the reset], sorted."""
+        steps = self.first_fall_step[self.first_fall_step >= 0]
+        return sorted(float(t) for t in ((steps + 1) * self.base.dt).tolist())
 
     def report(self) -> tuple[list[dict], int]:
         """The report's rows and the number of samples they cover."""
@@ -264,13 +274,16 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
         err, falls, speed = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
         stance = stance_row(joints.report()[0])
         walks = err < args.walk_threshold and falls == 0
+        first = joints.first_fall_times()
         rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
                      "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks),
                      "stance_rms_q_err_rad": stance["rms_q_err_rad"], "stance_tau_ff_share": stance["tau_ff_share"],
-                     "speed_mps": speed})
+                     "speed_mps": speed, "median_first_fall_s": statistics.median(first) if first else float("nan")})
+        fell_at = f" (first falls at {first[0]:.2f}-{first[-1]:.2f} s, median {statistics.median(first):.2f})" if first else ""
         print(f"[hfplp-play] iteration {iteration:5d} ({rows[-1]['wall_time_s']:7.1f} s): "
-              f"error {err:.3f} m/s, speed {speed:.3f} m/s, {falls} falls, stance rms(q_ref-q) {stance['rms_q_err_rad']:.3f} rad, "
-              f"tau_ff share {stance['tau_ff_share']:.1%}{'  <- walks' if walks else ''}", flush=True)
+              f"error {err:.3f} m/s, speed {speed:.3f} m/s, {falls} falls{fell_at}, stance rms(q_ref-q) "
+              f"{stance['rms_q_err_rad']:.3f} rad, tau_ff share {stance['tau_ff_share']:.1%}{'  <- walks' if walks else ''}",
+              flush=True)
     return rows
 
 
@@ -330,8 +343,9 @@ def reward_report(args: argparse.Namespace) -> list[dict]:
 
 
 WALK_COLUMNS = ("iteration", "wall_time_s", "vel_tracking_error_mps", "falls", "walks", "stance_rms_q_err_rad",
-                "stance_tau_ff_share", "speed_mps")
-_EARLIER_WALK_COLUMNS = (WALK_COLUMNS[:5], WALK_COLUMNS[:7])  # tables written before the stance (2026-12-18) and speed columns
+                "stance_tau_ff_share", "speed_mps", "median_first_fall_s")
+# tables written before the stance (2026-12-18), speed and first-fall (2026-12-25) columns
+_EARLIER_WALK_COLUMNS = (WALK_COLUMNS[:5], WALK_COLUMNS[:7], WALK_COLUMNS[:8])
 
 
 def _read_walk_table(path: str) -> list[dict]:
