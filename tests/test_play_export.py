@@ -224,11 +224,11 @@ def test_the_walk_tests_first_fall_times_count_each_env_once_from_the_reset():
     env 0 never. Each fallen env's first fall, in seconds after the reset (the step's end), sorted."""
     from types import SimpleNamespace
 
-    from hfplp_newton.tools.play import _JointSamples
+    from hfplp_newton.tools.play import JointSamples
 
     env = SimpleNamespace(num_envs=3, device="cpu", dt=0.02)
     cfg = SimpleNamespace(env=SimpleNamespace(robot=SimpleNamespace(foot_shapes=["go2/FL_foot"])))
-    joints = _JointSamples(env, cfg)
+    joints = JointSamples(env, cfg)
     for fell in ([False, False, False], [False, True, False], [False, True, True], [False, False, False]):
         joints.add(torch.tensor(fell), keep=False)
     assert joints.first_fall_times() == pytest.approx([0.04, 0.06])

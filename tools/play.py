@@ -16,7 +16,7 @@ import statistics
 import sys
 import tempfile
 
-__all__ = ["main", "play"]
+__all__ = ["JointSamples", "flat_walk_env", "main", "play", "walk_rollout"]
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -128,7 +128,7 @@ def play(args: argparse.Namespace) -> dict:
     if args.mp4:
         recorders.append(_Mp4Recorder(args.mp4, env.sim.model, args.fps))
 
-    err, falls, _ = _rollout(env, policy, steps, recorders, every=max(int(round(1.0 / (args.fps * env.dt))), 1))
+    err, falls, _ = walk_rollout(env, policy, steps, recorders, every=max(int(round(1.0 / (args.fps * env.dt))), 1))
     for r in recorders:
         r.close()
     return {
@@ -141,8 +141,8 @@ def play(args: argparse.Namespace) -> dict:
     }
 
 
-def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0, joints=None) -> tuple[float, int, float]:
-    """Roll ``policy`` out for ``steps`` from a reset; ``joints`` (a :class:`_JointSamples`) collects the
+def walk_rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int = 0, joints=None) -> tuple[float, int, float]:
+    """Roll ``policy`` out for ``steps`` from a reset; ``joints`` (a :class:`JointSamples`) collects the
     joint report's inputs over the steps after ``settle``.
 
     Returns:
@@ -176,7 +176,7 @@ def _rollout(env, policy, steps: int, recorders=(), every: int = 1, settle: int 
     return float((err_sum / kept).mean()), int(falls.sum()), float((speed_sum / kept).mean())
 
 
-class _JointSamples:
+class JointSamples:
     """The inputs of :func:`hfplp_newton.evaluation.joint_report.joint_report` over a rollout: every env
     at every kept step, valid until the env's first fall. For a DAAC run the feed-forward torque
     includes DAAC's compensation (Eq. 9)."""
@@ -225,7 +225,7 @@ class _JointSamples:
         return rows, int(data["valid"].sum())
 
 
-def _flat_walk_env(args: argparse.Namespace):
+def flat_walk_env(args: argparse.Namespace):
     """The env of ``args.checkpoint``'s run on flat ground, nominal and without disturbances, holding
     ``--command`` (default v_x = 1 m/s): the walk test's and the joint report's. Returns
     ``(cfg, checkpoint file, env, device)``."""
@@ -267,11 +267,11 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
     wall = {int(r["iteration"]): r["wall_time_s"] for r in read_progress(os.path.join(run_dir, "progress.csv"))}
     rows = []
     for iteration, path in found:
-        cfg, _, env, device = _flat_walk_env(args)
+        cfg, _, env, device = flat_walk_env(args)
         steps = int(round(args.seconds / env.dt))
         policy, _ = load_policy(cfg, path, env, device)
-        joints = _JointSamples(env, cfg)
-        err, falls, speed = _rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
+        joints = JointSamples(env, cfg)
+        err, falls, speed = walk_rollout(env, policy, steps, settle=int(round(args.settle / env.dt)), joints=joints)
         stance = stance_row(joints.report()[0])
         walks = err < args.walk_threshold and falls == 0
         first = joints.first_fall_times()
@@ -293,10 +293,10 @@ def joint_report(args: argparse.Namespace) -> list[dict]:
     For a DAAC run the feed-forward torque includes DAAC's compensation (Eq. 9)."""
     from hfplp_newton.rl.policy import load_policy
 
-    cfg, ckpt, env, device = _flat_walk_env(args)
+    cfg, ckpt, env, device = flat_walk_env(args)
     policy, _ = load_policy(cfg, ckpt, env, device)
-    joints = _JointSamples(env, cfg)
-    _rollout(env, policy, int(round(args.seconds / env.dt)), settle=int(round(args.settle / env.dt)), joints=joints)
+    joints = JointSamples(env, cfg)
+    walk_rollout(env, policy, int(round(args.seconds / env.dt)), settle=int(round(args.settle / env.dt)), joints=joints)
     rows, samples = joints.report()
     print(f"[hfplp-play] joint report of {ckpt} ({samples} samples, {joints.fallen} of {joints.base.num_envs} envs fell)")
     print(f"  {'leg':5s} {'joint':6s} {'phase':6s} {'rms(q_ref-q)':>12s} {'|tau_ff|':>9s} {'|tau_pd|':>9s} {'tau_ff share':>12s} "

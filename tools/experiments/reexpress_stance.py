@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     from hfplp_newton.evaluation.common import save_csv
     from hfplp_newton.evaluation.joint_report import stance_row
     from hfplp_newton.rl.policy import load_policy
-    from hfplp_newton.tools.play import _flat_walk_env, _JointSamples, _rollout
+    from hfplp_newton.tools.play import JointSamples, flat_walk_env, walk_rollout
 
     rows = []
     for path in args.checkpoints:
@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
             for kp in kps:
                 ns = argparse.Namespace(checkpoint=path, settle=args.settle, seconds=args.seconds, device=args.device,
                                         num_envs=args.num_envs, seed=0, overrides=[], command=None)
-                cfg, ckpt, env, device = _flat_walk_env(ns)
+                cfg, ckpt, env, device = flat_walk_env(ns)
                 policy, _ = load_policy(cfg, ckpt, env, device)
                 base = getattr(env, "env", env)
                 act = base.sim.actuator
@@ -103,8 +103,8 @@ def main(argv: list[str] | None = None) -> int:
                 act.kp_nominal.fill_(kp)
                 act.kp.fill_(kp)
                 _patch(act, base, alpha, kp0)
-                joints = _JointSamples(env, cfg)
-                err, falls, speed = _rollout(env, policy, int(round(args.seconds / env.dt)),
+                joints = JointSamples(env, cfg)
+                err, falls, speed = walk_rollout(env, policy, int(round(args.seconds / env.dt)),
                                              settle=int(round(args.settle / env.dt)), joints=joints)
                 stance = stance_row(joints.report()[0])
                 rows.append({"checkpoint": path, "alpha": alpha, "kp": kp, "vel_tracking_error_mps": err,
