@@ -15,6 +15,7 @@ from hfplp_newton.rl.graphed_auxiliary import GraphedAuxiliaryUpdate
 from hfplp_newton.tools.train import parse_args, train
 
 from .conftest import TINY_TRAIN as TINY
+from .conftest import HostTraffic
 
 FUSED = ["--set", "train.fused_optimizer=true"]
 GRAPHED_AUX = ["--set", "train.graphed_auxiliary_update=true"]
@@ -86,26 +87,18 @@ def test_a_recording_is_renewed_when_the_minibatch_or_the_optimizer_changes(tmp_
     assert graphed._capture_key() != key
 
 
-def test_an_auxiliary_minibatch_step_reads_nothing_back_to_the_host(tmp_path, monkeypatch, request):
-    """What a CUDA graph recording refuses, caught on the CPU: the step may not read the device (``.item()``,
-    ``.tolist()``, ``bool()`` of a tensor)."""
-    steps = []
+def test_an_auxiliary_minibatch_step_moves_nothing_between_host_and_device(tmp_path, monkeypatch, request):
+    """What a CUDA graph recording refuses, caught on the CPU (``HostTraffic``: reads, uploads, boolean masks): none in
+    any step, the first (which makes the loss sums) included."""
+    traffic = []
     step = GraphedAuxiliaryUpdate.step
 
-    def refuse(what):
-        def read(*args, **kwargs):
-            raise AssertionError(f"an auxiliary minibatch step read the device: {what}")
-        return read
-
     def checked_step(self):
-        first = self.sums is None  # the first step allocates the sums: a host-side choice, no device read
-        with monkeypatch.context() as m:
-            for name in ("item", "tolist", "__bool__"):
-                m.setattr(torch.Tensor, name, refuse(f"Tensor.{name}"))
+        with HostTraffic() as seen:
             step(self)
-        steps.append(first)
+        traffic.append(seen.ops)
 
     monkeypatch.setattr(GraphedAuxiliaryUpdate, "step", checked_step)
     train(parse_args(["--task", "hfplp_daac", *_base("hfplp_daac", request), "--logdir", str(tmp_path / "run"),
                       *TINY, *FUSED, *GRAPHED_AUX]))
-    assert len(steps) > 1, "the run made no graphed auxiliary step after its first"
+    assert len(traffic) > 1 and not any(traffic), traffic
