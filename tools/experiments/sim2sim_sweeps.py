@@ -56,6 +56,9 @@ CHECKPOINTS = {
     "HFPLP (rough, PD split, speed loop 1, seed 2)": "hfplp_rough_split_loop_s2",
     "HFPLP (rough, PD split on the nominal stance zero, speed loop 1)": "hfplp_rough_split_nominal_loop",
     "HFPLP (rough, PD split on the nominal stance zero, speed loop 1, seed 2)": "hfplp_rough_split_nominal_loop_s2",
+    "HFPLP (rough, paper stage 1, seed 3)": "hfplp_rough_s3",
+    "HFPLP (rough, paper stage 1, seed 4)": "hfplp_rough_s4",
+    "HFPLP (rough, PD split on the nominal stance zero, seed 3)": "hfplp_rough_split_s3",
     "HFPLP-DAAC (PD-split base, 197 M env steps)": "hfplp_daac_rough_split",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
