@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .leg_kinematics import CONTACT_FORCE_THRESHOLD, stance_velocity
+from .leg_kinematics import CONTACT_FORCE_THRESHOLD, fade_in, stance_velocity
 
 __all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_ACTOR_GROUPS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
            "reads_stance_odometry", "reexpress_targets", "spec_from_config"]
@@ -72,6 +72,9 @@ class DeploySpec:
     odometry_contact_force: float = CONTACT_FORCE_THRESHOLD
     """[N] the vertical foot force above which the stance odometry counts a foot as standing (training's
     ``env.observations.odometry_contact_force``)."""
+    odometry_fade_in_s: float = 0.0
+    """[s] from the loop's start (a reset), the stance odometry's v_x and v_y blend in from the command
+    (training's ``env.observations.odometry_fade_in_s``; ``leg_kinematics.fade_in``)."""
     pd_fraction: float = 1.0
     """alpha of the actuator law the policy was trained with (``env.actuator.pd_fraction``): the motors get alpha of
     its PD error, the rest in tau_ff (:func:`reexpress_targets`)."""
@@ -165,6 +168,7 @@ def spec_from_config(cfg, joint_names: list[str], default_joint_pos, torque_limi
         compensation_clip=DAAC_CLIP_ACTIONS if cfg.daac.base_checkpoint else 0.0,
         legs=list(legs) if odometry else [],
         odometry_contact_force=float(o.odometry_contact_force),
+        odometry_fade_in_s=float(o.odometry_fade_in_s) if odometry else 0.0,
         pd_fraction=float(a.pd_fraction),
     )
 
@@ -215,6 +219,9 @@ class DeployController:
             raise ValueError(f"deploy loop: pd_fraction must be in (0, 1], got {pd_fraction}")
         if not 0.0 < spec.pd_fraction <= 1.0:
             raise ValueError(f"deploy spec: pd_fraction must be in (0, 1], got {spec.pd_fraction}")
+        if not 0.0 <= spec.odometry_fade_in_s < float("inf"):
+            raise ValueError(f"deploy spec: odometry_fade_in_s must be a finite number of seconds >= 0, got "
+                             f"{spec.odometry_fade_in_s}")
         self.pd_fraction = float(pd_fraction) * float(spec.pd_fraction)
         self.kp_assumed = float(spec.kp)
         """The gain the policy's targets assume (the trained Kp) [N·m/rad]; the re-expression of ``pd_fraction``
@@ -254,6 +261,8 @@ class DeployController:
         self.history: np.ndarray | None = None
         self.velocity = np.zeros(3)
         """The stance odometry of the last observation [m/s] (a policy that reads it)."""
+        self.observations = 0
+        """Observations since the reset: the time of the odometry's fade-in."""
 
     @property
     def reads_odometry(self) -> bool:
@@ -283,6 +292,10 @@ class DeployController:
                 raise ValueError(f"deploy loop: the policy reads the stance odometry: observe needs "
                                  f"{len(self.spec.legs)} foot contact flags, got {foot_contact!r}")
             self.velocity = stance_velocity(self.spec.legs, q, qd, ang_vel_b, gravity_b, foot_contact)
+            if self.spec.odometry_fade_in_s > 0.0:
+                self.velocity = fade_in(self.velocity, np.asarray(command, dtype=float)[:2],
+                                        self.observations * self.spec.policy_dt, self.spec.odometry_fade_in_s)
+        self.observations += 1
         obs = self.observation(ang_vel_b, gravity_b, command, q, qd)
         self.q_observed = np.array(q, dtype=float)
         if self.history is None:

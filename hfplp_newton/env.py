@@ -95,7 +95,8 @@ class LocomotionEnv:
         # a device index: a Python list would be uploaded on every step, which a CUDA graph cannot record
         self._foot_body_index = torch.as_tensor(lay.foot_bodies, dtype=torch.long, device=dev)
         self.leg_odometry = LegOdometry(model, lay, self._foot_offset, self._foot_radius,
-                                        cfg.observations.odometry_contact_force, cfg.observations.odometry_frames)
+                                        cfg.observations.odometry_contact_force, cfg.observations.odometry_frames,
+                                        cfg.observations.odometry_fade_in_s)
 
         if cfg.actuator.feedforward_offset == "stance":
             # the nominal robot's stance (until 2026-12-25 world 0's randomized one: up to 0.96 N·m between a training

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CONTACT_FORCE_THRESHOLD", "leg_velocities", "stance_velocity"]
+__all__ = ["CONTACT_FORCE_THRESHOLD", "fade_in", "leg_velocities", "stance_velocity"]
 
 CONTACT_FORCE_THRESHOLD = 1.0
 """A foot is in contact when its vertical contact force exceeds this [N] (training's ``foot_contact``)."""
@@ -80,3 +80,17 @@ def stance_velocity(legs: list[dict], q, qd, gyro, gravity, contact) -> np.ndarr
     if weight.sum() <= 0.0:
         weight = np.ones(len(legs))
     return (per_leg * weight[:, None]).sum(0) / weight.sum()
+
+
+def fade_in(estimate, command, elapsed_s, fade_in_s: float):
+    """The planar (x, y) components of a base velocity ``estimate`` (..., 3) [m/s] blended in from the velocity
+    ``command`` (..., 2) [m/s] over the first ``fade_in_s`` seconds after a reset, ``elapsed_s`` [s] into it
+    (a float, or an array of one per row): c + s (v - c), s rising linearly from 0 to 1; the vertical component as
+    it is. A speed loop written into a policy's weights (``reparam.add_speed_feedback``) acts on c + k (c - v): faded
+    in, it asks for c itself at the start from standstill, where the stance odometry is three times noisier than in
+    the walk (``docs/training.md``, 2026-12-25 08:55). A new array (numpy or torch, as ``estimate``)."""
+    share = elapsed_s / fade_in_s
+    share = share.clip(max=1.0)[..., None] if hasattr(share, "clip") else min(share, 1.0)
+    out = estimate * 1.0
+    out[..., :2] = command + share * (estimate[..., :2] - command)
+    return out

@@ -19,7 +19,8 @@ NO_NOISE = "env.observations.noise={base_ang_vel=0.0, projected_gravity=0.0, joi
                                          ("dreamwaq_rough_dist:train.actor.velocity_input=odometry", 100),
                                          ("hfplp_rough_dist:env.actuator.pd_fraction=0.25", 100),
                                          ("hfplp_rough_dist+odometry", 100), ("hfplp_rough", 100),
-                                         ("hfplp_rough_split_loop", 100)])
+                                         ("hfplp_rough_split_loop", 100),
+                                         ("hfplp_rough_split_loop:env.observations.odometry_fade_in_s=1.0", 100)])
 def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, tmp_path):
     """Exported policy + deploy loop in CPU MuJoCo on the MjModel Newton compiled, against LocomotionEnv
     (noise-free observations, nominal robot) at v_x = 1 m/s: the same path within 1e-5 m and the same
@@ -34,7 +35,8 @@ def test_deploy_loop_on_newtons_compiled_model_reproduces_the_env(name, steps, t
     ``hfplp_rough``: tau_ff zeroed at the stance torques, which the export and the env must compute alike (until
     2026-12-25 each on its own randomized world 0: 0.96 N·m apart). ``hfplp_rough_split_loop``: the split HFPLP with a
     speed loop of gain 1 through that odometry in its weights, where the estimate steers the policy as the command
-    does."""
+    does; with ``odometry_fade_in_s=1.0`` the estimate it reads fades in from the command over the first second,
+    the env by each env's time since its reset and the loop by its own since its start."""
     import dataclasses
 
     import mujoco
@@ -424,3 +426,22 @@ def test_the_deploy_spec_refuses_an_odometry_averaged_over_frames():
         spec_from_config(cfg, ["j"] * 12, [0.0] * 12, [1.0] * 12, [0.0] * 12, legs=[{}])
     cfg, _ = load_run_config(run)
     assert spec_from_config(cfg, ["j"] * 12, [0.0] * 12, [1.0] * 12, [0.0] * 12, legs=[{}]).extra_inputs == ["stance_odometry"]
+
+
+def test_the_deploy_spec_carries_the_odometrys_fade_in_and_the_loop_refuses_a_negative_one():
+    """``env.observations.odometry_fade_in_s`` goes into the spec of a policy that reads the stance odometry (0 for one
+    that does not: it has no odometry to fade), and the loop refuses a negative fade by name."""
+    import dataclasses
+
+    from hfplp_newton.deploy import DeployController, spec_from_config
+    from hfplp_newton.rl.policy import load_run_config
+
+    joints = (["j"] * 12, [0.0] * 12, [1.0] * 12, [0.0] * 12)
+    cfg, _ = load_run_config(os.path.join(CHECKPOINTS, "hfplp_rough_split_nominal_loop"), ["env.observations.odometry_fade_in_s=1.5"])
+    spec = spec_from_config(cfg, *joints, legs=[{}])
+    assert spec.odometry_fade_in_s == 1.5
+    plain, _ = load_run_config(os.path.join(CHECKPOINTS, "hfplp_rough_split"), ["env.observations.odometry_fade_in_s=1.5"])
+    assert spec_from_config(plain, *joints).odometry_fade_in_s == 0.0
+    with pytest.raises(ValueError, match="odometry_fade_in_s must be a finite number of seconds >= 0, got -0.5"):
+        DeployController(dataclasses.replace(spec, odometry_fade_in_s=-0.5), lambda x: x)
+

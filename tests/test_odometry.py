@@ -98,3 +98,43 @@ def test_the_odometry_averaged_over_frames_is_the_mean_of_the_last_single_frame_
     assert (torch.stack(one[2:]) - torch.stack(three[2:])).abs().max() > 1e-3  # the averaging changed it
     with pytest.raises(ValueError, match="odometry_frames must be a whole number of frames >= 1, got 0"):
         make_env(1, "dreamwaq", [*overrides, "env.observations.odometry_frames=0"])
+
+
+def test_the_odometry_faded_in_is_the_command_at_the_reset_and_the_estimate_after_the_fade():
+    """``env.observations.odometry_fade_in_s = T``: the same rollout's one-frame estimate v blended in from the
+    command c as c + s (v - c) in x and y, s = t / T (t since the reset), and v itself from T on; v_z as measured."""
+    overrides = ["env.disturbance.enabled=false"]
+    plain = make_env(2, "dreamwaq", overrides)
+    fade = 4 * plain.dt
+    faded = make_env(2, "dreamwaq", [*overrides, f"env.observations.odometry_fade_in_s={fade}"])
+    for env in (plain, faded):
+        env.commands_manager.set_fixed(torch.tensor([0.8, -0.3, 0.0]))
+    one, blended = [plain.reset()["odometry"].clone()], [faded.reset()["odometry"].clone()]
+    g = torch.Generator().manual_seed(1)
+    for _ in range(6):
+        a = torch.randn(2, plain.num_actions, generator=g)
+        one.append(plain.step(a)[0]["odometry"].clone())
+        blended.append(faded.step(a)[0]["odometry"].clone())
+        assert not plain.reset_buf.any()
+    command = plain.commands[:, :2]
+    for t, (v, got) in enumerate(zip(one, blended)):
+        share = min(t / 4, 1.0)
+        torch.testing.assert_close(got[:, :2], command + share * (v[:, :2] - command), rtol=0.0, atol=1e-6)
+        torch.testing.assert_close(got[:, 2], v[:, 2], rtol=0.0, atol=0.0)
+    assert (one[1][:, :2] - blended[1][:, :2]).abs().max() > 1e-3  # the fade changed the early frames
+    with pytest.raises(ValueError, match="odometry_fade_in_s must be a finite number of seconds >= 0, got -1"):
+        make_env(1, "dreamwaq", [*overrides, "env.observations.odometry_fade_in_s=-1"])
+
+
+def test_the_fade_in_blends_numpy_and_torch_alike():
+    """``leg_kinematics.fade_in``, the env's (torch, one time per env) and the deploy loop's (numpy, one time)."""
+    from hfplp_newton.leg_kinematics import fade_in
+
+    v, c = np.array([1.4, 0.2, -0.1]), np.array([1.0, 0.0])
+    assert np.allclose(fade_in(v, c, 0.0, 1.0), [1.0, 0.0, -0.1])
+    assert np.allclose(fade_in(v, c, 0.25, 1.0), [1.1, 0.05, -0.1])
+    assert np.allclose(fade_in(v, c, 3.0, 1.0), v)
+    rows = torch.tensor([[1.4, 0.2, -0.1], [0.6, -0.2, 0.3]])
+    got = fade_in(rows, torch.tensor([[1.0, 0.0], [1.0, 0.0]]), torch.tensor([0.25, 2.0]), 1.0)
+    torch.testing.assert_close(got, torch.tensor([[1.1, 0.05, -0.1], [0.6, -0.2, 0.3]]))
+    assert rows[0, 0] == 1.4  # a new array: the estimate is not changed in place

@@ -33,3 +33,19 @@ def test_a_plain_run_gets_the_odometry_and_the_loop_in_a_folder_of_its_own(tiny_
     # and a folder that carries the loop is not given a second one
     assert speed_feedback.main([dst, str(tmp_path / "twice"), "--gain", "1"]) == 2
     assert_one_error_line(capsys, "speed_feedback", "carries a speed loop of gain 1 already")
+
+
+def test_the_loop_can_fade_in_and_its_folder_and_export_carry_the_fade(tiny_hfplp_run, tmp_path, capsys):
+    from hfplp_newton.deploy import DeploySpec
+    from hfplp_newton.tools.export import export
+
+    dst = str(tmp_path / "faded")
+    assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "1", "--fade-in", "1.5"]) == 0
+    assert "fade-in 1.5 s" in capsys.readouterr().out
+    cfg, _ = load_run_config(dst)
+    assert cfg.env.observations.odometry_fade_in_s == 1.5 and cfg.train.speed_feedback_gain == 1.0
+    export(dst, str(tmp_path / "exported"), ["jit"])
+    assert DeploySpec.load(str(tmp_path / "exported" / "deploy.json")).odometry_fade_in_s == 1.5
+    assert speed_feedback.main([tiny_hfplp_run, str(tmp_path / "bad"), "--gain", "1", "--fade-in", "-1"]) == 2
+    assert_one_error_line(capsys, "speed_feedback", "--fade-in must be a finite number of seconds >= 0, got -1")
+    assert not os.path.exists(tmp_path / "bad")

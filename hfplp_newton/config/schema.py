@@ -274,6 +274,11 @@ class ObsCfg:
     """The ``"odometry"`` observation as the mean of the stance odometry over the last N policy frames (after a
     reset, of the frames since): 1, the newest alone. More smooths its per-frame noise (0.25 m/s rms in the walk
     test) for a speed loop through it, at (N - 1) / 2 frames of lag. The deploy loop takes 1 only."""
+    odometry_fade_in_s: float = 0.0
+    """[s] after each reset, the ``"odometry"`` observation's v_x and v_y blend linearly from the velocity command to
+    the estimate (``leg_kinematics.fade_in``): a speed loop written into the weights (``train.speed_feedback_gain``)
+    then asks for the command itself at the start from standstill and closes fully after this time. The deploy loop
+    does the same from its start (``deploy.json`` carries it). 0: the estimate from the first frame."""
 
 
 @dataclass

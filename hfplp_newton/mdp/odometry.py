@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..leg_kinematics import CONTACT_FORCE_THRESHOLD
+from ..leg_kinematics import CONTACT_FORCE_THRESHOLD, fade_in
 from ..math import quat_rotate, quat_rotate_inv
 
 __all__ = ["CONTACT_FORCE_THRESHOLD", "LegOdometry", "stance_average"]
@@ -40,16 +40,21 @@ class LegOdometry:
         foot_radius: Each foot sphere's radius (feet,) [m].
         contact_force: The vertical foot force [N] above which a foot counts as standing (``ObsCfg.odometry_contact_force``).
         frames: The policy frames :meth:`observe` averages the estimate over (``ObsCfg.odometry_frames``).
+        fade_in_s: The seconds after a reset over which :meth:`observe` blends the planar estimate in from the
+            velocity command (``ObsCfg.odometry_fade_in_s``; 0: none).
     """
 
     def __init__(self, model, layout, foot_offset: torch.Tensor, foot_radius: torch.Tensor,
-                 contact_force: float = CONTACT_FORCE_THRESHOLD, frames: int = 1):
+                 contact_force: float = CONTACT_FORCE_THRESHOLD, frames: int = 1, fade_in_s: float = 0.0):
         if not contact_force > 0.0:
             raise ValueError(f"the odometry's foot contact force must be above 0 N, got {contact_force}")
         if int(frames) != frames or frames < 1:
             raise ValueError(f"env.observations.odometry_frames must be a whole number of frames >= 1, got {frames}")
+        if not 0.0 <= fade_in_s < float("inf"):
+            raise ValueError(f"env.observations.odometry_fade_in_s must be a finite number of seconds >= 0, got {fade_in_s}")
         self.contact_force = float(contact_force)
         self.frames = int(frames)
+        self.fade_in_s = float(fade_in_s)
         # the last estimates, how many of them count, and their slots' order; made at the first observe
         self._recent = self._count = self._slot = None
         parent, child = model.joint_parent.numpy(), model.joint_child.numpy()
@@ -132,9 +137,16 @@ class LegOdometry:
 
     def observe(self, env, noise: torch.Tensor, reset_mask: torch.Tensor) -> torch.Tensor:
         """The ``"odometry"`` observation (envs, 3) [m/s]: :meth:`policy_frame_estimate` averaged over the last
-        ``frames`` calls, one a policy frame; an env in ``reset_mask`` starts its average again. In place, so a
-        recorded env step replays it (the buffers are made at the first call, which runs eagerly)."""
-        estimate = self.policy_frame_estimate(env, noise)
+        ``frames`` calls (:meth:`averaged`), then faded in from the command after each reset (:func:`fade_in`)."""
+        estimate = self.averaged(self.policy_frame_estimate(env, noise), reset_mask)
+        if self.fade_in_s <= 0.0:
+            return estimate
+        return fade_in(estimate, env.commands[:, :2], env.episode_steps.to(estimate.dtype) * env.dt, self.fade_in_s)
+
+    def averaged(self, estimate: torch.Tensor, reset_mask: torch.Tensor) -> torch.Tensor:
+        """``estimate`` averaged over the last ``frames`` calls, one a policy frame; an env in ``reset_mask`` starts
+        its average again. In place, so a recorded env step replays it (the buffers are made at the first call, which
+        runs eagerly)."""
         if self.frames == 1:
             return estimate
         if self._recent is None:

@@ -9,8 +9,12 @@ A fine-tune from a stage-1 run closes the same loop at its start with ``--set tr
 Why: every closing's speed follows the joint damping it meets, by 0.18-0.24 m/s per N·m·s/rad, and a policy trained on
 the odometry input gives it 2.5 % of the command's weight (docs/training.md, 2026-12-25).
 
-Usage: python tools/experiments/speed_feedback.py SRC DST --gain K   (SRC: a run folder, its newest checkpoint, or a
-       checkpoint file with config.json beside it; DST: a new folder)
+``--fade-in S`` fades the odometry the loop reads in from the command over the first S seconds after each reset, so
+the loop asks for the command itself at the start from standstill (seed 3's closing with the loop fell in 13 of 64
+walks without it, in none with S = 1; docs/training.md, 2026-12-25 08:55).
+
+Usage: python tools/experiments/speed_feedback.py SRC DST --gain K [--fade-in S]   (SRC: a run folder, its newest
+       checkpoint, or a checkpoint file with config.json beside it; DST: a new folder)
 """
 
 from __future__ import annotations
@@ -24,9 +28,11 @@ import sys
 __all__ = ["main", "write_speed_feedback"]
 
 
-def write_speed_feedback(src: str, dst: str, gain: float) -> str:
+def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0) -> str:
     """Write ``src`` with the speed loop at ``gain`` as the run folder ``dst`` (which must not exist); returns the
-    checkpoint written."""
+    checkpoint written. ``fade_in_s`` > 0: the odometry the loop reads fades in from the command over that many
+    seconds after each reset (``env.observations.odometry_fade_in_s``, which the folder's config and its export
+    carry)."""
     from hfplp_newton.config import ConfigError, config_to_dict
     from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS
     from hfplp_newton.io import atomic_torch_save, atomic_write_json
@@ -34,6 +40,8 @@ def write_speed_feedback(src: str, dst: str, gain: float) -> str:
     from hfplp_newton.rl.reparam import adapt_for_fine_tune
     from hfplp_newton.rl.runner import load_checkpoint
 
+    if not 0.0 <= fade_in_s < float("inf"):
+        raise ConfigError(f"--fade-in must be a finite number of seconds >= 0, got {fade_in_s}")
     if os.path.exists(dst):
         raise ConfigError(f"{dst!r} exists: the speed-loop checkpoint needs a new folder")
     cfg, path = load_run_config(src)
@@ -45,6 +53,7 @@ def write_speed_feedback(src: str, dst: str, gain: float) -> str:
     looped.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
     looped.train.speed_feedback_gain = gain
     data, _ = adapt_for_fine_tune(cfg, looped, load_checkpoint(path, "cpu"), source=path)
+    cfg.env.observations.odometry_fade_in_s = float(fade_in_s)
     os.makedirs(dst)
     atomic_write_json(os.path.join(dst, "config.json"), config_to_dict(cfg))
     progress = os.path.join(os.path.dirname(path), "progress.csv")
@@ -62,13 +71,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("src")
     p.add_argument("dst")
     p.add_argument("--gain", type=float, required=True, help="the loop's gain K (0: the odometry input alone)")
+    p.add_argument("--fade-in", type=float, default=0.0, metavar="S",
+                   help="seconds after each reset over which the odometry the loop reads fades in from the command "
+                        "(env.observations.odometry_fade_in_s; default 0)")
     args = p.parse_args(argv)
     try:
-        out = write_speed_feedback(args.src, args.dst, args.gain)
+        out = write_speed_feedback(args.src, args.dst, args.gain, args.fade_in)
     except (ConfigError, FileNotFoundError) as err:
         print(f"speed_feedback: error: {err}", file=sys.stderr)
         return 2
-    print(f"[speed_feedback] wrote {out} (gain {args.gain:g})")
+    print(f"[speed_feedback] wrote {out} (gain {args.gain:g}" + (f", fade-in {args.fade_in:g} s)" if args.fade_in else ")"))
     return 0
 
 
