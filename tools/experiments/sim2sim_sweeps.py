@@ -60,6 +60,9 @@ CHECKPOINTS = {
     "HFPLP (rough, paper stage 1, seed 4)": "hfplp_rough_s4",
     "HFPLP (rough, PD split on the nominal stance zero, seed 3)": "hfplp_rough_split_s3",
     "HFPLP-DAAC (PD-split base, 197 M env steps)": "hfplp_daac_rough_split",
+    "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s)": "hfplp_rough_split_nominal_loop_fade",
+    "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 2)": "hfplp_rough_split_nominal_loop_fade_s2",
+    "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 3)": "hfplp_rough_split_nominal_loop_fade_s3",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
