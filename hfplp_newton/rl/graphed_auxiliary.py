@@ -3,7 +3,8 @@ minibatch (issue 19).
 
 Stage 2's learning phase at 16384 envs x 12 steps takes 0.157 s an iteration on an H200 against stage 1's 0.068 s
 with the graphed PPO update (``docs/benchmarks.md``, 2026-12-25 08:55): the difference is the DO's eager update, 20
-minibatches of a forward, a backward, the clipping and Adam, each a few hundred op calls. :class:`GraphedAuxiliaryUpdate`
+minibatches of a forward, a backward, the clipping and Adam, each about 160 dispatcher ops (counted on the CPU), some
+3,200 launches an update that the host issues one by one. :class:`GraphedAuxiliaryUpdate`
 makes ``AuxiliaryPPO.update_auxiliary`` step for step (the same rows, the same random minibatch split, the same
 losses summed in the same order) with the minibatch gathered into static tensors and the losses read once per
 update; on CUDA it replays one recorded minibatch (:class:`~hfplp_newton.rl.graphed_update.MinibatchReplay`). On the
