@@ -78,19 +78,31 @@ def test_the_env_odometry_counts_a_foot_as_standing_above_its_own_contact_force(
         LegOdometry(None, None, None, None, contact_force=0.0)
 
 
+def _odometry_side_by_side(setting: str, steps: int, seed: int, command=None):
+    """Two 2-world DreamWaQ envs, one with ``setting``, driven by the same random actions from a reset (and the same
+    fixed ``command``, if given): (the plain env, its odometry observations, the other's), the reset's first. No env
+    may reset on the way, so every step counts."""
+    overrides = ["env.disturbance.enabled=false"]
+    plain, other = make_env(2, "dreamwaq", overrides), make_env(2, "dreamwaq", [*overrides, setting])
+    if command is not None:
+        for env in (plain, other):
+            env.commands_manager.set_fixed(torch.tensor(command))
+    ours, theirs = [plain.reset()["odometry"].clone()], [other.reset()["odometry"].clone()]
+    g = torch.Generator().manual_seed(seed)
+    for _ in range(steps):
+        a = torch.randn(2, plain.num_actions, generator=g)
+        ours.append(plain.step(a)[0]["odometry"].clone())
+        theirs.append(other.step(a)[0]["odometry"].clone())
+        assert not plain.reset_buf.any()
+    return plain, ours, theirs
+
+
 def test_the_odometry_averaged_over_frames_is_the_mean_of_the_last_single_frame_estimates():
     """``env.observations.odometry_frames = 3``: the observation is the mean of the last three one-frame estimates
     of the same rollout (an env just reset averages the frames since its reset); the physics and the noise are
     untouched by it, so a one-frame env driven by the same actions gives those estimates."""
     overrides = ["env.disturbance.enabled=false"]
-    single, averaged = make_env(2, "dreamwaq", overrides), make_env(2, "dreamwaq", [*overrides, "env.observations.odometry_frames=3"])
-    one, three = [single.reset()["odometry"].clone()], [averaged.reset()["odometry"].clone()]
-    g = torch.Generator().manual_seed(0)
-    for _ in range(8):
-        a = torch.randn(2, single.num_actions, generator=g)
-        one.append(single.step(a)[0]["odometry"].clone())
-        three.append(averaged.step(a)[0]["odometry"].clone())
-        assert not single.reset_buf.any()  # no env reset on the way: every step counts
+    _, one, three = _odometry_side_by_side("env.observations.odometry_frames=3", steps=8, seed=0)
     torch.testing.assert_close(three[0], one[0])  # right after the reset: that frame alone
     torch.testing.assert_close(three[1], (one[0] + one[1]) / 2)
     for t in range(2, 9):
@@ -104,18 +116,10 @@ def test_the_odometry_faded_in_is_the_command_at_the_reset_and_the_estimate_afte
     """``env.observations.odometry_fade_in_s = T``: the same rollout's one-frame estimate v blended in from the
     command c as c + s (v - c) in x and y, s = t / T (t since the reset), and v itself from T on; v_z as measured."""
     overrides = ["env.disturbance.enabled=false"]
-    plain = make_env(2, "dreamwaq", overrides)
-    fade = 4 * plain.dt
-    faded = make_env(2, "dreamwaq", [*overrides, f"env.observations.odometry_fade_in_s={fade}"])
-    for env in (plain, faded):
-        env.commands_manager.set_fixed(torch.tensor([0.8, -0.3, 0.0]))
-    one, blended = [plain.reset()["odometry"].clone()], [faded.reset()["odometry"].clone()]
-    g = torch.Generator().manual_seed(1)
-    for _ in range(6):
-        a = torch.randn(2, plain.num_actions, generator=g)
-        one.append(plain.step(a)[0]["odometry"].clone())
-        blended.append(faded.step(a)[0]["odometry"].clone())
-        assert not plain.reset_buf.any()
+    fade = 4 * 0.02  # four policy steps
+    plain, one, blended = _odometry_side_by_side(f"env.observations.odometry_fade_in_s={fade}", steps=6, seed=1,
+                                                 command=[0.8, -0.3, 0.0])
+    assert plain.dt == pytest.approx(0.02)
     command = plain.commands[:, :2]
     for t, (v, got) in enumerate(zip(one, blended)):
         share = min(t / 4, 1.0)
