@@ -102,3 +102,15 @@ def test_an_auxiliary_minibatch_step_moves_nothing_between_host_and_device(tmp_p
     train(parse_args(["--task", "hfplp_daac", *_base("hfplp_daac", request), "--logdir", str(tmp_path / "run"),
                       *TINY, *FUSED, *GRAPHED_AUX]))
     assert len(traffic) > 1 and not any(traffic), traffic
+
+
+def test_a_run_with_the_graphed_auxiliary_update_resumes_with_it(tmp_path, request):
+    """A resumed run reads the setting from its saved config and graphs the auxiliary update again; the resumed
+    checkpoint's auxiliary Adam state is loaded into the optimizer the graph steps (a load makes its state anew)."""
+    first, _ = train(parse_args(["--task", "hfplp_daac", *_base("hfplp_daac", request), "--logdir", str(tmp_path),
+                                 *TINY, *FUSED, *GRAPHED_AUX]))
+    resumed, runner = train(parse_args(["--resume", first["run_dir"], *TINY, "--max-iterations", "3"]))
+    assert resumed["iterations"] == 3
+    graphed = runner.alg.graphed_auxiliary_update
+    assert isinstance(graphed, GraphedAuxiliaryUpdate) and graphed.optimizer() is runner.alg.auxiliary_optimizer
+    assert runner.alg.auxiliary_optimizer.state, "the resumed auxiliary Adam has no state"
