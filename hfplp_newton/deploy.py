@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .leg_kinematics import CONTACT_FORCE_THRESHOLD, fade_in, stance_velocity
+from .leg_kinematics import CONTACT_FORCE_THRESHOLD, check_fade_in, fade_in, stance_velocity
 
 __all__ = ["DEPLOY_OBS_TERMS", "ODOMETRY_ACTOR_GROUPS", "ODOMETRY_INPUT", "DeployController", "DeploySpec", "gravity_in_base", "load_exported_policy",
            "reads_stance_odometry", "reexpress_targets", "spec_from_config"]
@@ -219,9 +219,7 @@ class DeployController:
             raise ValueError(f"deploy loop: pd_fraction must be in (0, 1], got {pd_fraction}")
         if not 0.0 < spec.pd_fraction <= 1.0:
             raise ValueError(f"deploy spec: pd_fraction must be in (0, 1], got {spec.pd_fraction}")
-        if not 0.0 <= spec.odometry_fade_in_s < float("inf"):
-            raise ValueError(f"deploy spec: odometry_fade_in_s must be a finite number of seconds >= 0, got "
-                             f"{spec.odometry_fade_in_s}")
+        check_fade_in(spec.odometry_fade_in_s, "deploy spec: odometry_fade_in_s")
         self.pd_fraction = float(pd_fraction) * float(spec.pd_fraction)
         self.kp_assumed = float(spec.kp)
         """The gain the policy's targets assume (the trained Kp) [N·m/rad]; the re-expression of ``pd_fraction``

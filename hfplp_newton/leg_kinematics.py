@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CONTACT_FORCE_THRESHOLD", "fade_in", "leg_velocities", "stance_velocity"]
+__all__ = ["CONTACT_FORCE_THRESHOLD", "check_fade_in", "fade_in", "leg_velocities", "stance_velocity"]
 
 CONTACT_FORCE_THRESHOLD = 1.0
 """A foot is in contact when its vertical contact force exceeds this [N] (training's ``foot_contact``)."""
@@ -80,6 +80,13 @@ def stance_velocity(legs: list[dict], q, qd, gyro, gravity, contact) -> np.ndarr
     if weight.sum() <= 0.0:
         weight = np.ones(len(legs))
     return (per_leg * weight[:, None]).sum(0) / weight.sum()
+
+
+def check_fade_in(fade_in_s: float, setting: str) -> float:
+    """``fade_in_s`` as a float; ``ValueError`` naming ``setting`` unless it is a finite number of seconds >= 0."""
+    if not 0.0 <= fade_in_s < float("inf"):
+        raise ValueError(f"{setting} must be a finite number of seconds >= 0, got {fade_in_s}")
+    return float(fade_in_s)
 
 
 def fade_in(estimate, command, elapsed_s, fade_in_s: float):

@@ -275,11 +275,12 @@ def walk_test(args: argparse.Namespace) -> list[dict]:
         stance = stance_row(joints.report()[0])
         walks = err < args.walk_threshold and falls == 0
         first = joints.first_fall_times()
+        median = statistics.median(first) if first else float("nan")
         rows.append({"iteration": iteration, "wall_time_s": wall.get(iteration, float("nan")),
                      "vel_tracking_error_mps": err, "falls": falls, "walks": int(walks),
                      "stance_rms_q_err_rad": stance["rms_q_err_rad"], "stance_tau_ff_share": stance["tau_ff_share"],
-                     "speed_mps": speed, "median_first_fall_s": statistics.median(first) if first else float("nan")})
-        fell_at = f" (first falls at {first[0]:.2f}-{first[-1]:.2f} s, median {statistics.median(first):.2f})" if first else ""
+                     "speed_mps": speed, "median_first_fall_s": median})
+        fell_at = f" (first falls at {first[0]:.2f}-{first[-1]:.2f} s, median {median:.2f})" if first else ""
         print(f"[hfplp-play] iteration {iteration:5d} ({rows[-1]['wall_time_s']:7.1f} s): "
               f"error {err:.3f} m/s, speed {speed:.3f} m/s, {falls} falls{fell_at}, stance rms(q_ref-q) "
               f"{stance['rms_q_err_rad']:.3f} rad, tau_ff share {stance['tau_ff_share']:.1%}{'  <- walks' if walks else ''}",

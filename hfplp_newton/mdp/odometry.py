@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..leg_kinematics import CONTACT_FORCE_THRESHOLD, fade_in
+from ..leg_kinematics import CONTACT_FORCE_THRESHOLD, check_fade_in, fade_in
 from ..math import quat_rotate, quat_rotate_inv
 
 __all__ = ["CONTACT_FORCE_THRESHOLD", "LegOdometry", "stance_average"]
@@ -50,11 +50,9 @@ class LegOdometry:
             raise ValueError(f"the odometry's foot contact force must be above 0 N, got {contact_force}")
         if int(frames) != frames or frames < 1:
             raise ValueError(f"env.observations.odometry_frames must be a whole number of frames >= 1, got {frames}")
-        if not 0.0 <= fade_in_s < float("inf"):
-            raise ValueError(f"env.observations.odometry_fade_in_s must be a finite number of seconds >= 0, got {fade_in_s}")
         self.contact_force = float(contact_force)
         self.frames = int(frames)
-        self.fade_in_s = float(fade_in_s)
+        self.fade_in_s = check_fade_in(fade_in_s, "env.observations.odometry_fade_in_s")
         # the last estimates, how many of them count, and their slots' order; made at the first observe
         self._recent = self._count = self._slot = None
         parent, child = model.joint_parent.numpy(), model.joint_child.numpy()

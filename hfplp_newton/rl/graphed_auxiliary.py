@@ -20,7 +20,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from hfplp_newton.rl.graphed_update import MinibatchReplay, optimizer_key
+from hfplp_newton.rl.graphed_update import MinibatchReplay, check_fused_adam, optimizer_key
 from hfplp_newton.rl.ppo import minibatch_indices
 
 __all__ = ["GraphedAuxiliaryUpdate", "graph_auxiliary_update"]
@@ -41,10 +41,7 @@ class GraphedAuxiliaryUpdate(MinibatchReplay):
                              "CENet, DAAC's DO); this task's actor has none")
         if alg.is_multi_gpu:
             raise ValueError("train.graphed_auxiliary_update does not support multi-GPU training")
-        opt = alg.auxiliary_optimizer
-        if type(opt) is not torch.optim.Adam or not all(g.get("fused") for g in opt.param_groups):
-            raise ValueError("train.graphed_auxiliary_update needs the auxiliary optimizer as fused Adam "
-                             f"(train.fused_optimizer=true), got {type(opt).__name__}(fused={opt.defaults.get('fused')})")
+        check_fused_adam(alg.auxiliary_optimizer, "train.graphed_auxiliary_update", "the auxiliary optimizer")
         super().__init__(alg.device)
         self.alg = alg
         self.rows: list[torch.Tensor] | None = None  # the minibatch the recording reads
@@ -85,10 +82,8 @@ class GraphedAuxiliaryUpdate(MinibatchReplay):
 
     def _load(self, rows, idx) -> None:
         """Gather the minibatch ``idx`` of ``rows`` into the static tensors (made anew when a shape changes)."""
-        shapes = [(idx.shape[0], *r.shape[1:]) for r in rows]
-        if self.rows is None or [tuple(r.shape) for r in self.rows] != shapes or any(
-            a.dtype != b.dtype for a, b in zip(self.rows, rows)
-        ):
+        wanted = [((idx.shape[0], *r.shape[1:]), r.dtype) for r in rows]
+        if self.rows is None or [(tuple(r.shape), r.dtype) for r in self.rows] != wanted:
             self.rows = [r[idx] for r in rows]
             return
         for dst, src in zip(self.rows, rows):

@@ -23,6 +23,7 @@ __all__ = [
     "WARMUP_MINIBATCHES",
     "GraphedPPOUpdate",
     "MinibatchReplay",
+    "check_fused_adam",
     "check_graphable",
     "graph_update",
     "optimizer_key",
@@ -78,10 +79,15 @@ def check_graphable(alg) -> None:
     for what, used in checks.items():
         if used:
             raise ValueError(f"train.graphed_update does not support {what}")
-    opt = alg.optimizer
+    check_fused_adam(alg.optimizer, "train.graphed_update", "PPO's optimizer")
+
+
+def check_fused_adam(opt: torch.optim.Optimizer, setting: str, what: str) -> None:
+    """Raise ``ValueError`` unless ``opt`` is fused Adam, which a recorded step needs: ``setting`` (the config key
+    that asks for the recording) needs ``what`` as fused Adam."""
     if type(opt) is not torch.optim.Adam or not all(g.get("fused") for g in opt.param_groups):
         raise ValueError(
-            "train.graphed_update needs PPO's optimizer as fused Adam (train.fused_optimizer=true), got "
+            f"{setting} needs {what} as fused Adam (train.fused_optimizer=true), got "
             f"{type(opt).__name__}(fused={opt.defaults.get('fused')})"
         )
 
