@@ -63,6 +63,11 @@ CHECKPOINTS = {
     "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s)": "hfplp_rough_split_nominal_loop_fade",
     "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 2)": "hfplp_rough_split_nominal_loop_fade_s2",
     "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 3)": "hfplp_rough_split_nominal_loop_fade_s3",
+    "HFPLP (rough, PD split on the nominal stance zero, seed 4)": "hfplp_rough_split_s4",
+    "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 4)": "hfplp_rough_split_nominal_loop_fade_s4",
+    "HFPLP-DAAC (PD-split base, 197 M env steps, seed 2)": "hfplp_daac_rough_split_s2",
+    "HFPLP-FT (PD-split base, 197 M env steps)": "hfplp_ft_rough_split",
+    "HFPLP-DAAC w/o DO (PD-split base, 197 M env steps)": "hfplp_daac_wo_do_rough_split",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
