@@ -3,7 +3,8 @@
 #   stage 1  HFPLP and DreamWaQ on the rough-terrain curriculum without random forces, with the paper's
 #            rewards (tools/experiments/stage1_paper.sh, seed 1), then HFPLP's closing phase on the paper's sampled
 #            charge with the PD split in the actuator (tools/experiments/stage1_closing.sh, pd_fraction 0.25,
-#            CLOSE_IT iterations: checkpoints/hfplp_rough_split's protocol), the HFPLP variants' base
+#            CLOSE_IT iterations: checkpoints/hfplp_rough_split's protocol), the HFPLP variants' base; with the
+#            speed loop written in and faded in (speed_feedback.py --gain 1 --fade-in 1), the HFPLP evaluated
 #   stage 2  the five variants x SEEDS on the rough-terrain curriculum with the paper's random forces
 #            (ramped in over 200 iterations), the same env-step budget for every variant (ITER2 x ENVS2 x 24)
 #   then     learning curves (Fig. 4) with each group's plateau, and every evaluation scenario over the
@@ -37,12 +38,20 @@ TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=1 ENVS=$ENVS1 
 TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=1 ENVS=$ENVS1 ITERS=$CLOSE_IT MINUTES=$MINUTES1 \
   NAME=closing_split025 EXTRA="--set env.actuator.pd_fraction=0.25 $EXTRA1" "$HERE/experiments/stage1_closing.sh" "$LOGDIR/stage1"
 H=$(find_run "$LOGDIR/stage1/logs/hfplp" closing_split025_s1); D=$(find_run "$LOGDIR/stage1/logs/dreamwaq" paper_s1)
+# the final stage-1 HFPLP: the closing with the stance odometry's speed loop (gain 1) written into its weights, faded in
+# over the first second after each reset (docs/training.md, 2026-12-25 08:55); stage 2 starts from the closing itself.
+# Written beside, then moved into place, so a stop leaves no half-made folder.
+HL=$LOGDIR/stage1/hfplp_closing_split025_loop_fade_s1
+if [ ! -d "$HL" ]; then
+  rm -rf "$HL.partial"; python "$HERE/experiments/speed_feedback.py" "$H" "$HL.partial" --gain 1 --fade-in 1
+  mv "$HL.partial" "$HL"
+fi
 
 # stage 2: every variant x seed, a run that exists resumed
 TRAIN="python -m hfplp_newton.tools.train --device $DEVICE" SEEDS=$SEEDS ENVS=$ENVS2 MAXIT=$ITER2 MINUTES=$MINUTES2 \
   PARALLEL=$PARALLEL EXTRA="$EXTRA2" "$HERE/experiments/stage2_paper.sh" "$LOGDIR/stage2" "$H" "$D"
 seeds_of(){ ls -d "$LOGDIR/stage2/$1/"*_seed* | paste -sd, -; }
-groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$H")
+groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$HL")
 for v in "${STAGE2_VARIANTS[@]}"; do
   groups+=(--group "${v%%=*}=$(seeds_of "${v#*=}")"); policies+=(--policy "${v%%=*}=$(seeds_of "${v#*=}")")
 done
