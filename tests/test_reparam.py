@@ -342,9 +342,11 @@ def test_a_fine_tune_onto_the_pd_split_and_the_odometry_starts_from_the_same_pol
     assert spec["extra_inputs"] == ["stance_odometry"] and len(spec["legs"]) == 4 and spec["pd_fraction"] == 0.25
 
 
-def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed_error(tiny_hfplp_run, tmp_path):
+@pytest.mark.parametrize("axes", ["xy", "x"])
+def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed_error(tiny_hfplp_run, tmp_path, axes):
     """``add_speed_feedback``: the re-wired actor on (command c, odometry v) acts as the actor before it on
-    (c + k (c - v), v) in v_x and v_y, every history frame alike; where v reads c it acts as before."""
+    (c + k (c - v), v) in the components ``axes`` (v_x and v_y, or v_x alone), every history frame alike; where v
+    reads c it acts as before."""
     from hfplp_newton.rl.policy import load_policy
     from hfplp_newton.rl.reparam import add_odometry_input, add_speed_feedback, policy_step_layout
 
@@ -355,7 +357,7 @@ def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed
     data["actor_state_dict"]["mlp.0.weight"][:, -3:] = 0.05 * torch.randn(data["actor_state_dict"]["mlp.0.weight"].shape[0], 3)
     plain, looped = str(tmp_path / "plain"), str(tmp_path / "looped")
     _save_run(cfg, data, plain, ckpt)
-    _save_run(cfg, add_speed_feedback(cfg, data, 0.8, source="ckpt"), looped, ckpt)
+    _save_run(cfg, add_speed_feedback(cfg, data, 0.8, source="ckpt", axes=axes), looped, ckpt)
     run_cfg, run_ckpt = load_run_config(plain, nominal_overrides(4, 0))
     env = make_env(run_cfg, "cpu")
     before, _ = load_policy(run_cfg, run_ckpt, env, "cpu")
@@ -370,7 +372,8 @@ def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed
         at = h * step + layout["velocity_command"][0]
         obs["policy"][:, at:at + 3] = commands
         corrected[:, at:at + 3] = commands
-        corrected[:, at:at + 2] = commands[:, :2] + 0.8 * (commands[:, :2] - velocity[:, :2])
+        width = len(axes)  # "xy": v_x and v_y; "x": v_x alone, v_y as commanded
+        corrected[:, at:at + width] = commands[:, :width] + 0.8 * (commands[:, :width] - velocity[:, :width])
     obs["odometry"] = velocity
     with torch.no_grad():
         reference = before({**obs, "policy": corrected})
@@ -379,6 +382,8 @@ def test_the_speed_loop_acts_as_the_policy_on_the_command_corrected_by_the_speed
         torch.testing.assert_close(after(obs)[1], before(obs)[1], rtol=1e-5, atol=1e-5)  # v reads c: as before
     with pytest.raises(ConfigError, match="gain must be a finite number >= 0, got -1"):
         add_speed_feedback(cfg, data, -1.0)
+    with pytest.raises(ConfigError, match="axes must be one of \\['xy', 'x', 'y'\\], got 'z'"):
+        add_speed_feedback(cfg, data, 1.0, axes="z")
     cfg.train.obs_groups["actor"] = ["policy"]
     with pytest.raises(ConfigError, match="ckpt: its actor reads \\['policy'\\], not"):
         add_speed_feedback(cfg, data, 1.0, source="ckpt")
@@ -394,7 +399,7 @@ def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys
     args = ["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY, "--max-iterations", "1",
             *odometry, "--set", "train.speed_feedback_gain=1.0"]
     summary, _ = train(parse_args(args))
-    assert "closed a speed loop of gain 1 through the odometry input" in capsys.readouterr().out
+    assert "closed a speed loop of gain 1 on xy through the odometry input" in capsys.readouterr().out
     cfg, ckpt = load_run_config(summary["run_dir"])
     assert cfg.train.speed_feedback_gain == 1.0
     w = load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"]
@@ -405,7 +410,7 @@ def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys
     assert torch.nn.functional.cosine_similarity(w[:, -3], -command_vx, dim=0) > 0.99
     again = ["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", summary["run_dir"], *TINY, "--max-iterations", "1",
              *odometry]
-    with pytest.raises(ConfigError, match="carries a speed loop of gain 1 in its weights"):
+    with pytest.raises(ConfigError, match="carries a speed loop of gain 1 on xy in its weights"):
         train(parse_args([*again, "--set", "train.speed_feedback_gain=2.0"]))
     with pytest.raises(ConfigError, match="can add the odometry input, not take one away"):  # not a shape error
         train(parse_args(again[:-2]))
@@ -414,3 +419,5 @@ def test_a_fine_tune_closes_the_speed_loop_once(tiny_hfplp_run, tmp_path, capsys
     with pytest.raises(ConfigError, match="closes its loop through the odometry input"):
         train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), "--fine-tune", tiny_hfplp_run, *TINY,
                           "--set", "train.speed_feedback_gain=1"]))
+    with pytest.raises(ConfigError, match="train.speed_feedback_axes must be one of \\['xy', 'x', 'y'\\], got 'xz'"):
+        train(parse_args([*args, "--set", "train.speed_feedback_axes=xz"]))

@@ -49,3 +49,16 @@ def test_the_loop_can_fade_in_and_its_folder_and_export_carry_the_fade(tiny_hfpl
     assert speed_feedback.main([tiny_hfplp_run, str(tmp_path / "bad"), "--gain", "1", "--fade-in", "-1"]) == 2
     assert_one_error_line(capsys, "speed_feedback", "--fade-in must be a finite number of seconds >= 0, got -1")
     assert not os.path.exists(tmp_path / "bad")
+
+
+def test_a_loop_on_v_x_alone_is_recorded_and_leaves_the_v_y_odometry_unread(tiny_hfplp_run, tmp_path, capsys):
+    dst = str(tmp_path / "x_only")
+    assert speed_feedback.main([tiny_hfplp_run, dst, "--gain", "1", "--axes", "x"]) == 0
+    assert "gain 1 on x" in capsys.readouterr().out
+    cfg, ckpt = load_run_config(dst)
+    assert cfg.train.speed_feedback_axes == "x" and cfg.train.speed_feedback_gain == 1.0
+    weight = load_checkpoint(ckpt, "cpu")["actor_state_dict"]["mlp.0.weight"]
+    assert weight[:, -3].abs().max() > 0 and weight[:, -2].abs().max() == 0  # v_x looped, v_y's odometry unread
+    assert speed_feedback.main([tiny_hfplp_run, str(tmp_path / "bad"), "--gain", "1", "--axes", "z"]) == 2
+    assert_one_error_line(capsys, "speed_feedback", "axes must be one of ['xy', 'x', 'y'], got 'z'")
+    assert not os.path.exists(tmp_path / "bad")

@@ -442,6 +442,9 @@ class TrainCfg:
     policy acts on the command c + k (c - v) in v_x and v_y, v the stance legs' odometry. A fine-tune (``--fine-tune``)
     from a checkpoint trained without the loop closes it at its start; needs ``obs_groups.actor = ["policy",
     "odometry"]``. 0: no loop."""
+    speed_feedback_axes: str = "xy"
+    """The planar command components the speed loop corrects: ``"xy"`` (v_x and v_y), ``"x"`` or ``"y"``; the others
+    reach the policy as commanded."""
     episode_log_per_rollout: bool = True
     """rsl-rl's bookkeeping of the ended episodes (the logged mean reward and episode length) moved to the host once
     per rollout instead of at every env step (``hfplp_newton.rl.episode_log``): the same numbers, without a device

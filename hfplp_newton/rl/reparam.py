@@ -30,6 +30,7 @@ from ..deploy import ODOMETRY_ACTOR_GROUPS
 
 __all__ = [
     "PD_FRACTION_MODEL",
+    "SPEED_FEEDBACK_AXES",
     "adapt_for_fine_tune",
     "add_odometry_input",
     "add_speed_feedback",
@@ -44,6 +45,10 @@ __all__ = [
 
 PD_FRACTION_MODEL = "hfplp_newton.rl.models:PDFractionMLPModel"
 """``train.actor.class_name`` of an actor re-expressed by :func:`reexpress_pd_fraction`."""
+
+SPEED_FEEDBACK_AXES = {"xy": (0, 1), "x": (0,), "y": (1,)}
+"""``train.speed_feedback_axes``: the planar command components (0: v_x, 1: v_y) that :func:`add_speed_feedback`'s loop
+corrects."""
 
 
 def _with_networks(checkpoint: dict, **networks: dict) -> dict:
@@ -148,10 +153,12 @@ def add_odometry_input(trained: TaskCfg, checkpoint: dict, source: str = "checkp
     return _with_networks(checkpoint, actor_state_dict=actor)
 
 
-def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str = "checkpoint") -> dict:
+def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str = "checkpoint",
+                       axes: str = "xy") -> dict:
     """``checkpoint``'s actor (trained as ``cfg``, reading :data:`ODOMETRY_ACTOR_GROUPS`) re-wired to act, wherever it
-    reads the velocity command c, as the same actor does on c + ``gain`` (c - v) in the planar components, v being the
-    stance legs' odometry [m/s, base frame]: a proportional loop on the base speed around the trained policy.
+    reads the velocity command c, as the same actor does on c + ``gain`` (c - v) in the planar components ``axes``
+    (:data:`SPEED_FEEDBACK_AXES`: v_x and v_y, or one of them), v being the stance legs' odometry [m/s, base frame]: a
+    proportional loop on the base speed around the trained policy.
 
     Its first layer is linear in both inputs, so this is exact: each history frame's v_x and v_y command columns are
     scaled by 1 + gain, and the odometry's v_x and v_y columns get -gain times their sum (in the command's observation
@@ -167,6 +174,8 @@ def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str 
                           "odometry input (add_odometry_input)")
     if not math.isfinite(gain) or gain < 0:
         raise ConfigError(f"speed feedback gain must be a finite number >= 0, got {gain}")
+    if axes not in SPEED_FEEDBACK_AXES:
+        raise ConfigError(f"speed feedback axes must be one of {list(SPEED_FEEDBACK_AXES)}, got {axes!r}")
     actor = {k: v.clone() for k, v in checkpoint["actor_state_dict"].items()}
     (layout, step), history = policy_step_layout(cfg), cfg.env.observations.history_length
     weight = actor["mlp.0.weight"]
@@ -174,7 +183,7 @@ def add_speed_feedback(cfg: TaskCfg, checkpoint: dict, gain: float, source: str 
         raise ConfigError(f"{source}: its actor reads {weight.shape[1]} inputs, not {history} history steps of {step} "
                           "and the 3 of the odometry")
     scale = cfg.env.observations.scales.get("velocity_command", 1.0)
-    for axis in (0, 1):  # v_x, v_y: the command's first two, the odometry's first two
+    for axis in SPEED_FEEDBACK_AXES[axes]:  # v_x, v_y: the command's first two, the odometry's first two
         columns = [h * step + layout["velocity_command"][0] + axis for h in range(history)]
         weight[:, history * step + axis] -= gain * scale * weight[:, columns].sum(dim=1)
         weight[:, columns] *= 1.0 + gain
@@ -405,14 +414,16 @@ def adapt_for_fine_tune(trained: TaskCfg, cfg: TaskCfg, checkpoint: dict, source
         raise ConfigError(f"{source}: its actor reads {their_groups}, this run's {mine_groups}; a fine-tune can add the "
                           f"odometry input, not take one away: pass --set 'train.obs_groups.actor={json.dumps(their_groups)}'")
     gain, trained_gain = cfg.train.speed_feedback_gain, trained.train.speed_feedback_gain
-    if gain != trained_gain:
+    axes, trained_axes = cfg.train.speed_feedback_axes, trained.train.speed_feedback_axes
+    if gain != trained_gain or (gain and axes != trained_axes):
         if trained_gain:
-            raise ConfigError(f"{source} carries a speed loop of gain {trained_gain:g} in its weights; a fine-tune adds "
-                              f"one only to a policy without (train.speed_feedback_gain={trained_gain:g} keeps it)")
-        checkpoint = add_speed_feedback(trained, checkpoint, gain, source)  # after the odometry input
-        changes.append(f"closed a speed loop of gain {gain:g} through the odometry input (the command corrected by "
-                       "the speed error)")
-        trained.train.speed_feedback_gain = gain
+            raise ConfigError(f"{source} carries a speed loop of gain {trained_gain:g} on {trained_axes} in its weights; "
+                              f"a fine-tune adds one only to a policy without (train.speed_feedback_gain="
+                              f"{trained_gain:g} and train.speed_feedback_axes={trained_axes!r} keep it)")
+        checkpoint = add_speed_feedback(trained, checkpoint, gain, source, axes)  # after the odometry input
+        changes.append(f"closed a speed loop of gain {gain:g} on {axes} through the odometry input (the command "
+                       "corrected by the speed error)")
+        trained.train.speed_feedback_gain, trained.train.speed_feedback_axes = gain, axes
     if cfg.train.actor.get("class_name") == PD_FRACTION_MODEL and trained.train.actor.get("class_name") != PD_FRACTION_MODEL:
         alpha = float(cfg.train.actor.get("pd_fraction", 1.0))
         checkpoint = reexpress_pd_fraction(trained, checkpoint, alpha, source)  # after the history's extension

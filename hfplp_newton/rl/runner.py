@@ -15,6 +15,7 @@ from rsl_rl.utils import resolve_callable
 from ..config import ConfigError, TaskCfg
 from ..deploy import ODOMETRY_ACTOR_GROUPS
 from ..io import atomic_torch_save
+from .reparam import SPEED_FEEDBACK_AXES
 
 __all__ = [
     "AtomicCheckpointRunner",
@@ -78,6 +79,9 @@ def validate_train_config(cfg: TaskCfg) -> None:
     gain = cfg.train.speed_feedback_gain
     if not math.isfinite(gain) or gain < 0:
         raise ConfigError(f"train.speed_feedback_gain must be a finite number >= 0, got {gain}")
+    if cfg.train.speed_feedback_axes not in SPEED_FEEDBACK_AXES:
+        raise ConfigError(f"train.speed_feedback_axes must be one of {list(SPEED_FEEDBACK_AXES)}, got "
+                          f"{cfg.train.speed_feedback_axes!r}")
     if gain and cfg.train.obs_groups.get("actor") != ODOMETRY_ACTOR_GROUPS:
         raise ConfigError(f"train.speed_feedback_gain={gain:g} closes its loop through the odometry input: set "
                           f"train.obs_groups.actor={ODOMETRY_ACTOR_GROUPS} (got {cfg.train.obs_groups.get('actor')})")

@@ -13,8 +13,10 @@ the odometry input gives it 2.5 % of the command's weight (docs/training.md, 202
 the loop asks for the command itself at the start from standstill (seed 3's closing with the loop fell in 13 of 64
 walks without it, in none with S = 1; docs/training.md, 2026-12-25 08:55).
 
-Usage: python tools/experiments/speed_feedback.py SRC DST --gain K [--fade-in S]   (SRC: a run folder, its newest
-       checkpoint, or a checkpoint file with config.json beside it; DST: a new folder)
+``--axes x`` (or ``y``) corrects one component of the command alone (``train.speed_feedback_axes``).
+
+Usage: python tools/experiments/speed_feedback.py SRC DST --gain K [--fade-in S] [--axes xy|x|y]
+       (SRC: a run folder, its newest checkpoint, or a checkpoint file with config.json beside it; DST: a new folder)
 """
 
 from __future__ import annotations
@@ -28,11 +30,11 @@ import sys
 __all__ = ["main", "write_speed_feedback"]
 
 
-def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0) -> str:
+def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0, axes: str = "xy") -> str:
     """Write ``src`` with the speed loop at ``gain`` as the run folder ``dst`` (which must not exist); returns the
     checkpoint written. ``fade_in_s`` > 0: the odometry the loop reads fades in from the command over that many
     seconds after each reset (``env.observations.odometry_fade_in_s``, which the folder's config and its export
-    carry)."""
+    carry). ``axes``: the command components the loop corrects (``train.speed_feedback_axes``: "xy", "x" or "y")."""
     from hfplp_newton.config import ConfigError, config_to_dict
     from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS
     from hfplp_newton.io import atomic_torch_save, atomic_write_json
@@ -51,7 +53,7 @@ def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0
     # to match, so the folder's config records both (a fine-tune from it keeps the loop)
     looped = copy.deepcopy(cfg)
     looped.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
-    looped.train.speed_feedback_gain = gain
+    looped.train.speed_feedback_gain, looped.train.speed_feedback_axes = gain, axes
     data, _ = adapt_for_fine_tune(cfg, looped, load_checkpoint(path, "cpu"), source=path)
     cfg.env.observations.odometry_fade_in_s = float(fade_in_s)
     os.makedirs(dst)
@@ -74,13 +76,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fade-in", type=float, default=0.0, metavar="S",
                    help="seconds after each reset over which the odometry the loop reads fades in from the command "
                         "(env.observations.odometry_fade_in_s; default 0)")
+    p.add_argument("--axes", default="xy", help="the command components the loop corrects: xy (default), x or y "
+                   "(train.speed_feedback_axes)")
     args = p.parse_args(argv)
     try:
-        out = write_speed_feedback(args.src, args.dst, args.gain, args.fade_in)
+        out = write_speed_feedback(args.src, args.dst, args.gain, args.fade_in, args.axes)
     except (ConfigError, FileNotFoundError) as err:
         print(f"speed_feedback: error: {err}", file=sys.stderr)
         return 2
-    print(f"[speed_feedback] wrote {out} (gain {args.gain:g}" + (f", fade-in {args.fade_in:g} s)" if args.fade_in else ")"))
+    print(f"[speed_feedback] wrote {out} (gain {args.gain:g} on {args.axes}"
+          + (f", fade-in {args.fade_in:g} s)" if args.fade_in else ")"))
     return 0
 
 
