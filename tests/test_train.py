@@ -128,6 +128,24 @@ def test_checkpoint_keeps_the_curricula_and_resume_restores_them(tmp_path):
     assert torch.equal(small.env.env.curriculum.levels, levels)
 
 
+def test_a_resume_its_checkpoint_refuses_leaves_the_run_config_as_it_was(tmp_path):
+    """Another env count than the run's cannot take its terrain levels: the resume fails at the checkpoint's load, and
+    the run's config.json keeps the run's own env count, so the run can still be resumed as it was trained."""
+    grid = ["--set", "env.terrain.kind=heightfield", "--set", "env.terrain.num_rows=3", "--set", "env.terrain.num_cols=2",
+            "--set", "env.terrain.size=4.0", "--set", "env.terrain.border=1.0"]  # fmt: skip
+    summary, _ = train(parse_args(["--task", "hfplp", "--logdir", str(tmp_path), *TINY, *grid, "--max-iterations", "1"]))
+    config = os.path.join(summary["run_dir"], "config.json")
+    with open(config, "rb") as f:
+        before = f.read()
+    again = ["--resume", summary["run_dir"], "--device", "cpu", "--no-tensorboard", "--max-iterations", "2"]
+    with pytest.raises(ValueError, match=r"cannot restore the curricula: terrain levels saved for \(4,\) envs"):
+        train(parse_args([*again, "--set", "env.num_envs=2"]))
+    with open(config, "rb") as f:
+        assert f.read() == before
+    resumed, _ = train(parse_args(again))
+    assert resumed["iterations"] == 2
+
+
 def test_force_curriculum_advances_with_training_and_resumes(tmp_path):
     from hfplp_newton.rl.logging import read_progress
     from hfplp_newton.rl.runner import find_checkpoint, load_checkpoint

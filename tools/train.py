@@ -149,14 +149,19 @@ def train(args: argparse.Namespace):
     from hfplp_newton.tasks import make_env
 
     lead = rank == 0  # only the first process writes the run directory
-    if lead:
-        os.makedirs(run_dir, exist_ok=True)
+
+    def save_config() -> None:
         saved = config_to_dict(cfg)
         if args.base is not None and not resume_ckpt:
             saved["daac"]["base_checkpoint"] = _copy_base(cfg.daac.base_checkpoint, run_dir)
         elif _inside(cfg.daac.base_checkpoint, run_dir):  # a resumed run's own base/ copy stays relative
             saved["daac"]["base_checkpoint"] = os.path.relpath(cfg.daac.base_checkpoint, run_dir)
         atomic_write_json(os.path.join(run_dir, "config.json"), saved)
+
+    if lead:
+        os.makedirs(run_dir, exist_ok=True)
+        if not resume_ckpt:  # a resumed run's config is rewritten once its checkpoint has loaded (below)
+            save_config()
     where = f" (rank {rank} of {world})" if world > 1 else ""
     print(f"[hfplp-train] task {cfg.name} | {cfg.env.num_envs} envs on {device}{where} | run {run_dir}", flush=True)
     t0 = time.monotonic()
@@ -166,6 +171,8 @@ def train(args: argparse.Namespace):
     runner = make_runner(cfg, env, device, log_dir=run_dir if lead else None, tensorboard=not args.no_tensorboard)
     if resume_ckpt:
         runner.load(resume_ckpt, map_location=device)  # also the curricula's progress
+        if lead:  # only now: a resume its checkpoint refuses leaves the run's config as it was
+            save_config()
         runner.current_learning_iteration += 1  # the saved iteration is complete
         # a resumed segment draws its own noise, not a replay of the run's first iterations
         seed_rngs(cfg.env.seed + runner.current_learning_iteration)
