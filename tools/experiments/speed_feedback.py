@@ -38,12 +38,15 @@ def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0
     from hfplp_newton.config import ConfigError, config_to_dict
     from hfplp_newton.deploy import ODOMETRY_ACTOR_GROUPS
     from hfplp_newton.io import atomic_torch_save, atomic_write_json
+    from hfplp_newton.leg_kinematics import check_fade_in
     from hfplp_newton.rl.policy import load_run_config
     from hfplp_newton.rl.reparam import adapt_for_fine_tune
     from hfplp_newton.rl.runner import load_checkpoint
 
-    if not 0.0 <= fade_in_s < float("inf"):
-        raise ConfigError(f"--fade-in must be a finite number of seconds >= 0, got {fade_in_s}")
+    try:  # the env's and the deploy loop's rule for the fade
+        fade_in_s = check_fade_in(fade_in_s, "--fade-in")
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     if os.path.exists(dst):
         raise ConfigError(f"{dst!r} exists: the speed-loop checkpoint needs a new folder")
     cfg, path = load_run_config(src)
@@ -55,7 +58,7 @@ def write_speed_feedback(src: str, dst: str, gain: float, fade_in_s: float = 0.0
     looped.train.obs_groups["actor"] = list(ODOMETRY_ACTOR_GROUPS)
     looped.train.speed_feedback_gain, looped.train.speed_feedback_axes = gain, axes
     data, _ = adapt_for_fine_tune(cfg, looped, load_checkpoint(path, "cpu"), source=path)
-    cfg.env.observations.odometry_fade_in_s = float(fade_in_s)
+    cfg.env.observations.odometry_fade_in_s = fade_in_s
     os.makedirs(dst)
     atomic_write_json(os.path.join(dst, "config.json"), config_to_dict(cfg))
     progress = os.path.join(os.path.dirname(path), "progress.csv")
