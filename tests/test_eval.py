@@ -120,6 +120,16 @@ def test_eval_over_training_seeds_writes_each_seed_and_the_joined_report(tiny_va
     assert [r.policies for r in runs] == [{"HFPLP-FT": "a", "HFPLP": "base"}, {"HFPLP-FT": "b", "HFPLP": "base"}]
 
 
+def test_report_says_which_variants_have_fewer_seeds():
+    from hfplp_newton.evaluation.report import _policy_lines
+
+    same = _policy_lines({"HFPLP-FT": "a,b", "HFPLP-DAAC": "c,d"})
+    assert same == ["- **HFPLP-FT**: `a,b`", "- **HFPLP-DAAC**: `c,d`"]
+    mixed = _policy_lines({"HFPLP-FT": "a", "HFPLP-DAAC": "c,d"})
+    assert mixed[0] == "- **HFPLP-FT** (1 training seed; the same checkpoint in every seed's experiment): `a`"
+    assert mixed[1] == "- **HFPLP-DAAC** (2 training seeds): `c,d`"
+
+
 def test_eval_rejects_unknown_variant_and_missing_checkpoint(capsys):
     assert eval_main(["--policy", "HFPLP-XL=x"]) == 2
     assert "unknown variant 'HFPLP-XL'" in capsys.readouterr().err

@@ -31,6 +31,18 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _policy_lines(policies: dict[str, str]) -> list[str]:
+    """One line per variant with its checkpoints (comma-separated, one per training seed). Where variants have
+    different seed counts, each line says its count: a variant trained once takes part in every seed's experiment
+    (``evaluation.seeds.per_seed_experiments``), so its values repeat and show no ± in the tables."""
+    counts = {name: len(path.split(",")) for name, path in policies.items()}
+    if len(set(counts.values())) == 1:
+        return [f"- **{name}**: `{path}`" for name, path in policies.items()]
+    return [f"- **{name}** ({counts[name]} training seed{'s' if counts[name] > 1 else ''}"
+            + ("; the same checkpoint in every seed's experiment" if counts[name] == 1 else "") + f"): `{path}`"
+            for name, path in policies.items()]
+
+
 def write_report(exp, results: list[dict]) -> str:
     """Write ``report.md`` into ``exp.out_dir`` (figure links relative to it); returns its path."""
     lines = [
@@ -41,7 +53,7 @@ def write_report(exp, results: list[dict]) -> str:
         "",
         "Policies:",
         "",
-        *[f"- **{name}**: `{path}`" for name, path in exp.policies.items()],
+        *_policy_lines(exp.policies),
         "",
         "## Metrics",
         "",
