@@ -68,6 +68,8 @@ CHECKPOINTS = {
     "HFPLP-DAAC (PD-split base, 197 M env steps, seed 2)": "hfplp_daac_rough_split_s2",
     "HFPLP-FT (PD-split base, 197 M env steps)": "hfplp_ft_rough_split",
     "HFPLP-DAAC w/o DO (PD-split base, 197 M env steps)": "hfplp_daac_wo_do_rough_split",
+    "DreamWaQ-FT (rough base, 197 M env steps)": "dreamwaq_ft_rough_197m",
+    "DreamWaQ-DAAC (rough base, 197 M env steps)": "dreamwaq_daac_rough_197m",
 }
 LABELS = {"payload": "payload [kg]", "kp": "Kp at deployment [N·m/rad] (trained at 20)", "push": "lateral push for 1 s [N]"}
 
