@@ -1,0 +1,38 @@
+"""tools/experiments/pull_probe.py: Fig. 6's pull trial split by phase and axis."""
+
+import numpy as np
+import pytest
+
+from .conftest import assert_one_error_line, load_experiment
+
+pull_probe = load_experiment("pull_probe")
+
+
+def test_each_half_reports_its_own_velocity_errors_and_ignores_steps_after_a_fall():
+    steps, envs = 10, 2
+    command = np.zeros((steps, envs, 3))
+    command[:5, :, 0] = 1.0  # v_x first
+    command[5:, :, 1] = 1.0  # then v_y
+    velocity = np.zeros((steps, envs, 3))
+    velocity[:5, :, 0], velocity[:5, :, 1] = 0.8, -0.3  # short of v_x and drifting with the pull
+    velocity[5:, :, 1] = 0.5  # half of v_y against it
+    velocity[8:, 1, :] = 9.0  # env 1 after its fall: left out
+    alive = np.ones((steps, envs), dtype=bool)
+    alive[8:, 1] = False
+    estimate = np.zeros((steps, envs, 3))
+    estimate[..., 1] = -20.0
+    first, second = pull_probe.phase_rows("HFPLP-DAAC", command, velocity, alive, estimate, 40.0)
+    assert first["phase"] == "v_x = 1 m/s" and second["phase"] == "v_y = 1 m/s"
+    assert (first["v_x_mps"], first["v_y_mps"], first["err_x_mps"], first["err_y_mps"]) == (0.8, -0.3, 0.2, 0.3)
+    assert first["ate_mps"] == pytest.approx(np.hypot(0.2, 0.3), abs=1e-3)
+    assert (second["v_y_mps"], second["err_y_mps"], second["err_x_mps"]) == (0.5, 0.5, 0.0)
+    assert second["alive_share"] == 0.8 and first["do_f_y_n"] == -20.0 and first["applied_f_y_n"] == -40.0
+    nan = np.full_like(estimate, np.nan)  # a variant without a DO
+    assert np.isnan(pull_probe.phase_rows("HFPLP-FT", command, velocity, alive, nan, 40.0)[0]["do_f_y_n"])
+
+
+def test_a_bad_name_or_trial_count_gets_one_error_naming_it(capsys):
+    assert pull_probe.main(["out.csv", "HFPLP-XL=x"]) == 2
+    assert_one_error_line(capsys, "pull_probe", "'HFPLP-XL=x'")
+    assert pull_probe.main(["out.csv", "HFPLP=x", "--trials", "0"]) == 2
+    assert_one_error_line(capsys, "pull_probe", "got 0")

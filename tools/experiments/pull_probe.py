@@ -1,0 +1,102 @@
+"""Where the ATE under Fig. 6's steady 40 N pull comes from: per phase and axis, per policy.
+
+The ablation scenario (``hfplp-eval --scenario ablation``, ``evaluation.experiments.ablation_ate``) pulls the base
+with 40 N toward -y for 10 s while the command is v_x = 1 m/s for the first half and v_y = 1 m/s for the second, and
+reports one ATE. This probe runs the same trial (the same nominal robot, trials and command) and splits it: for each
+half, the mean base velocity, the mean |error| along x and along y, and the half's ATE; for a DAAC variant also the
+DO's mean estimate of F_y against the applied -40 N. It answers whether a variant's larger ATE is a lateral drift
+with the pull (v_y error in the first half), a slower walk against it (the second half), or a speed error.
+
+Usage: python tools/experiments/pull_probe.py OUT.csv NAME=CHECKPOINT [NAME=CHECKPOINT ...]
+       (NAME: a variant of hfplp-eval, e.g. HFPLP-DAAC; options --trials 5, --pull 40, --seconds 10, --device cpu)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+import torch
+
+from hfplp_newton.evaluation.common import VARIANTS, Experiment, disturbance_estimate, save_csv
+from hfplp_newton.evaluation.metrics import absolute_tracking_error
+from hfplp_newton.evaluation.rollout import run_trial
+
+__all__ = ["phase_rows", "main"]
+
+
+def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray,
+               pull_n: float) -> list[dict]:
+    """One row per half of the trial: mean velocity, mean |error| per axis and the ATE over the steps before a fall.
+
+    Args:
+        command, velocity: (steps, envs, 3) and (steps, envs, >=2), base frame [m/s].
+        alive: (steps, envs) before each env's first fall.
+        estimate: (steps, envs, 3) the DO's F_ext estimate [N] (NaN for a variant without a DO).
+        pull_n: the pull's magnitude [N] (applied toward -y).
+    """
+    steps = command.shape[0]
+    rows = []
+    for phase, sl in (("v_x = 1 m/s", slice(0, steps // 2)), ("v_y = 1 m/s", slice(steps // 2, steps))):
+        up = alive[sl]
+        if not up.any():
+            rows.append({"variant": name, "phase": phase, "alive_share": 0.0})
+            continue
+        err = np.abs(command[sl, :, :2] - velocity[sl, :, :2])[up]
+        vel = velocity[sl, :, :2][up]
+        est = estimate[sl][up]
+        ate = absolute_tracking_error(command[sl], velocity[sl], alive[sl])
+        rows.append({
+            "variant": name, "phase": phase, "alive_share": round(float(up.mean()), 3),
+            "v_x_mps": round(float(vel[:, 0].mean()), 3), "v_y_mps": round(float(vel[:, 1].mean()), 3),
+            "err_x_mps": round(float(err[:, 0].mean()), 3), "err_y_mps": round(float(err[:, 1].mean()), 3),
+            "ate_mps": round(float(np.nanmean(ate)), 3),
+            "do_f_y_n": round(float(np.mean(est[:, 1])), 1) if np.isfinite(est).all() else float("nan"),
+            "applied_f_y_n": -pull_n,
+        })
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("out", help="the CSV to write")
+    p.add_argument("policies", nargs="+", metavar="NAME=CHECKPOINT")
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--pull", type=float, default=40.0, help="the pull toward -y [N]")
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--device", default="cpu")
+    args = p.parse_args(argv)
+    policies = {}
+    for item in args.policies:
+        name, sep, path = item.partition("=")
+        if not sep or name not in VARIANTS:
+            print(f"pull_probe: error: {item!r} is not NAME=CHECKPOINT with NAME one of {', '.join(VARIANTS)}",
+                  file=sys.stderr)
+            return 2
+        policies[name] = path
+    if args.trials < 1 or args.seconds <= 0:
+        print(f"pull_probe: error: --trials must be >= 1 and --seconds > 0, got {args.trials}, {args.seconds}",
+              file=sys.stderr)
+        return 2
+    exp = Experiment(policies, "/tmp", args.device, args.trials)
+    rows = []
+    for name in policies:
+        ev = exp.load(name, args.trials)
+        ev.base.sim.set_payload(torch.zeros(args.trials))
+        ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -args.pull, 0.0])
+        half = args.seconds / 2
+        tr = run_trial(ev, args.seconds, lambda t: (1.0, 0.0, 0.0) if t < half else (0.0, 1.0, 0.0),
+                       record={"estimate": disturbance_estimate})
+        rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], args.pull)
+        print(f"[pull-probe] {name}: done", flush=True)
+    save_csv(args.out, rows)
+    keys = ["variant", "phase", "alive_share", "v_x_mps", "v_y_mps", "err_x_mps", "err_y_mps", "ate_mps", "do_f_y_n"]
+    print("| " + " | ".join(keys) + " |\n| " + " | ".join("---" for _ in keys) + " |")
+    for r in rows:
+        print("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
