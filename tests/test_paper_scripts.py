@@ -210,6 +210,17 @@ def test_the_evaluation_over_seeds_names_one_checkpoint_per_seed_and_refuses_a_m
     assert {"joint_tracking", "random_forces"} <= halves[0] and {"payload", "return"} <= halves[1]
     r = subprocess.run(["bash", script, str(tmp_path / "out"), "", "_s9"], capture_output=True, text=True, env=env)
     assert r.returncode == 2 and "no checkpoint folder checkpoints/dreamwaq_ft_rough_s9" in r.stderr
+    # a series of its own: each family's folders by its tag, the stage-1 rows from their bases
+    log.unlink()
+    series = {**env, "HFPLP_TAG": "_rough_split", "DREAMWAQ_TAG": "_rough_197m", "HFPLP_BASE": "checkpoints/hfplp_rough_split"}
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), ""], capture_output=True, text=True, env=series)
+    assert r.returncode == 0, r.stderr
+    args = log.read_text().splitlines()[0].split("|")
+    assert "HFPLP-FT=checkpoints/hfplp_ft_rough_split" in args and "DreamWaQ-DAAC=checkpoints/dreamwaq_daac_rough_197m" in args
+    assert "HFPLP=checkpoints/hfplp_rough_split" in args and "DreamWaQ=checkpoints/dreamwaq_rough" in args
+    r = subprocess.run(["bash", script, str(tmp_path / "out"), ""], capture_output=True, text=True,
+                       env={**series, "HFPLP_BASE": "checkpoints/nope"})
+    assert r.returncode == 2 and "no stage-1 checkpoint folder checkpoints/nope" in r.stderr
 
 
 def test_the_walk_against_the_joints_names_a_missing_checkpoint_folder_and_writes_nothing(tmp_path):
