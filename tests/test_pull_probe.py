@@ -27,6 +27,15 @@ def test_each_half_reports_its_own_velocity_errors_and_ignores_steps_after_a_fal
     assert first["ate_mps"] == pytest.approx(np.hypot(0.2, 0.3), abs=1e-3)
     assert (second["v_y_mps"], second["err_y_mps"], second["err_x_mps"]) == (0.5, 0.5, 0.0)
     assert second["alive_share"] == 0.8 and first["do_f_y_n"] == -20.0 and first["applied_f_y_n"] == -40.0
+    # the torque-limit shares per half: counts are running totals, so each half starts from the count before it
+    names = [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")]
+    per_step = np.zeros((steps, envs, 12), dtype=np.int64)
+    per_step[5:, :, 2] = 4  # FL calf at the limit in every substep of the second half
+    counts = 100 + np.cumsum(per_step, axis=0)
+    first, second = pull_probe.phase_rows("HFPLP-DAAC", command, velocity, alive, estimate, 40.0,
+                                          (counts, np.full((envs, 12), 100), names, 4))
+    assert (first["at_limit_calf"], first["at_limit_hip"]) == (0.0, 0.0)
+    assert second["at_limit_calf"] == 0.25 and second["at_limit_thigh"] == 0.0  # one calf of four, over the alive steps
     nan = np.full_like(estimate, np.nan)  # a variant without a DO
     assert np.isnan(pull_probe.phase_rows("HFPLP-FT", command, velocity, alive, nan, 40.0)[0]["do_f_y_n"])
 

@@ -4,7 +4,8 @@ The ablation scenario (``hfplp-eval --scenario ablation``, ``evaluation.experime
 with 40 N toward -y for 10 s while the command is v_x = 1 m/s for the first half and v_y = 1 m/s for the second, and
 reports one ATE. This probe runs the same trial (the same nominal robot, trials and command) and splits it: for each
 half, the mean base velocity, the mean |error| along x and along y, and the half's ATE; for a DAAC variant also the
-DO's mean estimate of F_y against the applied -40 N. It answers whether a variant's larger ATE is a lateral drift
+DO's mean estimate of F_y against the applied -40 N, and the share of joint-substeps at the torque limit per joint
+group. It answers whether a variant's larger ATE is a lateral drift
 with the pull (v_y error in the first half), a slower walk against it (the second half), or a speed error.
 
 Usage: python tools/experiments/pull_probe.py OUT.csv NAME=CHECKPOINT [NAME=CHECKPOINT ...]
@@ -19,7 +20,7 @@ import sys
 import numpy as np
 import torch
 
-from hfplp_newton.evaluation.common import VARIANTS, Experiment, disturbance_estimate, save_csv
+from hfplp_newton.evaluation.common import VARIANTS, Experiment, disturbance_estimate, save_csv, torque_limit_shares
 from hfplp_newton.evaluation.metrics import absolute_tracking_error
 from hfplp_newton.evaluation.rollout import run_trial
 
@@ -27,14 +28,17 @@ __all__ = ["phase_rows", "main"]
 
 
 def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray,
-               pull_n: float) -> list[dict]:
-    """One row per half of the trial: mean velocity, mean |error| per axis and the ATE over the steps before a fall.
+               pull_n: float, limits: tuple[np.ndarray, np.ndarray, list[str], int] | None = None) -> list[dict]:
+    """One row per half of the trial: mean velocity, mean |error| per axis, the ATE and (with ``limits``) the share of
+    joint-substeps at the torque limit per joint group, over the steps before a fall.
 
     Args:
         command, velocity: (steps, envs, 3) and (steps, envs, >=2), base frame [m/s].
         alive: (steps, envs) before each env's first fall.
         estimate: (steps, envs, 3) the DO's F_ext estimate [N] (NaN for a variant without a DO).
         pull_n: the pull's magnitude [N] (applied toward -y).
+        limits: (counts, start, joint_names, decimation) of :func:`torque_limit_shares`: the actuator's running
+            ``limit_substeps`` after each step (steps, envs, joints) and before the first (envs, joints).
     """
     steps = command.shape[0]
     rows = []
@@ -55,6 +59,10 @@ def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.n
             "do_f_y_n": round(float(np.mean(est[:, 1])), 1) if np.isfinite(est).all() else float("nan"),
             "applied_f_y_n": -pull_n,
         })
+        if limits is not None:
+            counts, start, joint_names, decimation = limits
+            before = start if sl.start == 0 else counts[sl.start - 1]
+            rows[-1].update(torque_limit_shares(counts[sl], before, alive[sl], joint_names, decimation))
     return rows
 
 
@@ -86,12 +94,16 @@ def main(argv: list[str] | None = None) -> int:
         ev.base.sim.set_payload(torch.zeros(args.trials))
         ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -args.pull, 0.0])
         half = args.seconds / 2
+        actuator = ev.base.sim.actuator
+        start = actuator.limit_substeps.cpu().numpy().copy()
         tr = run_trial(ev, args.seconds, lambda t: (1.0, 0.0, 0.0) if t < half else (0.0, 1.0, 0.0),
-                       record={"estimate": disturbance_estimate})
-        rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], args.pull)
+                       record={"estimate": disturbance_estimate, "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
+        limits = (tr.extra["limit_substeps"], start, actuator.layout.joint_names, ev.base.sim.decimation)
+        rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], args.pull, limits)
         print(f"[pull-probe] {name}: done", flush=True)
     save_csv(args.out, rows)
-    keys = ["variant", "phase", "alive_share", "v_x_mps", "v_y_mps", "err_x_mps", "err_y_mps", "ate_mps", "do_f_y_n"]
+    keys = ["variant", "phase", "alive_share", "v_x_mps", "v_y_mps", "err_x_mps", "err_y_mps", "ate_mps", "do_f_y_n",
+            "at_limit_hip", "at_limit_thigh", "at_limit_calf"]
     print("| " + " | ".join(keys) + " |\n| " + " | ".join("---" for _ in keys) + " |")
     for r in rows:
         print("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |")
