@@ -348,6 +348,16 @@ def test_evaluation_return_is_deterministic_and_counts_each_episode_once(tiny_va
     row = first[0]
     assert row["episodes"] == 8 and 0.0 < row["episode_length_s"] <= 20 * 0.02 + 1e-6
     assert np.isfinite(row["return"]) and 0.0 <= row["fall_rate"] <= 1.0
+    assert row["hfplp_daac_lead"] == 0.0 and row["hfplp_daac_lead_se"] == 0.0  # the reference against itself
+
+
+def test_the_paired_lead_takes_out_what_the_episodes_share():
+    from hfplp_newton.evaluation.returns import paired_lead
+
+    shared = np.array([2.0, 20.0, 8.0, 14.0])  # the episodes' own spread, far larger than the lead
+    lead, se = paired_lead(shared + np.array([1.0, 1.2, 0.8, 1.0]), shared)
+    assert lead == pytest.approx(1.0) and se == pytest.approx(np.std([0.0, 0.2, -0.2, 0.0], ddof=1) / 2)
+    assert all(np.isnan(paired_lead(np.array([1.0]), np.array([0.0]))))
 
 
 def test_random_forces_scenario_disturbs_every_trial_within_the_scaled_paper_range(tiny_hfplp_run, tmp_path):

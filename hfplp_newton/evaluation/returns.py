@@ -14,10 +14,24 @@ import torch
 from .common import Experiment, pyplot, save_csv, save_figure
 from .rollout import load_eval_policy
 
-__all__ = ["EPISODES_PER_TRIAL", "evaluation_return", "fixed_commands"]
+__all__ = ["EPISODES_PER_TRIAL", "PAIRED_REFERENCE", "evaluation_return", "fixed_commands", "paired_lead"]
 
 EPISODES_PER_TRIAL = 8
 """Episodes (parallel envs) per ``--trials`` unit: 40 at the default 5 trials."""
+
+PAIRED_REFERENCE = "HFPLP-DAAC"
+"""The variant every other one is compared with episode by episode (the paper's method)."""
+
+
+def paired_lead(reference: np.ndarray, other: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of ``reference - other`` over episodes run on the same seed and commands.
+
+    Pairing takes out what the episodes share (their command, their robot's draws), which dominates the spread of a
+    single variant's returns; NaN for fewer than two episodes."""
+    d = np.asarray(reference, dtype=float) - np.asarray(other, dtype=float)
+    if d.size < 2:
+        return float("nan"), float("nan")
+    return float(d.mean()), float(d.std(ddof=1) / np.sqrt(d.size))
 
 
 def fixed_commands(num_envs: int, ranges: tuple[list[float], list[float], list[float]], seed: int) -> torch.Tensor:
@@ -80,6 +94,12 @@ def evaluation_return(exp: Experiment) -> dict:
         rows += [{"variant": name, "episode": i, "command_x": float(commands[i, 0]), "command_y": float(commands[i, 1]),
                   "command_yaw": float(commands[i, 2]), "return": float(ret[i]), "length_s": float(length[i]) * base.dt,
                   "fell": bool(fell[i]), "vel_error_mps": float(err[i])} for i in range(n)]
+    returns = {name: np.array([r["return"] for r in rows if r["variant"] == name]) for name in exp.available()}
+    if PAIRED_REFERENCE in returns:  # the reference's lead over each variant, episode by episode
+        key = PAIRED_REFERENCE.lower().replace("-", "_")
+        for row in table:
+            lead, se = paired_lead(returns[PAIRED_REFERENCE], returns[row["variant"]])  # 0 and 0 on its own row
+            row[f"{key}_lead"], row[f"{key}_lead_se"] = round(lead, 3), round(se, 3)
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.bar(np.arange(len(table)), [r["return"] for r in table], yerr=[r["return_episode_std"] for r in table],
            capsize=4)
