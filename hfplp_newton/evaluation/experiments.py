@@ -18,7 +18,7 @@ from .common import (Experiment, block_stats, disturbance_estimate, foot_forces,
 from .metrics import absolute_tracking_error, rmse
 from .rollout import run_trial
 
-__all__ = ["actuator_mismatch", "ablation_ate", "disturbance_adaptation", "joint_tracking", "payload"]
+__all__ = ["actuator_mismatch", "ablation_ate", "disturbance_adaptation", "joint_tracking", "payload", "two_phase_command"]
 
 FR_LEG = slice(3, 6)  # FR hip, thigh, calf in the Go2's joint order
 
@@ -134,7 +134,7 @@ def disturbance_adaptation(exp: Experiment) -> dict:
             "csv": [save_csv(exp.path("disturbance_adaptation.csv"), rows)]}
 
 
-def _two_phase_command(seconds: float):
+def two_phase_command(seconds: float):
     """v_x = 1 m/s for the first half, then v_y = 1 m/s (the ablation protocol)."""
     return lambda t: (1.0, 0.0, 0.0) if t < seconds / 2 else (0.0, 1.0, 0.0)
 
@@ -150,7 +150,7 @@ def ablation_ate(exp: Experiment) -> dict:
         for cond, (payload, pull) in conditions.items():
             ev.base.sim.set_payload(torch.full((exp.trials,), payload))
             ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -pull, 0.0])
-            tr = run_trial(ev, seconds, _two_phase_command(seconds))
+            tr = run_trial(ev, seconds, two_phase_command(seconds))
             ate = absolute_tracking_error(tr.command, tr.base_lin_vel, tr.alive)
             table.append({"variant": name, "condition": cond, **block_stats(ate, tr.fell, 0, exp.trials)})
         ev.base.sim.set_payload(torch.zeros(exp.trials))

@@ -8,6 +8,10 @@ DO's mean estimate of F_y against the applied -40 N, and the share of joint-subs
 group. It answers whether a variant's larger ATE is a lateral drift
 with the pull (v_y error in the first half), a slower walk against it (the second half), or a speed error.
 
+The pulled trial is sensitive to the last bit: with OMP_NUM_THREADS=2 instead of 1 on the CPU, HFPLP-FT's second half
+moved from 0.15 to 0.16 m/s of v_y and from 1.13 to 0.95 m/s of ATE (its first half by 0.001). Run with
+OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 for the numbers of docs/results.md.
+
 Usage: python tools/experiments/pull_probe.py OUT.csv NAME=CHECKPOINT [NAME=CHECKPOINT ...]
        (NAME: a variant of hfplp-eval, e.g. HFPLP-DAAC; options --trials 5, --pull 40, --seconds 10, --device cpu)
 """
@@ -21,7 +25,9 @@ import numpy as np
 import torch
 
 from hfplp_newton.evaluation.common import VARIANTS, Experiment, disturbance_estimate, save_csv, torque_limit_shares
+from hfplp_newton.evaluation.experiments import two_phase_command
 from hfplp_newton.evaluation.metrics import absolute_tracking_error
+from hfplp_newton.evaluation.report import markdown_table
 from hfplp_newton.evaluation.rollout import run_trial
 
 __all__ = ["phase_rows", "main"]
@@ -93,20 +99,15 @@ def main(argv: list[str] | None = None) -> int:
         ev = exp.load(name, args.trials)
         ev.base.sim.set_payload(torch.zeros(args.trials))
         ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -args.pull, 0.0])
-        half = args.seconds / 2
         actuator = ev.base.sim.actuator
         start = actuator.limit_substeps.cpu().numpy().copy()
-        tr = run_trial(ev, args.seconds, lambda t: (1.0, 0.0, 0.0) if t < half else (0.0, 1.0, 0.0),
+        tr = run_trial(ev, args.seconds, two_phase_command(args.seconds),  # the ablation scenario's command
                        record={"estimate": disturbance_estimate, "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
         limits = (tr.extra["limit_substeps"], start, actuator.layout.joint_names, ev.base.sim.decimation)
         rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], args.pull, limits)
         print(f"[pull-probe] {name}: done", flush=True)
     save_csv(args.out, rows)
-    keys = ["variant", "phase", "alive_share", "v_x_mps", "v_y_mps", "err_x_mps", "err_y_mps", "ate_mps", "do_f_y_n",
-            "at_limit_hip", "at_limit_thigh", "at_limit_calf"]
-    print("| " + " | ".join(keys) + " |\n| " + " | ".join("---" for _ in keys) + " |")
-    for r in rows:
-        print("| " + " | ".join(str(r.get(k, "")) for k in keys) + " |")
+    print(markdown_table(rows), end="")
     return 0
 
 
