@@ -54,7 +54,7 @@ def evaluation_return(exp: Experiment) -> dict:
         "env.commands.curriculum=false",
         "env.commands.resampling_time_s=1000.0",
     ]
-    table, rows = [], []
+    table, rows, returns = [], [], {}
     for name in exp.available():
         ev = load_eval_policy(name, exp.policies[name], exp.device, overrides)
         base = ev.base
@@ -81,6 +81,7 @@ def evaluation_return(exp: Experiment) -> dict:
                 if not alive.any():
                     break
         ret = episode_return.cpu().numpy()
+        returns[name] = ret
         err = (vel_error / length.clamp(min=1)).cpu().numpy()
         table.append({
             "variant": name,
@@ -94,7 +95,6 @@ def evaluation_return(exp: Experiment) -> dict:
         rows += [{"variant": name, "episode": i, "command_x": float(commands[i, 0]), "command_y": float(commands[i, 1]),
                   "command_yaw": float(commands[i, 2]), "return": float(ret[i]), "length_s": float(length[i]) * base.dt,
                   "fell": bool(fell[i]), "vel_error_mps": float(err[i])} for i in range(n)]
-    returns = {name: np.array([r["return"] for r in rows if r["variant"] == name]) for name in exp.available()}
     if PAIRED_REFERENCE in returns:  # the reference's lead over each variant, episode by episode
         key = PAIRED_REFERENCE.lower().replace("-", "_")
         for row in table:
