@@ -289,6 +289,58 @@ def test_plateau_from_an_iteration_leaves_out_a_curriculum_ramp():
         plateau_iteration(curve, window=1, start=600)
 
 
+def test_joint_plateau_waits_for_the_last_curve_to_level_off_rising_or_falling(tmp_path, capsys):
+    from hfplp_newton.io import atomic_write_text
+    from hfplp_newton.tools.curves import joint_plateau, main as curves_main, plateau_iteration
+
+    i = np.arange(800)
+    # a terrain curriculum's shape: the level climbs (tau 60) while the reward falls to a lower level (tau 150)
+    level = 1.0 + (1.0 - np.exp(-i / 60.0))
+    reward = 8.0 + 4.0 * np.exp(-i / 150.0)
+    with pytest.raises(ValueError, match="no higher than it starts"):
+        plateau_iteration(reward, window=1)  # the rule for a rising curve refuses the fall
+    fall = int(np.ceil(-150.0 * np.log(1.0 - 0.95 * (1.0 - np.exp(-799 / 150.0)))))
+    assert plateau_iteration(reward, window=1, either_way=True) == fall
+    rise = plateau_iteration(level, window=1)
+    assert rise < fall
+    assert joint_plateau({"mean_reward": reward, "terrain_level": level}, window=1) == (
+        fall, {"mean_reward": fall, "terrain_level": rise})
+    # a reward still falling over the run's last quarter holds the joint plateau back, named
+    with pytest.raises(ValueError, match=r"mean_reward: still falling: its last 150 iterations changed it by -"):
+        joint_plateau({"mean_reward": 8.0 + 4.0 * np.exp(-i[:600] / 300.0), "terrain_level": level[:600]}, window=1)
+    with pytest.raises(ValueError, match="ends where it starts"):
+        plateau_iteration(np.ones(50), window=10, either_way=True)
+    with pytest.raises(ValueError, match="no curves"):
+        joint_plateau({})
+    # the CLI judges the two columns of a progress.csv together and marks the later plateau
+    run = tmp_path / "run"
+    run.mkdir()
+    atomic_write_text(run / "progress.csv", "iteration,wall_time_s,mean_reward,terrain_level\n"
+                      + "".join(f"{k},{k * 0.5},{r},{t}\n" for k, r, t in zip(i, reward, level, strict=True)))
+    assert curves_main(["--group", f"A={run}", "--plateau-with", "terrain_level", "--plateau-window", "1",
+                        "--out", str(tmp_path / "c")]) == 0
+    out = capsys.readouterr().out
+    assert f"plateau at iteration {fall}, " in out and f"mean_reward from {fall}, terrain_level from {rise})" in out
+    assert curves_main(["--group", f"A={run}", "--plateau-with", "no_such_column", "--out", str(tmp_path / "c")]) == 2
+    assert curves_main(["--group", f"A={run}", "--plateau-from", "later", "--out", str(tmp_path / "c")]) == 2
+    # 'ramp': judged from the force ramp's end, read from the run's disturbance_scale column (400 at 12 steps)
+    ramped = tmp_path / "ramped"
+    ramped.mkdir()
+    scale = np.minimum(i / 400.0, 1.0)
+    quick = 8.0 + 4.0 * np.exp(-i / 80.0)  # a reward that has settled by the run's last quarter from 400 on
+    atomic_write_text(ramped / "progress.csv", "iteration,wall_time_s,mean_reward,terrain_level,disturbance_scale\n"
+                      + "".join(f"{k},{k * 0.5},{r},{t},{d}\n" for k, r, t, d in zip(i, quick, level, scale, strict=True)))
+    assert curves_main(["--group", f"A={ramped}", "--plateau-with", "terrain_level", "--plateau-window", "1",
+                        "--plateau-from", "ramp", "--out", str(tmp_path / "c")]) == 0
+    late = joint_plateau({"mean_reward": quick, "terrain_level": level}, window=1, start=400)[0]
+    out = capsys.readouterr().out
+    assert f"plateau at iteration {late}, " in out and "(judged from iteration 400))" in out
+    # a run whose ramp has not ended has nothing to judge yet
+    atomic_write_text(ramped / "progress.csv", "iteration,wall_time_s,mean_reward,disturbance_scale\n0,0,1,0.1\n1,1,2,0.2\n")
+    assert curves_main(["--group", f"A={ramped}", "--plateau", "--plateau-from", "ramp", "--out", str(tmp_path / "c")]) == 2
+    assert "force ramp has not ended" in capsys.readouterr().err
+
+
 def test_heading_hold_steers_back_the_short_way_and_saturates():
     import math
 

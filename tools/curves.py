@@ -16,7 +16,7 @@ import numpy as np
 
 from hfplp_newton.tools.cli import parse_named
 
-__all__ = ["learning_curves", "main", "plateau_iteration"]
+__all__ = ["joint_plateau", "learning_curves", "main", "plateau_iteration"]
 
 
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
@@ -57,7 +57,7 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
 
 
 def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95, tail: float = 0.25,
-                      start: int = 0) -> int:
+                      start: int = 0, either_way: bool = False) -> int:
     """First iteration at which the trailing ``window``-iteration mean of ``values`` (e.g. mean reward)
     reaches ``fraction`` of the run's final level, where the curve has levelled off.
 
@@ -71,6 +71,10 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     where higher is better (reward, terrain level). NaN values (iterations left out, e.g. after a resume)
     are skipped; a window of NaN only holds the level before it.
 
+    ``either_way`` also takes a curve that falls and levels off, its fall measured as the rise is: a terrain
+    curriculum lowers the reward as it moves the robots onto harder ground, so in stage 2 the reward settles
+    lower while the terrain level climbs (:func:`joint_plateau` judges the two together).
+
     Raises:
         ValueError: If the run is shorter than ``window``, ends no higher than its start, or still rises
             (or falls) by more than ``1 - fraction`` of its rise over its last ``tail``.
@@ -79,7 +83,7 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     if not 0 <= start < len(values):
         raise ValueError(f"start must be in [0, {len(values)}) for a run of {len(values)} iterations, got {start}")
     if start:
-        return start + plateau_iteration(values[start:], window, fraction, tail)
+        return start + plateau_iteration(values[start:], window, fraction, tail, either_way=either_way)
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
     if not 0.0 < tail < 1.0:
@@ -87,16 +91,62 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     if window < 1 or len(values) < window:
         raise ValueError(f"need at least window={window} iterations, got {len(values)}")
     smooth = _trailing_mean(values, window)  # smooth[k] ends at iteration k + window - 1
+    falls = either_way and smooth[-1] < smooth[0]
+    if falls:
+        smooth = -smooth  # a fall that levels off, measured as a rise
     rise = smooth[-1] - smooth[0]
     if not rise > 0.0:
-        raise ValueError("the curve ends no higher than it starts: no plateau to find")
+        raise ValueError("the curve ends where it starts: no plateau to find" if either_way else
+                         "the curve ends no higher than it starts: no plateau to find")
     last = min(max(int(round(tail * len(values))), 1), len(smooth) - 1)
     change = (smooth[-1] - smooth[-1 - last]) / rise
     if abs(change) > 1.0 - fraction:
-        trend = "still rising" if change > 0 else "falling"
-        raise ValueError(f"{trend}: its last {last} iterations changed it by {change:+.0%} of its rise "
+        trend = ("still rising" if change > 0 else "falling") if not falls else ("still falling" if change > 0 else "rising")
+        raise ValueError(f"{trend}: its last {last} iterations changed it by {-change if falls else change:+.0%} of its {'fall' if falls else 'rise'} "
                          f"(a plateau allows {1.0 - fraction:.0%})")
     return int(np.argmax(smooth - smooth[0] >= fraction * rise)) + window - 1
+
+
+def joint_plateau(curves: dict[str, np.ndarray], window: int = 20, start: int = 0) -> tuple[int, dict[str, int]]:
+    """The iteration from which every curve of ``curves`` (metric name -> values of one run or a group's mean) has
+    levelled off, rising or falling (:func:`plateau_iteration` with ``either_way``): the latest of their plateaus,
+    and each one's.
+
+    On a curriculum one curve alone misleads: from iteration 1000 to 1288 of a stage-2 run the terrain level rose
+    2.11 -> 2.21 while the reward fell 10.37 -> 10.10 (``docs/benchmarks.md``, 2026-12-25 12:26).
+
+    Raises:
+        ValueError: If ``curves`` is empty, or naming the first metric that has no plateau and why.
+    """
+    if not curves:
+        raise ValueError("no curves to judge")
+    each = {}
+    for name, values in curves.items():
+        try:
+            each[name] = plateau_iteration(values, window, start=start, either_way=True)
+        except ValueError as err:
+            raise ValueError(f"{name}: {err}") from None
+    return max(each.values()), each
+
+
+def _plateau_starts(groups: dict[str, list[str]], spec: str) -> dict[str, int]:
+    """Per group, the iteration ``--plateau-from`` names: a number, or ``ramp``: the first iteration at which the
+    group's mean disturbance_scale reaches 1 (the force ramp lasts curriculum_steps env steps, so its end in
+    iterations depends on the steps per iteration: 200 at 24, 400 at 12)."""
+    if spec != "ramp":
+        try:
+            start = int(spec)
+        except ValueError:
+            raise ValueError(f"--plateau-from must be an iteration or 'ramp', got {spec!r}") from None
+        return dict.fromkeys(groups, start)
+    starts = {}
+    for name, c in learning_curves(groups, "disturbance_scale").items():
+        full = np.flatnonzero(c["mean"] >= 1.0 - 1e-6)
+        if not len(full):
+            raise ValueError(f"--plateau-from ramp: {name}'s force ramp has not ended (disturbance_scale reaches "
+                             f"{np.nanmax(c['mean']):.3f} by iteration {len(c['mean']) - 1})")
+        starts[name] = int(full[0])
+    return starts
 
 
 def _trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
@@ -121,8 +171,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="learning_curves", help="output path without extension (.png and .csv)")
     p.add_argument("--plateau", action="store_true", help="locate and mark each curve's plateau (higher-is-better metrics)")
     p.add_argument("--plateau-window", type=int, default=20, help="iterations averaged when locating the plateau")
-    p.add_argument("--plateau-from", type=int, default=0, metavar="ITER",
-                   help="judge the plateau from this iteration on (e.g. 200: the end of stage 2's force ramp)")
+    p.add_argument("--plateau-from", default="0", metavar="ITER|ramp",
+                   help="judge the plateau from this iteration on; 'ramp': from the end of the force ramp, the first "
+                        "iteration at which the runs' disturbance_scale reaches 1 (stage 2)")
+    p.add_argument("--plateau-with", action="append", default=[], metavar="METRIC",
+                   help="judge the plateau jointly with this metric too (repeatable; e.g. terrain_level on a terrain "
+                        "curriculum): the latest iteration from which every metric has levelled off, rising or falling")
     p.add_argument("--x-axis", choices=("iteration", "minutes"), default="iteration",
                    help="plot against iterations or against training wall time (runs of different env counts)")
     args = p.parse_args(argv)
@@ -134,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
         if not groups:
             raise ValueError("give at least one --group NAME=RUN[,RUN...]")
         curves = learning_curves(groups, args.metric)
+        joint = {m: learning_curves(groups, m) for m in args.plateau_with if m != args.metric}
+        starts = _plateau_starts(groups, args.plateau_from)
     except (FileNotFoundError, ValueError) as err:
         print(f"hfplp-curves: error: {err}", file=sys.stderr)
         return 2
@@ -153,16 +209,23 @@ def main(argv: list[str] | None = None) -> int:
         ax.fill_between(x, c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.25)
         rows += [{"variant": name, "iteration": int(i), "wall_time_s": float(w), "mean": float(m), "std": float(s)}
                  for i, w, m, s in zip(c["iteration"], c["wall_time_s"], c["mean"], c["std"], strict=True)]
-        if args.plateau:
+        if args.plateau or joint:
+            since = f" (judged from iteration {starts[name]})" if starts[name] else ""
             try:
-                it = plateau_iteration(c["mean"], args.plateau_window, start=args.plateau_from)
+                if joint:
+                    it, each = joint_plateau({args.metric: c["mean"], **{m: j[name]["mean"] for m, j in joint.items()}},
+                                             args.plateau_window, starts[name])
+                else:
+                    it = plateau_iteration(c["mean"], args.plateau_window, start=starts[name])
             except ValueError as err:
                 print(f"[hfplp-curves] {name}: no plateau: {err}")
                 continue
             ax.axvline(x[it], color=line.get_color(), ls=":", lw=1)
-            since = f" (judged from iteration {args.plateau_from})" if args.plateau_from else ""
-            print(f"[hfplp-curves] {name}: plateau (95 % of the final level of the {args.plateau_window}-iteration mean "
-                  f"{args.metric}{since}) at iteration {it}, {c['wall_time_s'][it]:.0f} s of training")
+            what = (f"the latest of the {args.plateau_window}-iteration means' levelling off: "
+                    + ", ".join(f"{m} from {i}" for m, i in each.items())
+                    if joint else f"95 % of the final level of the {args.plateau_window}-iteration mean {args.metric}")
+            print(f"[hfplp-curves] {name}: plateau at iteration {it}, {c['wall_time_s'][it]:.0f} s of training "
+                  f"({what}{since})")
     ax.set_xlabel("iteration" if args.x_axis == "iteration" else "training wall time [min]")
     ax.set_ylabel(args.metric.replace("_", " "))
     ax.legend(fontsize=8)
