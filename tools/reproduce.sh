@@ -55,8 +55,8 @@ groups=(); policies=(--policy "DreamWaQ=$D" --policy "HFPLP=$HL")
 for v in "${STAGE2_VARIANTS[@]}"; do
   groups+=(--group "${v%%=*}=$(seeds_of "${v#*=}")"); policies+=(--policy "${v%%=*}=$(seeds_of "${v#*=}")")
 done
-# the plateau judged after the force ramp (curriculum_steps 4800 = 200 iterations of 24 steps), whose rising forces
-# make the reward peak early and fall, and on the reward and the terrain level together: the terrain curriculum lowers
-# the reward as it moves the robots onto harder ground
-py curves "${groups[@]}" --plateau --plateau-from 200 --plateau-with terrain_level --out "$OUT/learning_curves"
+# the plateau judged after the force ramp (curriculum_steps 4800 env steps: 200 iterations of 24 steps, 400 of 12),
+# whose rising forces make the reward peak early and fall, and on the reward and the terrain level together: the
+# terrain curriculum lowers the reward as it moves the robots onto harder ground
+py curves "${groups[@]}" --plateau --plateau-from ramp --plateau-with terrain_level --out "$OUT/learning_curves"
 py eval --device "$DEVICE" --out "$OUT" --scenario all --trials "$TRIALS" --time-scale "$TIME_SCALE" "${policies[@]}"
