@@ -116,16 +116,18 @@ def joint_plateau(curves: dict[str, np.ndarray], window: int = 20, start: int = 
     2.11 -> 2.21 while the reward fell 10.37 -> 10.10 (``docs/benchmarks.md``, 2026-12-25 12:26).
 
     Raises:
-        ValueError: If ``curves`` is empty, or naming the first metric that has no plateau and why.
+        ValueError: If ``curves`` is empty, or naming every metric that has no plateau and why.
     """
     if not curves:
         raise ValueError("no curves to judge")
-    each = {}
+    each, missing = {}, []
     for name, values in curves.items():
         try:
             each[name] = plateau_iteration(values, window, start=start, either_way=True)
         except ValueError as err:
-            raise ValueError(f"{name}: {err}") from None
+            missing.append(f"{name}: {err}")
+    if missing:
+        raise ValueError("; ".join(missing))
     return max(each.values()), each
 
 
