@@ -119,3 +119,24 @@ def test_keep_writes_a_finished_run_slim_with_its_files_and_refuses_an_unfinishe
         ur.keep(short, tmp_path / "checkpoints" / "x")
     with pytest.raises(SystemExit, match="no run folder"):
         ur.keep(tmp_path / "absent", tmp_path / "checkpoints" / "y")
+
+
+def test_extend_lengthens_finished_runs_so_that_save_keeps_them_and_refuses_a_shortening(tmp_path):
+    repo, store = tmp_path / "repo", tmp_path / "repo" / "store"
+    ft = make_run(repo / "logs/s2/hfplp_ft/2026-12-25_seed1", 1000, [999])
+    daac = make_run(repo / "logs/s2/hfplp_daac/2026-12-25_seed1", 1000, [999], base=True)
+    assert ur.save([repo / "logs/s2"], store, repo) == []  # finished: nothing to keep
+    # every run is checked before any is changed: a run at 1500 of 2000 is not lengthened by --to 1500
+    longer = make_run(repo / "logs/s2/dreamwaq_ft/2026-12-25_seed1", 2000, [1500])
+    with pytest.raises(SystemExit, match="does not lengthen .*iteration 1500"):
+        ur.extend([ft, longer], 1500)
+    assert json.loads((ft / "config.json").read_text())["train"]["max_iterations"] == 1000
+    with pytest.raises(SystemExit, match="no run folder"):
+        ur.extend([tmp_path / "absent"], 2000)
+    lines = ur.extend([ft, daac], 2000)
+    assert len(lines) == 2 and "1000 -> 2000" in lines[0]
+    assert json.loads((ft / "config.json").read_text())["train"]["max_iterations"] == 2000
+    saved = ur.save([repo / "logs/s2"], store, repo)
+    assert sum("iteration 999 of 1999" in line for line in saved) == 2
+    assert (store / "logs/s2/hfplp_daac/2026-12-25_seed1/base/model_900.pt").exists()
+    assert iteration_of(store / "logs/s2/hfplp_ft/2026-12-25_seed1/model_999.pt") == 999

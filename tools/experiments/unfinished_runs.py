@@ -16,9 +16,14 @@ folder of ``checkpoints/`` (``hfplp_newton.rl.runner.slim_checkpoint``).
 ``keep`` writes such a folder from a finished run: its last checkpoint slim (with the critic), ``config.json``,
 ``progress.csv`` and a DAAC run's ``base/``.
 
+``extend`` gives finished runs a new length (``train.max_iterations`` of their ``config.json``, as the resume that
+trains them on would write it), so that ``save`` keeps them until they reach it: the stage-2 runs that ended at 1000
+iterations and go on to 2000 (``docs/gpu_runbook.md``) survive a new checkout before their resume comes.
+
 Usage: python tools/experiments/unfinished_runs.py save ROOT... [--store checkpoints/unfinished]
        python tools/experiments/unfinished_runs.py restore [--store checkpoints/unfinished]
        python tools/experiments/unfinished_runs.py keep RUN DEST   (e.g. logs/s2/hfplp_daac/<run> checkpoints/hfplp_daac_rough_s2)
+       python tools/experiments/unfinished_runs.py extend RUN... --to 2000   (then save)
 """
 
 from __future__ import annotations
@@ -152,6 +157,31 @@ def keep(run: Path, dest: Path) -> str:
     return f"kept iteration {it} (slim): {run} -> {dest}"
 
 
+def extend(runs: list[Path], iterations: int) -> list[str]:
+    """Set ``train.max_iterations`` of each run's ``config.json`` to ``iterations`` (atomically), which must be
+    beyond its newest checkpoint and not below its length now. Every run is checked before any is changed.
+    Returns a line per run."""
+    from hfplp_newton.io import atomic_write_json
+
+    checked = []
+    for run in runs:
+        found = newest_checkpoint(run) if run.is_dir() else None
+        if found is None:
+            raise SystemExit(f"unfinished_runs: {run} is no run folder (no model_N.pt)")
+        last = last_iteration(run)
+        if iterations - 1 <= found[0] or iterations - 1 < last:
+            raise SystemExit(f"unfinished_runs: --to {iterations} does not lengthen {run} (its newest checkpoint is "
+                             f"iteration {found[0]}, its length {last + 1})")
+        checked.append((run, found[0], last))
+    lines = []
+    for run, it, last in checked:
+        cfg = json.loads((run / "config.json").read_text())
+        cfg["train"]["max_iterations"] = iterations
+        atomic_write_json(str(run / "config.json"), cfg)
+        lines.append(f"extended {run}: {last + 1} -> {iterations} iterations (newest checkpoint {it})")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="verb", required=True)
@@ -163,8 +193,13 @@ def main(argv: list[str] | None = None) -> None:
     p_keep = sub.add_parser("keep", help="a finished run as a slim checkpoint folder")
     p_keep.add_argument("run", type=Path)
     p_keep.add_argument("dest", type=Path)
+    p_extend = sub.add_parser("extend", help="give finished runs a new length, so that save keeps them")
+    p_extend.add_argument("runs", nargs="+", type=Path)
+    p_extend.add_argument("--to", type=int, required=True, metavar="ITERATIONS", help="the runs' new train.max_iterations")
     args = parser.parse_args(argv)
-    if args.verb == "save":
+    if args.verb == "extend":
+        lines = extend(args.runs, args.to)
+    elif args.verb == "save":
         lines = save(args.roots, args.store)
     elif args.verb == "restore":
         lines = restore(args.store)
