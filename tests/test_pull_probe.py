@@ -36,6 +36,17 @@ def test_each_half_reports_its_own_velocity_errors_and_ignores_steps_after_a_fal
                                           (counts, np.full((envs, 12), 100), names, 4))
     assert (first["at_limit_calf"], first["at_limit_hip"]) == (0.0, 0.0)
     assert second["at_limit_calf"] == 0.25 and second["at_limit_thigh"] == 0.0  # one calf of four, over the alive steps
+    # a pull that starts with the second half (--pull-from 5 of 10 s): each half reports the force it had
+    late = np.where(np.arange(steps) >= 5, 40.0, 0.0)
+    first, second = pull_probe.phase_rows("HFPLP-DAAC", command, velocity, alive, estimate, late)
+    assert (first["applied_f_y_n"], second["applied_f_y_n"]) == (0.0, -40.0)
+    # per second (dt 0.5: two steps a second), over the envs still up; the seconds after both fell are left out
+    per_s = pull_probe.second_rows("HFPLP-DAAC", velocity, alive, estimate, 0.5)
+    assert [r["second"] for r in per_s] == [0, 1, 2, 3, 4] and per_s[0]["v_y_mps"] == -0.3
+    assert per_s[4]["v_y_mps"] == 0.5 and per_s[4]["do_f_y_n"] == -20.0  # env 1 is down at steps 8-9: env 0 alone
+    gone = alive.copy()
+    gone[6:] = False
+    assert len(pull_probe.second_rows("HFPLP-DAAC", velocity, gone, estimate, 0.5)) == 3
     nan = np.full_like(estimate, np.nan)  # a variant without a DO
     assert np.isnan(pull_probe.phase_rows("HFPLP-FT", command, velocity, alive, nan, 40.0)[0]["do_f_y_n"])
 
@@ -45,3 +56,5 @@ def test_a_bad_name_or_trial_count_gets_one_error_naming_it(capsys):
     assert_one_error_line(capsys, "pull_probe", "'HFPLP-XL=x'")
     assert pull_probe.main(["out.csv", "HFPLP=x", "--trials", "0"]) == 2
     assert_one_error_line(capsys, "pull_probe", "got 0")
+    assert pull_probe.main(["out.csv", "HFPLP=x", "--pull-from", "10"]) == 2
+    assert_one_error_line(capsys, "pull_probe", "got 10.0")

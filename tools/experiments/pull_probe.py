@@ -13,7 +13,8 @@ moved from 0.15 to 0.16 m/s of v_y and from 1.13 to 0.95 m/s of ATE (its first h
 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 for the numbers of docs/results.md.
 
 Usage: python tools/experiments/pull_probe.py OUT.csv NAME=CHECKPOINT [NAME=CHECKPOINT ...]
-       (NAME: a variant of hfplp-eval, e.g. HFPLP-DAAC; options --trials 5, --pull 40, --seconds 10, --device cpu)
+       (NAME: a variant of hfplp-eval, e.g. HFPLP-DAAC; options --trials 5, --pull 40, --seconds 10, --pull-from 0,
+       --per-second CSV, --device cpu)
 """
 
 from __future__ import annotations
@@ -30,11 +31,11 @@ from hfplp_newton.evaluation.metrics import absolute_tracking_error
 from hfplp_newton.evaluation.report import markdown_table
 from hfplp_newton.evaluation.rollout import run_trial
 
-__all__ = ["phase_rows", "main"]
+__all__ = ["main", "phase_rows", "second_rows"]
 
 
 def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray,
-               pull_n: float, limits: tuple[np.ndarray, np.ndarray, list[str], int] | None = None) -> list[dict]:
+               pull_n: float | np.ndarray, limits: tuple[np.ndarray, np.ndarray, list[str], int] | None = None) -> list[dict]:
     """One row per half of the trial: mean velocity, mean |error| per axis, the ATE and (with ``limits``) the share of
     joint-substeps at the torque limit per joint group, over the steps before a fall.
 
@@ -42,11 +43,12 @@ def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.n
         command, velocity: (steps, envs, 3) and (steps, envs, >=2), base frame [m/s].
         alive: (steps, envs) before each env's first fall.
         estimate: (steps, envs, 3) the DO's F_ext estimate [N] (NaN for a variant without a DO).
-        pull_n: the pull's magnitude [N] (applied toward -y).
+        pull_n: the pull's magnitude [N] (applied toward -y), or one per step (steps,) for a pull that starts later.
         limits: (counts, start, joint_names, decimation) of :func:`torque_limit_shares`: the actuator's running
             ``limit_substeps`` after each step (steps, envs, joints) and before the first (envs, joints).
     """
     steps = command.shape[0]
+    pull = np.broadcast_to(np.asarray(pull_n, dtype=float), (steps,))
     rows = []
     for phase, sl in (("v_x = 1 m/s", slice(0, steps // 2)), ("v_y = 1 m/s", slice(steps // 2, steps))):
         up = alive[sl]
@@ -63,12 +65,29 @@ def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.n
             "err_x_mps": round(float(err[:, 0].mean()), 3), "err_y_mps": round(float(err[:, 1].mean()), 3),
             "ate_mps": round(float(np.nanmean(ate)), 3),
             "do_f_y_n": round(float(np.mean(est[:, 1])), 1) if np.isfinite(est).all() else float("nan"),
-            "applied_f_y_n": -pull_n,
+            "applied_f_y_n": round(-float(pull[sl].mean()), 1),
         })
         if limits is not None:
             counts, start, joint_names, decimation = limits
             before = start if sl.start == 0 else counts[sl.start - 1]
             rows[-1].update(torque_limit_shares(counts[sl], before, alive[sl], joint_names, decimation))
+    return rows
+
+
+def second_rows(name: str, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray, dt: float) -> list[dict]:
+    """One row per whole second of the trial: the mean base v_x, v_y [m/s] and the DO's F_y estimate [N] (NaN without
+    a DO) over the envs still up, e.g. how fast a policy walks sideways in each second after a pull starts."""
+    per = int(round(1.0 / dt))
+    rows = []
+    for k in range(velocity.shape[0] // per):
+        sl = slice(k * per, (k + 1) * per)
+        up = alive[sl]
+        if not up.any():
+            break
+        vel, est = velocity[sl, :, :2][up], estimate[sl][up]
+        rows.append({"variant": name, "second": k, "v_x_mps": round(float(vel[:, 0].mean()), 3),
+                     "v_y_mps": round(float(vel[:, 1].mean()), 3),
+                     "do_f_y_n": round(float(est[:, 1].mean()), 1) if np.isfinite(est).all() else float("nan")})
     return rows
 
 
@@ -79,7 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trials", type=int, default=5)
     p.add_argument("--pull", type=float, default=40.0, help="the pull toward -y [N]")
     p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--pull-from", type=float, default=0.0, metavar="SECONDS",
+                   help="start the pull this late (e.g. 5: with the sideways command; stage 2 trains on forces of 1-4 s)")
     p.add_argument("--device", default="cpu")
+    p.add_argument("--per-second", metavar="CSV", help="also write the mean v_x, v_y and DO F_y of each second here")
     args = p.parse_args(argv)
     policies = {}
     for item in args.policies:
@@ -93,21 +115,36 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pull_probe: error: --trials must be >= 1 and --seconds > 0, got {args.trials}, {args.seconds}",
               file=sys.stderr)
         return 2
+    if not 0.0 <= args.pull_from < args.seconds:
+        print(f"pull_probe: error: --pull-from must be in [0, --seconds {args.seconds}), got {args.pull_from}",
+              file=sys.stderr)
+        return 2
     exp = Experiment(policies, "/tmp", args.device, args.trials)
-    rows = []
+    rows, seconds = [], []
     for name in policies:
         ev = exp.load(name, args.trials)
         ev.base.sim.set_payload(torch.zeros(args.trials))
-        ev.base.sim.disturbance.pull[:] = torch.tensor([0.0, -args.pull, 0.0])
+        force = torch.tensor([0.0, -args.pull, 0.0])
+        pull = ev.base.sim.disturbance.pull
+
+        def start_pull(ev, t, force=force, pull=pull):  # a step's force is set before the step
+            pull[:] = force if t >= args.pull_from - 1e-9 else 0.0
+
         actuator = ev.base.sim.actuator
         start = actuator.limit_substeps.cpu().numpy().copy()
         tr = run_trial(ev, args.seconds, two_phase_command(args.seconds),  # the ablation scenario's command
+                       on_step=start_pull,
                        record={"estimate": disturbance_estimate, "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
         limits = (tr.extra["limit_substeps"], start, actuator.layout.joint_names, ev.base.sim.decimation)
-        rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], args.pull, limits)
+        pulled = np.where(np.arange(len(tr.command)) * ev.base.dt >= args.pull_from - 1e-9, args.pull, 0.0)
+        rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], pulled, limits)
+        seconds += second_rows(name, tr.base_lin_vel, tr.alive, tr.extra["estimate"], ev.base.dt)
         print(f"[pull-probe] {name}: done", flush=True)
     save_csv(args.out, rows)
     print(markdown_table(rows), end="")
+    if args.per_second:
+        save_csv(args.per_second, seconds)
+        print(markdown_table(seconds), end="")
     return 0
 
 
