@@ -10,6 +10,8 @@
 #          collection time it splits a rollout into env step and runner (policy, storage)
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 #   s2train stage 2 as the paper defines it, the five variants side by side (tools/experiments/stage2_paper.sh)
+#   s2seq  stage 2 runs one after another, each alone on the card (S2_RUNS="dreamwaq_daac:1 dreamwaq_ft:1"), so that
+#          one machine start serves several resumes; each run trains to MAXIT2 or what the call leaves
 #   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
 #   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
 #          detached from the reconstruction, side by side (estimator_finetune.sh)
@@ -124,9 +126,10 @@ stage_train() {
 pack_s2() {
   # the stage-2 logs with the DAAC runs' frozen bases (slim), and the newest checkpoint of each run this call
   # trained as s2_<task>_seed<N>_latest.pt: with call_logs, s2_logs and the kernel cache, five runs fill the 8 files
-  tar -cf /tmp/s2_logs.tar --no-wildcards-match-slash --exclude='s2/*/*/model_*.pt' -C /tmp s2 2>/dev/null \
-    && mv /tmp/s2_logs.tar $OUT/s2_logs.tar
-  pack_latest s2_ /tmp/s2/*/*_seed*
+  local d=${S2_DIR:-/tmp/s2}  # the stage-2 runs' folder (its name stays s2 in the tar: device_ingest.sh reads s2/)
+  tar -cf /tmp/s2_logs.tar --no-wildcards-match-slash --exclude="$(basename $d)/*/*/model_*.pt" -C "$(dirname $d)" \
+    "$(basename $d)" 2>/dev/null && mv /tmp/s2_logs.tar $OUT/s2_logs.tar
+  pack_latest s2_ $d/*/*_seed*
   pack_logs
 }
 stage_s2train() {
@@ -146,10 +149,27 @@ stage_s2train() {
   # shellcheck disable=SC2086
   SEEDS=${SEEDS:-1} ENVS=${ENVS2:-4096} MAXIT=${MAXIT2:-1000} MINUTES=$m \
     EXTRA="--set env.sim.capture_env_step=true --set train.check_for_nan=false $(drop_graphed "${S2_EXTRA:-}")" \
-    tools/experiments/stage2_paper.sh /tmp/s2 ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
-    $variants > $L/driver_s2train.log 2>&1 &
+    tools/experiments/stage2_paper.sh ${S2_DIR:-/tmp/s2} ${S2_H:-.device/base/hfplp_rough} ${S2_D:-.device/base/dreamwaq_rough} \
+    $variants >> $L/driver_s2train.log 2>&1 &
   watch_packing $! pack_s2
   mark end s2train
+}
+stage_s2seq() {
+  # S2_RUNS ("variant:seed ...", at most five: the 8 files) one after another through stage_s2train, each alone on the
+  # card, in the order given; every pair is checked before any run starts, and a run starts only with 90 s left
+  local runs pair
+  read -r -a runs <<< "${S2_RUNS:-}"
+  if [ ${#runs[@]} -eq 0 ] || [ ${#runs[@]} -gt 5 ]; then
+    mark "s2seq: S2_RUNS=\"${S2_RUNS:-}\" must name 1 to 5 variant:seed runs; not trained"; return 0
+  fi
+  for pair in "${runs[@]}"; do
+    [[ $pair =~ ^[a-z_]+:[0-9]+$ ]] || { mark "s2seq: $pair is not variant:seed; not trained"; return 0; }
+  done
+  for pair in "${runs[@]}"; do
+    if [ "$(left)" -le 90 ]; then mark "s2seq: $pair not started, $(left) s left"; break; fi
+    mark "s2seq $pair"
+    S2_VARIANTS=${pair%%:*} SEEDS=${pair#*:} stage_s2train
+  done
 }
 stage_close() {
   # the closing phase of stage 1 (tools/experiments/stage1_closing.sh): HFPLP's SEEDS (default 1) fine-tuned from
