@@ -66,6 +66,7 @@ CHECKPOINTS = {
     "HFPLP (rough, PD split on the nominal stance zero, seed 4)": "hfplp_rough_split_s4",
     "HFPLP (rough, PD split, nominal zero, speed loop 1 faded in over 1 s, seed 4)": "hfplp_rough_split_nominal_loop_fade_s4",
     "HFPLP-DAAC (PD-split base, 197 M env steps, seed 2)": "hfplp_daac_rough_split_s2",
+    "HFPLP-DAAC (PD-split base, 393 M env steps, seed 2)": "hfplp_daac_rough_split_s2_393m",
     "HFPLP-FT (PD-split base, 197 M env steps)": "hfplp_ft_rough_split",
     "HFPLP-DAAC w/o DO (PD-split base, 197 M env steps)": "hfplp_daac_wo_do_rough_split",
     "DreamWaQ-FT (rough base, 197 M env steps)": "dreamwaq_ft_rough_197m",
