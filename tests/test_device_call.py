@@ -208,20 +208,22 @@ def test_s2seq_trains_its_runs_one_after_another_and_brings_back_each_ones_newes
     os.utime(old / "model_5.pt", (1e9, 1e9))
     call = f'left() {{ echo 500; }}\ntouch {stamp}\n{funcs}\nstage_s2seq'.replace("/tmp/call_t0", str(stamp))
     logs = _stage(tmp_path, call, S2_DIR=str(s2), S2_H=str(base),
-                  S2_D=str(base), S2_RUNS="dreamwaq_daac:1 hfplp_ft:2", ENVS2="64", MAXIT2="3")
+                  S2_D=str(base), S2_RUNS="dreamwaq_daac:1 hfplp_ft:2:7", ENVS2="64", MAXIT2="3")
     marks = (logs / "gpu.txt").read_text().splitlines()
     assert marks == ["s2seq dreamwaq_daac:1", "start s2train", "end s2train",
-                     "s2seq hfplp_ft:2", "start s2train", "end s2train"]
+                     "s2seq hfplp_ft:2:7", "start s2train", "end s2train"]
     # each run trained alone: its own log holds one run's arguments
     daac = (s2 / "dreamwaq_daac_seed1.log").read_text()
     assert "--task dreamwaq_daac" in daac and "--seed 1" in daac and f"--base {base}" in daac and "--num-envs 64" in daac
     ft = (s2 / "hfplp_ft_seed2.log").read_text()
     assert "--task hfplp_ft" in ft and "--seed 2" in ft and "--fine-tune" in ft
+    # each run to its own length: the third field, else MAXIT2
+    assert "--max-iterations 3 " in daac and "--max-iterations 7 " in ft
     assert sorted(p.name for p in (tmp_path / "out").glob("s2_*_latest.pt")) == [
         "s2_dreamwaq_daac_seed1_latest.pt", "s2_hfplp_ft_seed2_latest.pt"]
     assert (tmp_path / "out" / "s2_logs.tar").exists()
     # a malformed run list trains nothing and says why
     bad = _stage(tmp_path, call, S2_DIR=str(tmp_path / "s2b"),
                  S2_RUNS="dreamwaq_daac hfplp_ft:2")
-    assert "s2seq: dreamwaq_daac is not variant:seed; not trained" in (bad / "gpu.txt").read_text()
+    assert "s2seq: dreamwaq_daac is not variant:seed[:iterations]; not trained" in (bad / "gpu.txt").read_text()
     assert not (tmp_path / "s2b").exists()

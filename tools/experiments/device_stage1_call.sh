@@ -10,8 +10,9 @@
 #          collection time it splits a rollout into env step and runner (policy, storage)
 #   sbs    SBS_N independent runs side by side (tools/experiments/side_by_side.sh) against one alone
 #   s2train stage 2 as the paper defines it, the five variants side by side (tools/experiments/stage2_paper.sh)
-#   s2seq  stage 2 runs one after another, each alone on the card (S2_RUNS="dreamwaq_daac:1 dreamwaq_ft:1"), so that
-#          one machine start serves several resumes; each run trains to MAXIT2 or what the call leaves
+#   s2seq  stage 2 runs one after another, each alone on the card (S2_RUNS="dreamwaq_daac:1 dreamwaq_ft:2:1000"), so
+#          that one machine start serves several runs; each trains to its own length (the third field, else MAXIT2) or
+#          what the call leaves
 #   close  the closing phase of stage 1: HFPLP fine-tuned with the paper's sampled charge (stage1_closing.sh)
 #   est    DreamWaQ's velocity-estimator A/B: the stage-1 bases fine-tuned with CENet as trained and with its velocity
 #          detached from the reconstruction, side by side (estimator_finetune.sh)
@@ -155,20 +156,23 @@ stage_s2train() {
   mark end s2train
 }
 stage_s2seq() {
-  # S2_RUNS ("variant:seed ...", at most five: the 8 files) one after another through stage_s2train, each alone on the
-  # card, in the order given; every pair is checked before any run starts, and a run starts only with 90 s left
+  # S2_RUNS ("variant:seed[:iterations] ...", at most five: the 8 files) one after another through stage_s2train, each
+  # alone on the card, in the order given, to its iterations (default MAXIT2); every run is checked before any starts,
+  # and a run starts only with 90 s left
   local runs pair
   read -r -a runs <<< "${S2_RUNS:-}"
   if [ ${#runs[@]} -eq 0 ] || [ ${#runs[@]} -gt 5 ]; then
     mark "s2seq: S2_RUNS=\"${S2_RUNS:-}\" must name 1 to 5 variant:seed runs; not trained"; return 0
   fi
   for pair in "${runs[@]}"; do
-    [[ $pair =~ ^[a-z_]+:[0-9]+$ ]] || { mark "s2seq: $pair is not variant:seed; not trained"; return 0; }
+    [[ $pair =~ ^[a-z_]+:[0-9]+(:[0-9]+)?$ ]] || { mark "s2seq: $pair is not variant:seed[:iterations]; not trained"; return 0; }
   done
+  local variant seed its
   for pair in "${runs[@]}"; do
     if [ "$(left)" -le 90 ]; then mark "s2seq: $pair not started, $(left) s left"; break; fi
+    IFS=: read -r variant seed its <<< "$pair"
     mark "s2seq $pair"
-    S2_VARIANTS=${pair%%:*} SEEDS=${pair#*:} stage_s2train
+    S2_VARIANTS=$variant SEEDS=$seed MAXIT2=${its:-${MAXIT2:-1000}} stage_s2train
   done
 }
 stage_close() {
