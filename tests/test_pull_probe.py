@@ -47,6 +47,9 @@ def test_each_half_reports_its_own_velocity_errors_and_ignores_steps_after_a_fal
     gone = alive.copy()
     gone[6:] = False
     assert len(pull_probe.second_rows("HFPLP-DAAC", velocity, gone, estimate, 0.5)) == 3
+    # at rest (--stand: a zero command) both halves are named so
+    still = pull_probe.phase_rows("HFPLP-DAAC", np.zeros_like(command), velocity, alive, estimate, 40.0)
+    assert [r["phase"] for r in still] == ["stand", "stand"] and still[1]["err_y_mps"] == 0.5
     nan = np.full_like(estimate, np.nan)  # a variant without a DO
     assert np.isnan(pull_probe.phase_rows("HFPLP-FT", command, velocity, alive, nan, 40.0)[0]["do_f_y_n"])
 

@@ -14,7 +14,7 @@ OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 for the numbers of docs/results.md.
 
 Usage: python tools/experiments/pull_probe.py OUT.csv NAME=CHECKPOINT [NAME=CHECKPOINT ...]
        (NAME: a variant of hfplp-eval, e.g. HFPLP-DAAC; options --trials 5, --pull 40, --seconds 10, --pull-from 0,
-       --per-second CSV, --device cpu)
+       --per-second CSV, --stand, --device cpu)
 """
 
 from __future__ import annotations
@@ -50,7 +50,8 @@ def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.n
     steps = command.shape[0]
     pull = np.broadcast_to(np.asarray(pull_n, dtype=float), (steps,))
     rows = []
-    for phase, sl in (("v_x = 1 m/s", slice(0, steps // 2)), ("v_y = 1 m/s", slice(steps // 2, steps))):
+    for sl in (slice(0, steps // 2), slice(steps // 2, steps)):
+        phase = _phase_name(command[sl.start])
         up = alive[sl]
         if not up.any():
             rows.append({"variant": name, "phase": phase, "alive_share": 0.0})
@@ -72,6 +73,14 @@ def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.n
             before = start if sl.start == 0 else counts[sl.start - 1]
             rows[-1].update(torque_limit_shares(counts[sl], before, alive[sl], joint_names, decimation))
     return rows
+
+
+def _phase_name(command: np.ndarray) -> str:
+    """The half's name from its command (envs, 3): "v_x = 1 m/s", "v_y = 1 m/s" or "stand"."""
+    v_x, v_y = float(command[0, 0]), float(command[0, 1])
+    if v_x == v_y == 0.0:
+        return "stand"
+    return f"v_x = {v_x:g} m/s" if abs(v_x) >= abs(v_y) else f"v_y = {v_y:g} m/s"
 
 
 def second_rows(name: str, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray, dt: float) -> list[dict]:
@@ -102,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="start the pull this late (e.g. 5: with the sideways command; stage 2 trains on forces of 1-4 s)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--per-second", metavar="CSV", help="also write the mean v_x, v_y and DO F_y of each second here")
+    p.add_argument("--stand", action="store_true",
+                   help="a zero command instead of Fig. 6's (v_x, then v_y): the DO's reading of the pull at rest")
     args = p.parse_args(argv)
     policies = {}
     for item in args.policies:
@@ -132,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
 
         actuator = ev.base.sim.actuator
         start = actuator.limit_substeps.cpu().numpy().copy()
-        tr = run_trial(ev, args.seconds, two_phase_command(args.seconds),  # the ablation scenario's command
+        command = (lambda t: (0.0, 0.0, 0.0)) if args.stand else two_phase_command(args.seconds)  # the ablation's
+        tr = run_trial(ev, args.seconds, command,
                        on_step=start_pull,
                        record={"estimate": disturbance_estimate, "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
         limits = (tr.extra["limit_substeps"], start, actuator.layout.joint_names, ev.base.sim.decimation)
