@@ -101,8 +101,11 @@ def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.
     last = min(max(int(round(tail * len(values))), 1), len(smooth) - 1)
     change = (smooth[-1] - smooth[-1 - last]) / rise
     if abs(change) > 1.0 - fraction:
-        trend = ("still rising" if change > 0 else "falling") if not falls else ("still falling" if change > 0 else "rising")
-        raise ValueError(f"{trend}: its last {last} iterations changed it by {-change if falls else change:+.0%} of its {'fall' if falls else 'rise'} "
+        if falls:  # the values moved the other way: say so in their own sign
+            trend, shown, whole = ("still falling" if change > 0 else "rising"), -change, "fall"
+        else:
+            trend, shown, whole = ("still rising" if change > 0 else "falling"), change, "rise"
+        raise ValueError(f"{trend}: its last {last} iterations changed it by {shown:+.0%} of its {whole} "
                          f"(a plateau allows {1.0 - fraction:.0%})")
     return int(np.argmax(smooth - smooth[0] >= fraction * rise)) + window - 1
 

@@ -35,7 +35,8 @@ __all__ = ["main", "phase_rows", "second_rows"]
 
 
 def phase_rows(name: str, command: np.ndarray, velocity: np.ndarray, alive: np.ndarray, estimate: np.ndarray,
-               pull_n: float | np.ndarray, limits: tuple[np.ndarray, np.ndarray, list[str], int] | None = None) -> list[dict]:
+               pull_n: float | np.ndarray,
+               limits: tuple[np.ndarray, np.ndarray, list[str], int] | None = None) -> list[dict]:
     """One row per half of the trial: mean velocity, mean |error| per axis, the ATE and (with ``limits``) the share of
     joint-substeps at the torque limit per joint group, over the steps before a fall.
 
@@ -108,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pull", type=float, default=40.0, help="the pull toward -y [N]")
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--pull-from", type=float, default=0.0, metavar="SECONDS",
-                   help="start the pull this late (e.g. 5: with the sideways command; stage 2 trains on forces of 1-4 s)")
+                   help="start the pull this late (e.g. 5: with the sideways command; stage 2 trains on forces "
+                        "of 1-4 s)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--per-second", metavar="CSV", help="also write the mean v_x, v_y and DO F_y of each second here")
     p.add_argument("--stand", action="store_true",

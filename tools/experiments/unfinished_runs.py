@@ -195,7 +195,8 @@ def main(argv: list[str] | None = None) -> None:
     p_keep.add_argument("dest", type=Path)
     p_extend = sub.add_parser("extend", help="give finished runs a new length, so that save keeps them")
     p_extend.add_argument("runs", nargs="+", type=Path)
-    p_extend.add_argument("--to", type=int, required=True, metavar="ITERATIONS", help="the runs' new train.max_iterations")
+    p_extend.add_argument("--to", type=int, required=True, metavar="ITERATIONS",
+                          help="the runs' new train.max_iterations")
     args = parser.parse_args(argv)
     if args.verb == "extend":
         lines = extend(args.runs, args.to)
