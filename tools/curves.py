@@ -16,13 +16,13 @@ import numpy as np
 
 from hfplp_newton.tools.cli import parse_named
 
-__all__ = ["joint_plateau", "learning_curves", "main", "plateau_iteration"]
+__all__ = ["joint_plateau", "learning_curves", "main", "plateau_iteration", "progress_values", "ramp_end"]
 
 
 def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -> dict[str, dict[str, np.ndarray]]:
     """Per group: iterations, the mean and std of ``metric`` and the mean wall time over its runs (up to the
     shortest run). A run is a run folder or a ``.csv`` file with a progress.csv's columns."""
-    from hfplp_newton.rl.logging import EPISODE_COLUMNS, PROGRESS_COLUMNS, REWARD_TERM_PREFIX, read_progress
+    from hfplp_newton.rl.logging import PROGRESS_COLUMNS, REWARD_TERM_PREFIX, read_progress
 
     if metric not in PROGRESS_COLUMNS and not metric.startswith(REWARD_TERM_PREFIX):
         raise ValueError(f"unknown metric {metric!r}; progress.csv has {', '.join(PROGRESS_COLUMNS)}"
@@ -38,11 +38,7 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
             rows = read_progress(path)
             if metric.startswith(REWARD_TERM_PREFIX) and rows and metric not in rows[0]:
                 raise ValueError(f"{name}: {run!r} has no column {metric!r} in its progress.csv")
-            values = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
-            if metric in EPISODE_COLUMNS or metric.startswith(REWARD_TERM_PREFIX):
-                # averages of episodes a resume cut short are left out
-                values[np.array([r.get("partial_episodes", 0.0) == 1.0 for r in rows], dtype=bool)] = np.nan
-            series.append(values)
+            series.append(progress_values(rows, metric))
             walls.append(np.array([r.get("wall_time_s", np.nan) for r in rows], dtype=float))
         length = min(len(s) for s in series)
         if length == 0:
@@ -54,6 +50,23 @@ def learning_curves(groups: dict[str, list[str]], metric: str = "mean_reward") -
             mean, std = np.nanmean(data, 0), np.nanstd(data, 0)
         out[name] = {"iteration": np.arange(length), "mean": mean, "std": std, "wall_time_s": wall, "runs": len(runs)}
     return out
+
+
+def progress_values(rows: list[dict[str, float]], metric: str) -> np.ndarray:
+    """One run's ``metric`` per iteration from its progress rows, NaN where it is missing; an average over finished
+    episodes (mean reward, episode length, a reward term) is NaN on the rows whose episodes a resume cut short."""
+    from hfplp_newton.rl.logging import EPISODE_COLUMNS, REWARD_TERM_PREFIX
+
+    values = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
+    if metric in EPISODE_COLUMNS or metric.startswith(REWARD_TERM_PREFIX):
+        values[np.array([r.get("partial_episodes", 0.0) == 1.0 for r in rows], dtype=bool)] = np.nan
+    return values
+
+
+def ramp_end(disturbance_scale: np.ndarray) -> int | None:
+    """The first iteration at which the force ramp is full (``disturbance_scale`` reaches 1), None before that."""
+    full = np.flatnonzero(np.asarray(disturbance_scale, dtype=float) >= 1.0 - 1e-6)
+    return int(full[0]) if len(full) else None
 
 
 def plateau_iteration(values: np.ndarray, window: int = 20, fraction: float = 0.95, tail: float = 0.25,
@@ -146,11 +159,10 @@ def _plateau_starts(groups: dict[str, list[str]], spec: str) -> dict[str, int]:
         return dict.fromkeys(groups, start)
     starts = {}
     for name, c in learning_curves(groups, "disturbance_scale").items():
-        full = np.flatnonzero(c["mean"] >= 1.0 - 1e-6)
-        if not len(full):
+        starts[name] = ramp_end(c["mean"])
+        if starts[name] is None:
             raise ValueError(f"--plateau-from ramp: {name}'s force ramp has not ended (disturbance_scale reaches "
                              f"{np.nanmax(c['mean']):.3f} by iteration {len(c['mean']) - 1})")
-        starts[name] = int(full[0])
     return starts
 
 

@@ -27,17 +27,9 @@ from hfplp_newton.evaluation.report import markdown_table
 from hfplp_newton.io import atomic_write_text
 from hfplp_newton.rl.logging import read_progress
 from hfplp_newton.tools.cli import parse_named_value
-from hfplp_newton.tools.curves import joint_plateau, plateau_iteration
+from hfplp_newton.tools.curves import joint_plateau, plateau_iteration, progress_values, ramp_end
 
 __all__ = ["ledger_row", "main", "total_row"]
-
-
-def _column(rows: list[dict], name: str) -> np.ndarray:
-    values = np.array([r.get(name, np.nan) for r in rows], dtype=float)
-    partial = np.array([r.get("partial_episodes", 0.0) == 1.0 for r in rows], dtype=bool)
-    if name in ("mean_reward", "terrain_level"):
-        values[partial] = np.nan  # episodes a resume cut short, as hfplp-curves leaves them out
-    return values
 
 
 def ledger_row(name: str, run: str, window: int = 20) -> dict:
@@ -58,13 +50,11 @@ def ledger_row(name: str, run: str, window: int = 20) -> dict:
         raise ValueError(f"{name}: {run!r} has no progress rows")
     iterations = int(rows[-1]["iteration"]) + 1
     steps_per_iteration = int(cfg["env"]["num_envs"]) * int(cfg["train"]["num_steps_per_env"])
-    wall = _column(rows, "wall_time_s")
-    reward, scale = _column(rows, "mean_reward"), _column(rows, "disturbance_scale")
-    ramp = np.flatnonzero(scale >= 1.0 - 1e-6)
+    wall, reward = progress_values(rows, "wall_time_s"), progress_values(rows, "mean_reward")
+    terrain, ramp = progress_values(rows, "terrain_level"), ramp_end(progress_values(rows, "disturbance_scale"))
     try:
-        if len(ramp) and np.isfinite(_column(rows, "terrain_level")).any():  # stage 2: from the ramp's end, both curves
-            it, _ = joint_plateau({"mean_reward": reward, "terrain_level": _column(rows, "terrain_level")}, window,
-                                  int(ramp[0]))
+        if ramp is not None and np.isfinite(terrain).any():  # stage 2: from the ramp's end, both curves
+            it, _ = joint_plateau({"mean_reward": reward, "terrain_level": terrain}, window, ramp)
         else:
             it = plateau_iteration(reward, window)
         plateau = {"plateau_iteration": it, "plateau_s": round(float(wall[it]), 1), "plateau_note": ""}
