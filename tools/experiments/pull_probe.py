@@ -146,11 +146,11 @@ def main(argv: list[str] | None = None) -> int:
         actuator = ev.base.sim.actuator
         start = actuator.limit_substeps.cpu().numpy().copy()
         command = (lambda t: (0.0, 0.0, 0.0)) if args.stand else two_phase_command(args.seconds)  # the ablation's
-        tr = run_trial(ev, args.seconds, command,
-                       on_step=start_pull,
-                       record={"estimate": disturbance_estimate, "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
+        tr = run_trial(ev, args.seconds, command, on_step=start_pull,
+                       record={"estimate": disturbance_estimate, "pull_y": lambda e: e.base.sim.disturbance.pull[:, 1],
+                               "limit_substeps": lambda e: e.base.sim.actuator.limit_substeps})
         limits = (tr.extra["limit_substeps"], start, actuator.layout.joint_names, ev.base.sim.decimation)
-        pulled = np.where(np.arange(len(tr.command)) * ev.base.dt >= args.pull_from - 1e-9, args.pull, 0.0)
+        pulled = -tr.extra["pull_y"][:, 0]  # the pull each step had, as start_pull set it (toward -y)
         rows += phase_rows(name, tr.command, tr.base_lin_vel, tr.alive, tr.extra["estimate"], pulled, limits)
         seconds += second_rows(name, tr.base_lin_vel, tr.alive, tr.extra["estimate"], ev.base.dt)
         print(f"[pull-probe] {name}: done", flush=True)
